@@ -1,0 +1,3 @@
+"""covillm plan: commands registered on the shared app."""
+
+from covillm.cli.app import app  # noqa: F401

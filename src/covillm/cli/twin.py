@@ -1,0 +1,3 @@
+"""covillm twin: commands registered on the shared app."""
+
+from covillm.cli.app import app  # noqa: F401

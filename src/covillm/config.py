@@ -1,0 +1,173 @@
+"""The cell configuration: one TOML file, validated with pydantic, every tunable with its range.
+
+Defaults describe the paper's setup: a D435 streaming depth at 640x480, held by an xArm 6 so the
+camera is 400 mm above the background surface. Lengths are metres, angles radians, times seconds.
+``load_config(path)`` raises :class:`~covillm.errors.ConfigError` naming the field and the allowed
+range when a value is wrong.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from covillm.errors import ConfigError
+from covillm.geometry.intrinsics import Intrinsics
+from covillm.geometry.transforms import T_from_xyz_rpy
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class CameraSettings(_Section):
+    """Depth stream of the D435 (live) and the burst a capture takes."""
+
+    width: int = Field(640, ge=64, le=1280)
+    height: int = Field(480, ge=48, le=800)
+    fps: int = Field(30, ge=6, le=90)
+    serial: str | None = Field(None, description="serial number; None takes the first D4xx found")
+    burst: int = Field(8, ge=1, le=120, description="frames per capture; the last is kept")
+    timeout_s: float = Field(2.0, gt=0, le=60, description="wait for one frame before giving up")
+    intrinsics: Intrinsics | None = Field(None, description="override the device's intrinsics")
+
+
+class FilterSettings(_Section):
+    """librealsense post-processing blocks (Algorithm 1, step 1). Ranges are the SDK's."""
+
+    disparity: bool = Field(True, description="filter in disparity space (depth→disparity→depth)")
+    spatial_alpha: float = Field(0.5, ge=0.25, le=1.0)
+    spatial_delta: float = Field(20.0, ge=1.0, le=50.0)
+    spatial_magnitude: int = Field(2, ge=1, le=5)
+    spatial_hole_fill: int = Field(0, ge=0, le=5)
+    temporal_alpha: float = Field(0.4, ge=0.0, le=1.0)
+    temporal_delta: float = Field(20.0, ge=1.0, le=100.0)
+    temporal_persistence: int = Field(3, ge=0, le=8)
+    hole_filling: int = Field(0, ge=0, le=2, description="0 fill-from-left, 1 farthest, 2 nearest")
+
+
+class LocalizationSettings(_Section):
+    """Binary mask and object extraction (Algorithm 1, steps 2 and 3)."""
+
+    roi_px: tuple[int, int, int, int] | None = Field(
+        None, description="x0, y0, x1, y1 in pixels (x1, y1 exclusive); None = whole image"
+    )
+    d_min: float = Field(0.15, ge=0.0, le=10.0, description="nearest valid depth (m)")
+    d_max: float = Field(1.2, gt=0.0, le=10.0, description="farthest valid depth (m)")
+    bin_width: float = Field(0.002, gt=0.0, le=0.05, description="histogram bin width (m)")
+    h_m: float = Field(0.008, gt=0.0, le=0.2, description="minimum object height h_m (m)")
+    surface: Literal["plane", "mode"] = Field(
+        "plane", description="plane: RANSAC table plane; mode: the paper's constant depth d_s"
+    )
+    plane_iterations: int = Field(200, ge=10, le=5000)
+    plane_inlier_m: float = Field(0.004, gt=0.0, le=0.05)
+    plane_seed_band_m: float = Field(0.03, gt=0.0, le=0.5)
+    morph_open_px: int = Field(3, ge=0, le=31, description="opening kernel; 0 disables")
+    area_min_px: float = Field(30.0, ge=0.0, description="A_min at 640x480")
+    area_max_px: float = Field(40000.0, gt=0.0, description="A_max at 640x480")
+    aspect_max: float = Field(6.0, ge=1.0, le=100.0, description="α_max = max(w,h)/min(w,h)")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> LocalizationSettings:
+        if self.d_min >= self.d_max:
+            raise ValueError(f"d_min ({self.d_min}) must be below d_max ({self.d_max})")
+        if self.area_min_px >= self.area_max_px:
+            raise ValueError("area_min_px must be below area_max_px")
+        if self.roi_px is not None:
+            x0, y0, x1, y1 = self.roi_px
+            if not (0 <= x0 < x1 and 0 <= y0 < y1):
+                raise ValueError(f"roi_px {self.roi_px} must satisfy 0 <= x0 < x1 and 0 <= y0 < y1")
+        return self
+
+
+class ExtrinsicSettings(_Section):
+    """``T_flange_camera``: the depth camera's pose in the flange frame (hand-eye result)."""
+
+    translation: tuple[float, float, float] = Field(
+        (0.0, 0.0, 0.0), description="camera origin in the flange frame (m)"
+    )
+    rpy: tuple[float, float, float] = Field(
+        (0.0, 0.0, 0.0), description="roll, pitch, yaw of the camera axes in the flange frame (rad)"
+    )
+
+    @property
+    def T_flange_camera(self) -> np.ndarray:
+        return T_from_xyz_rpy(self.translation, self.rpy)
+
+
+class RobotSettings(_Section):
+    """The arm, its safety limits and the scan pose."""
+
+    ip: str = Field("192.168.1.185", description="xArm controller address")
+    speed_max: float = Field(0.10, gt=0.0, le=1.0, description="TCP speed cap (m/s)")
+    accel_max: float = Field(0.5, gt=0.0, le=5.0, description="TCP acceleration cap (m/s²)")
+    workspace_min: tuple[float, float, float] = Field((0.10, -0.45, 0.0))
+    workspace_max: tuple[float, float, float] = Field((0.70, 0.45, 0.65))
+    surface_z: float = Field(0.0, ge=-0.5, le=0.5, description="background surface height in base (m)")
+    camera_height: float = Field(0.40, ge=0.15, le=1.0, description="scan: camera above surface (m)")
+    scan_xy: tuple[float, float] = Field((0.40, 0.0), description="scan: camera above this point")
+    approach_height: float = Field(0.08, ge=0.01, le=0.3, description="pre-grasp/place clearance (m)")
+
+    @model_validator(mode="after")
+    def _box(self) -> RobotSettings:
+        if any(lo >= hi for lo, hi in zip(self.workspace_min, self.workspace_max, strict=True)):
+            raise ValueError("workspace_min must be below workspace_max on every axis")
+        return self
+
+
+class PlannerSettings(_Section):
+    """Which planner turns the operator's words into a plan, and how the LLMs are reached."""
+
+    planner: Literal["rules", "openai", "local", "auto"] = "rules"
+    openai_model: str = "gpt-4.1-mini"
+    base_url: str | None = Field(None, description="OpenAI-compatible server, e.g. Ollama or vLLM")
+    local_model_path: str | None = Field(None, description="GGUF file; None = SmolLM2 from PyPI")
+    timeout_s: float = Field(30.0, gt=0, le=600)
+    retries: int = Field(2, ge=0, le=10)
+
+
+class CellConfig(_Section):
+    camera: CameraSettings = CameraSettings()
+    filters: FilterSettings = FilterSettings()
+    localization: LocalizationSettings = LocalizationSettings()
+    extrinsic: ExtrinsicSettings = ExtrinsicSettings()
+    robot: RobotSettings = RobotSettings()
+    planner: PlannerSettings = PlannerSettings()
+
+
+def _describe(err: dict) -> str:  # type: ignore[type-arg]
+    where = ".".join(str(p) for p in err["loc"]) or "config"
+    msg = err["msg"]
+    ctx = err.get("ctx") or {}
+    bounds = [f"{k.replace('_', ' ')} {v}" for k, v in ctx.items() if k in ("ge", "gt", "le", "lt")]
+    if bounds:
+        msg += f" (allowed: {', '.join(bounds)})"
+    return f"{where}: {msg}"
+
+
+def parse_config(data: dict) -> CellConfig:  # type: ignore[type-arg]
+    try:
+        return CellConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(_describe(exc.errors()[0])) from exc
+
+
+def load_config(path: str | Path | None = None) -> CellConfig:
+    """Read and validate a cell TOML file; ``None`` gives the defaults."""
+    if path is None:
+        return CellConfig()
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError as exc:
+        raise ConfigError(f"config file not found: {path}") from exc
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"config file {path} is not valid TOML: {exc}") from exc
+    try:
+        return parse_config(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc
