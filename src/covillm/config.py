@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -107,10 +107,16 @@ class RobotSettings(_Section):
     accel_max: float = Field(0.5, gt=0.0, le=5.0, description="TCP acceleration cap (m/s²)")
     workspace_min: tuple[float, float, float] = Field((0.10, -0.45, 0.0))
     workspace_max: tuple[float, float, float] = Field((0.70, 0.45, 0.65))
-    surface_z: float = Field(0.0, ge=-0.5, le=0.5, description="background surface height in base (m)")
-    camera_height: float = Field(0.40, ge=0.15, le=1.0, description="scan: camera above surface (m)")
+    surface_z: float = Field(
+        0.0, ge=-0.5, le=0.5, description="background surface height in base (m)"
+    )
+    camera_height: float = Field(
+        0.40, ge=0.15, le=1.0, description="scan: camera above surface (m)"
+    )
     scan_xy: tuple[float, float] = Field((0.40, 0.0), description="scan: camera above this point")
-    approach_height: float = Field(0.08, ge=0.01, le=0.3, description="pre-grasp/place clearance (m)")
+    approach_height: float = Field(
+        0.08, ge=0.01, le=0.3, description="pre-grasp/place clearance (m)"
+    )
 
     @model_validator(mode="after")
     def _box(self) -> RobotSettings:
@@ -131,15 +137,15 @@ class PlannerSettings(_Section):
 
 
 class CellConfig(_Section):
-    camera: CameraSettings = CameraSettings()
-    filters: FilterSettings = FilterSettings()
-    localization: LocalizationSettings = LocalizationSettings()
-    extrinsic: ExtrinsicSettings = ExtrinsicSettings()
-    robot: RobotSettings = RobotSettings()
-    planner: PlannerSettings = PlannerSettings()
+    camera: CameraSettings = Field(default_factory=CameraSettings)
+    filters: FilterSettings = Field(default_factory=FilterSettings)
+    localization: LocalizationSettings = Field(default_factory=LocalizationSettings)
+    extrinsic: ExtrinsicSettings = Field(default_factory=ExtrinsicSettings)
+    robot: RobotSettings = Field(default_factory=RobotSettings)
+    planner: PlannerSettings = Field(default_factory=PlannerSettings)
 
 
-def _describe(err: dict) -> str:  # type: ignore[type-arg]
+def _describe(err: Any) -> str:
     where = ".".join(str(p) for p in err["loc"]) or "config"
     msg = err["msg"]
     ctx = err.get("ctx") or {}
@@ -149,7 +155,7 @@ def _describe(err: dict) -> str:  # type: ignore[type-arg]
     return f"{where}: {msg}"
 
 
-def parse_config(data: dict) -> CellConfig:  # type: ignore[type-arg]
+def parse_config(data: dict[str, Any]) -> CellConfig:
     try:
         return CellConfig.model_validate(data)
     except ValidationError as exc:

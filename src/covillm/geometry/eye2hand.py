@@ -19,7 +19,9 @@ def camera_to_base(
     p_camera: ArrayLike, T_base_flange: ArrayLike, T_flange_camera: ArrayLike
 ) -> NDArray[np.float64]:
     """Map camera-frame point(s) into the base frame."""
-    T_base_camera = np.asarray(T_base_flange, dtype=float) @ np.asarray(T_flange_camera, dtype=float)
+    T_base_camera = np.asarray(T_base_flange, dtype=float) @ np.asarray(
+        T_flange_camera, dtype=float
+    )
     return transform_point(T_base_camera, p_camera)
 
 

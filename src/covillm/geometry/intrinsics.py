@@ -94,7 +94,9 @@ class Intrinsics(BaseModel):
         """Undistorted normalized image coordinates (x_n, y_n) for pixels of shape (N, 2)."""
         uv = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
         if not self.has_distortion:
-            return np.column_stack(((uv[:, 0] - self.ppx) / self.fx, (uv[:, 1] - self.ppy) / self.fy))
+            return np.column_stack(
+                ((uv[:, 0] - self.ppx) / self.fx, (uv[:, 1] - self.ppy) / self.fy)
+            )
         import cv2
 
         pts = cv2.undistortPoints(uv.reshape(-1, 1, 2), self.K, np.asarray(self.coeffs))

@@ -4,7 +4,8 @@ Naming convention: ``T_a_b`` is the pose of frame *b* expressed in frame *a*, so
 ``p_b`` in frame *b* maps to ``p_a = T_a_b @ [p_b, 1]``, and ``T_a_c = T_a_b @ T_b_c``.
 All translations are in metres, all angles in radians.
 
-Roll-pitch-yaw follows the xArm convention (fixed axes X-Y-Z, i.e. ``R = Rz(yaw) Ry(pitch) Rx(roll)``).
+Roll-pitch-yaw follows the xArm convention (fixed axes X-Y-Z):
+``R = Rz(yaw) Ry(pitch) Rx(roll)``.
 """
 
 from __future__ import annotations
