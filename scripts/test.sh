@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Install what is needed (scripts/setup.sh), then run lint, type checks and the whole test suite.
+# Extra arguments go to pytest, e.g. scripts/test.sh -k localize
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+export MUJOCO_GL=egl PYOPENGL_PLATFORM=egl
+echo "[test] ruff"; .venv/bin/ruff check src tests bench
+echo "[test] mypy"; .venv/bin/mypy
+echo "[test] pytest"
+.venv/bin/python -m pytest -q -ra --durations=15 "$@"
