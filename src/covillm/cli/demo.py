@@ -1,0 +1,154 @@
+"""``covillm demo`` (the loop in the twin) and ``covillm run`` (the loop on the real cell).
+
+Both build a :class:`~covillm.cell.loop.Cell` from a backend and hand it to the same
+:class:`~covillm.cell.loop.AssemblyLoop`; only these commands choose the backend.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from covillm.cli.app import app
+from covillm.config import load_config
+
+EXIT_FAILED = 1
+
+_DEMO_HELP = """Run the whole collaborative loop in the MuJoCo twin, with no hardware, key or server.
+
+Stages: scan pose → capture a burst (simulated D435 through the real librealsense filters) →
+localize (Algorithm 1) → base frame → operator words (generated from the scene in natural
+phrasing, or typed with --interactive) → plan, asking back until clear → approve → pick and
+insert each part → check each step from the twin's physics.
+
+Exit code 0 only when the physics confirms every instructed part in its slot, in order;
+1 when a step failed; 2 on bad input; 3 when the plan stayed unclear.
+The run is kept under --runs (depth, detections, overlay, words, plan, robot commands, timings).
+"""
+
+
+def twin_loop_cell(twin: object) -> object:
+    """A loop :class:`Cell` on a :class:`~covillm.twin.cell.TwinCell`, checked by its physics."""
+    from covillm.cell.loop import Cell
+    from covillm.planning.plan import PlanStep
+    from covillm.twin.cell import TwinCell
+    from covillm.twin.success import part_in_slot
+
+    assert isinstance(twin, TwinCell)
+    done: list[str] = []
+
+    def verify(step: PlanStep) -> bool:
+        ok = part_in_slot(twin.scene, step.component)
+        # in order: what earlier steps inserted must still be in place
+        ok = ok and all(part_in_slot(twin.scene, name) for name in done)
+        done.append(step.component)
+        return ok
+
+    return Cell(
+        camera=twin.camera,
+        robot=twin.robot,
+        slot_pose=twin.scene.slot_pose,
+        verify=verify,
+        name="twin",
+    )
+
+
+def _final_table(console: Console, twin: object, parts: list[str]) -> bool:
+    from covillm.twin.cell import TwinCell
+    from covillm.twin.success import part_in_slot, slot_error
+
+    assert isinstance(twin, TwinCell)
+    table = Table(title="Assembled board, checked from the physics")
+    for col in ("part", "in slot", "lateral (mm)", "depth (mm)", "tilt (°)"):
+        table.add_column(col)
+    all_ok = True
+    for name in parts:
+        ok = part_in_slot(twin.scene, name)
+        e = slot_error(twin.scene, name)
+        all_ok &= ok
+        table.add_row(
+            name,
+            "[green]yes[/]" if ok else "[red]no[/]",
+            f"{e.lateral * 1000:.2f}",
+            f"{e.depth * 1000:.2f}",
+            f"{e.tilt * 57.2958:.1f}",
+        )
+    console.print(table)
+    return all_ok
+
+
+@app.command("demo", help=_DEMO_HELP)
+def demo(
+    case: Annotated[
+        int, typer.Option("--case", help="Table 1 case: 1 (2 parts) … 3 (4 parts).")
+    ] = 3,
+    product: Annotated[int, typer.Option("--product", help="Product of the case (1-3).")] = 1,
+    seed: Annotated[int, typer.Option("--seed", help="Layout, noise and phrasing seed.")] = 0,
+    planner: Annotated[
+        str, typer.Option("--planner", help="rules | local | openai | auto (default: rules).")
+    ] = "rules",
+    interactive: Annotated[
+        bool, typer.Option("--interactive", help="Type the operator's words yourself.")
+    ] = False,
+    runs: Annotated[Path, typer.Option("--runs", help="Folder that keeps every run.")] = Path(
+        "runs"
+    ),
+    config: Annotated[
+        Path | None, typer.Option("--config", help="Cell TOML (defaults: the paper's setup).")
+    ] = None,
+) -> None:
+    from covillm.cell.loop import AssemblyLoop
+    from covillm.cell.operator import Operator, TerminalOperator
+    from covillm.cell.records import RunRecord
+    from covillm.cell.simulated_operator import SimulatedOperator
+    from covillm.planning.planner import make_planner
+    from covillm.products import get_product
+    from covillm.twin.cell import TwinCell
+
+    console = Console()
+    cfg = load_config(config)
+    prod = get_product(case, product)
+    parts = list(prod.parts)
+    console.rule(f"CoViLLM demo · {prod.label}: {', '.join(parts)} · seed {seed}")
+    t0 = time.perf_counter()
+    with console.status("building the twin cell"):
+        twin = TwinCell(cfg, parts, seed)
+    console.print(f"[green]✓[/] twin      [dim]{(time.perf_counter() - t0) * 1000:8.1f} ms[/]")
+    plan_engine = make_planner(planner, cfg.planner)
+    record = RunRecord.create(
+        runs, kind="demo", product=prod.label, planner=planner, seed=seed, parts=parts
+    )
+    operator: Operator
+    if interactive:
+        operator = TerminalOperator(console)
+    else:
+        operator = SimulatedOperator(
+            lambda: [(t.name, t.top_center) for t in twin.ground_truth()],
+            parts,
+            random.Random(seed),
+        )
+    with twin:
+        twin.robot.connect()
+        cell = twin_loop_cell(twin)
+        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)  # type: ignore[arg-type]
+        result = loop.run()
+        console.print(f"run kept in {record.folder}")
+        if result.status in ("clarify", "rejected"):
+            console.print(f"[yellow]{result.message}[/]")
+            raise typer.Exit(3)
+        assembled = _final_table(console, twin, parts) if result.plan else False
+    ok = result.status == "success" and assembled and result.steps_done == len(parts)
+    if ok:
+        console.print(f"[bold green]assembled {prod.label} in order: {', '.join(parts)}[/]")
+        return
+    console.print(f"[bold red]not assembled:[/] {result.message}")
+    raise typer.Exit(EXIT_FAILED)
+
+
+__all__ = ["demo", "twin_loop_cell"]
