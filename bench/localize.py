@@ -1,0 +1,157 @@
+"""Cost of localization against the bare librealsense filter chain, per 640x480 frame, one core.
+
+Usage: ``.venv/bin/python bench/localize.py [--frames 200] [--profile 50]``
+
+A synthetic D435 scene (table 0.40 m below the camera, tilted 1°, raised blocks, per-pixel noise
+σ = z² · 0.08 / (fx · B) ≈ 0.67 mm, 1 % dropouts) is streamed through a software device. For every
+frame it times
+
+* chain — ``FilterChain.process`` alone (disparity → spatial → temporal → hole fill → depth);
+* whole — the chain, the copy to a ``DepthFrame``, and ``localize`` (surface, mask, contours,
+  Eye2Hand),
+
+and prints the medians and their ratio (target: whole ≤ 1.6 × chain). The process is pinned to
+one CPU with OpenCV, OpenMP and BLAS limited to one thread. ``--profile N`` then profiles ``N``
+calls of ``localize`` with cProfile and lists where its time goes, by perception module.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import pstats
+import sys
+import time
+from collections import defaultdict
+
+import cv2
+import numpy as np
+
+from covillm.camera.base import DepthFrame
+from covillm.camera.software import D435_BASELINE_M, SoftwareDepthCamera
+from covillm.config import FilterSettings, LocalizationSettings
+from covillm.geometry.intrinsics import d435_640x480
+from covillm.geometry.transforms import T_from_xyz_rpy
+from covillm.perception.capture import to_depth_frame
+from covillm.perception.denoise import FilterChain
+from covillm.perception.localize import localize
+
+TARGET_RATIO = 1.6
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+INTR = d435_640x480()
+BLOCKS = [  # u0, v0, width, height (px), top above the table (m)
+    (80, 90, 60, 40, 0.030),
+    (250, 70, 36, 36, 0.020),
+    (420, 110, 90, 28, 0.045),
+    (120, 300, 24, 70, 0.050),
+    (330, 280, 55, 55, 0.012),
+    (500, 330, 40, 40, 0.025),
+]
+
+
+def scene_frames(n: int, seed: int = 0) -> list[np.ndarray]:
+    """``n`` noisy uint16 (1 mm) frames of one static scene."""
+    rng = np.random.default_rng(seed)
+    v, _ = np.mgrid[0 : INTR.height, 0 : INTR.width].astype(float)
+    z = 0.40 + np.tan(np.radians(1.0)) * (v - INTR.ppy) / INTR.fy * 0.40
+    for u0, v0, w, h, top in BLOCKS:
+        z[v0 : v0 + h, u0 : u0 + w] -= top
+    sigma = z**2 * 0.08 / (INTR.fx * D435_BASELINE_M)
+    frames = []
+    for _ in range(n):
+        noisy = (z + rng.normal(0.0, 1.0, z.shape) * sigma) / INTR.depth_scale
+        noisy[rng.random(z.shape) < 0.01] = 0.0
+        frames.append(np.round(noisy).astype(np.uint16))
+    return frames
+
+
+def pin_one_core() -> int:
+    """One CPU, one thread everywhere; re-executes itself once so BLAS sees the variables."""
+    if any(os.environ.get(var) != "1" for var in THREAD_VARS):
+        env = {**os.environ, **dict.fromkeys(THREAD_VARS, "1")}
+        os.execve(sys.executable, [sys.executable, *sys.argv], env)
+    cv2.setNumThreads(1)
+    core = min(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {core})
+    return core
+
+
+def run(
+    n_frames: int, settings: LocalizationSettings, warmup: int = 10
+) -> tuple[list[float], list[float], DepthFrame]:
+    frames = scene_frames(n_frames + warmup)
+    T_base_flange = T_from_xyz_rpy([0.4, 0.0, 0.45], [np.pi, 0.0, 0.0])
+    T_flange_camera = np.eye(4)
+    chain_only = FilterChain.from_settings(FilterSettings())
+    chain_whole = FilterChain.from_settings(FilterSettings())
+    t_chain, t_whole = [], []
+    last: DepthFrame | None = None
+    with SoftwareDepthCamera(INTR, frames) as cam:
+        for k in range(n_frames + warmup):
+            raw = cam.read()
+            t0 = time.perf_counter()
+            chain_only.process(raw)
+            t1 = time.perf_counter()
+            filtered = chain_whole.process(raw)
+            last = to_depth_frame(filtered, cam, T_base_flange)
+            result = localize(last, settings, T_flange_camera)
+            t2 = time.perf_counter()
+            if k >= warmup:
+                t_chain.append(t1 - t0)
+                t_whole.append(t2 - t1)
+    assert last is not None
+    print(f"parts found in the last frame: {len(result.detections)} (scene has {len(BLOCKS)})")
+    return t_chain, t_whole, last
+
+
+def profile(frame: DepthFrame, settings: LocalizationSettings, calls: int) -> None:
+    profiler = cProfile.Profile()
+    profiler.enable()
+    for _ in range(calls):
+        localize(frame, settings, np.eye(4))
+    profiler.disable()
+    stats = pstats.Stats(profiler)
+    total = sum(v[3] for k, v in stats.stats.items() if k[2] == "localize")  # type: ignore[attr-defined]
+    by_function: dict[str, float] = defaultdict(float)
+    for (path, _line, name), (_cc, _nc, _tt, ct, _callers) in stats.stats.items():  # type: ignore[attr-defined]
+        if "covillm" in path and name != "localize":
+            module = path.split("covillm/")[-1]
+            by_function[f"{module}:{name}"] += ct
+    print(f"\nlocalize() profile over {calls} calls, {1000 * total / calls:.2f} ms per call;")
+    print("cumulative time per covillm function (nested calls overlap):")
+    for key, ct in sorted(by_function.items(), key=lambda kv: -kv[1])[:12]:
+        print(f"  {1000 * ct / calls:7.2f} ms  {100 * ct / total:5.1f} %  {key}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--profile", type=int, default=50, help="localize() calls to profile")
+    parser.add_argument(
+        "--surface", choices=["plane", "mode"], default=LocalizationSettings().surface,
+        help="surface model: plane (RANSAC, the config default) or mode (the paper's d_s)",
+    )
+    args = parser.parse_args()
+    settings = LocalizationSettings(surface=args.surface)
+    core = pin_one_core()
+    t_chain, t_whole, last = run(args.frames, settings)
+    chain_ms = 1000 * float(np.median(t_chain))
+    whole_ms = 1000 * float(np.median(t_whole))
+    ratio = whole_ms / chain_ms
+    print(
+        f"{args.frames} frames 640x480, surface={args.surface}, one core (cpu {core}), "
+        f"cv2 threads {cv2.getNumThreads()}"
+    )
+    print(f"filter chain          median {chain_ms:7.2f} ms   p90 "
+          f"{1000 * np.percentile(t_chain, 90):7.2f} ms")
+    print(f"whole localization    median {whole_ms:7.2f} ms   p90 "
+          f"{1000 * np.percentile(t_whole, 90):7.2f} ms")
+    verdict = "meets" if ratio <= TARGET_RATIO else "misses"
+    print(f"ratio whole / chain   {ratio:.2f}  ({verdict} the target ≤ {TARGET_RATIO})")
+    if args.profile > 0:
+        profile(last, settings, args.profile)
+
+
+if __name__ == "__main__":
+    main()
