@@ -25,6 +25,7 @@ from rich.table import Table
 from covillm.camera.base import Camera, CameraError
 from covillm.catalog import Catalog, load_catalog
 from covillm.cell.logged_robot import LoggedRobot
+from covillm.cell.recorded_camera import RecordedCamera
 from covillm.cell.operator import Operator
 from covillm.cell.records import RunRecord
 from covillm.config import CellConfig
@@ -103,6 +104,7 @@ class AssemblyLoop:
     ) -> None:
         self.cell = cell
         self.robot = LoggedRobot(cell.robot, record)
+        self.camera: Camera = RecordedCamera(cell.camera, record.path("recording.db3"))
         self.planner = planner
         self.operator = operator
         self.config = config
@@ -137,7 +139,7 @@ class AssemblyLoop:
         with self.stage("capture"):
             T_base_flange = self.robot.flange_pose()
             chain = FilterChain.from_settings(self.config.filters)
-            frame = capture(self.cell.camera, chain, self.config.camera.burst, T_base_flange)
+            frame = capture(self.camera, chain, self.config.camera.burst, T_base_flange)
             cv2.imwrite(str(self.record.path("depth.png")), frame.depth)
             frame.intrinsics.to_json(self.record.path("intrinsics.json"))
             self.record.write_json("flange_pose.json", T_base_flange)
@@ -227,7 +229,7 @@ class AssemblyLoop:
         message = "every step done"
         try:
             with self.stage("camera"):
-                self.cell.camera.start()
+                self.camera.start()
             detections = self.scan_and_localize()
             plan = self.plan(detections, questions)
             self.show(plan)
@@ -251,7 +253,7 @@ class AssemblyLoop:
             status, message = "stopped", "interrupted by the operator (Ctrl-C)"
         finally:
             try:
-                self.cell.camera.stop()
+                self.camera.stop()
             except CovillmError as exc:
                 self.record.event("camera stop", 0.0, f"{type(exc).__name__}: {exc}")
         total = len(plan.steps) if plan else 0
