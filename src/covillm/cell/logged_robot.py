@@ -13,7 +13,7 @@ from covillm.robot.base import Robot
 
 
 class LoggedRobot(Robot):
-    """Delegates to ``inner`` and logs ``{"t", "command", "args", "result"|"error", "duration_s"}``."""
+    """Delegates to ``inner``; logs ``{t, command, args, result or error, duration_s}``."""
 
     def __init__(self, inner: Robot, record: RunRecord) -> None:
         self.inner = inner

@@ -25,8 +25,8 @@ from rich.table import Table
 from covillm.camera.base import Camera, CameraError
 from covillm.catalog import Catalog, load_catalog
 from covillm.cell.logged_robot import LoggedRobot
-from covillm.cell.recorded_camera import RecordedCamera
 from covillm.cell.operator import Operator
+from covillm.cell.recorded_camera import RecordedCamera
 from covillm.cell.records import RunRecord
 from covillm.config import CellConfig
 from covillm.errors import CovillmError

@@ -21,7 +21,7 @@ from covillm.perception.denoise import FilterChain
 from covillm.perception.detections import DetectionsFile
 from covillm.perception.localize import localize
 from covillm.planning.plan import Plan
-from covillm.planning.planner import PlanOutcome, Planner
+from covillm.planning.planner import Planner, PlanOutcome
 
 
 @dataclass

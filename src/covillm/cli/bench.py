@@ -1,4 +1,4 @@
-"""``covillm bench``: the paper's Table 2, reproduced in the twin (see :mod:`covillm.studies.table2`)."""
+"""``covillm bench``: the paper's Table 2 reproduced in the twin (:mod:`covillm.studies.table2`)."""
 
 from __future__ import annotations
 

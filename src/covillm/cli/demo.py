@@ -20,7 +20,7 @@ from covillm.config import load_config
 
 EXIT_FAILED = 1
 
-_DEMO_HELP = """Run the whole collaborative loop in the MuJoCo twin, with no hardware, key or server.
+_DEMO_HELP = """Run the whole collaborative loop in the MuJoCo twin (no hardware, key or server).
 
 Stages: scan pose → capture a burst (simulated D435 through the real librealsense filters) →
 localize (Algorithm 1) → base frame → operator words (generated from the scene in natural

@@ -24,10 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from covillm.cell.loop import AssemblyLoop, Cell
+from covillm.cell.operator import Operator
 from covillm.cell.records import RunRecord
 from covillm.cell.simulated_operator import SimulatedOperator, match_truth
 from covillm.config import CellConfig
-from covillm.perception.detections import read_detections
+from covillm.perception.detections import DetectionsFile, read_detections
 from covillm.planning.plan import Plan
 from covillm.planning.planner import Planner
 from covillm.products import Product
@@ -184,14 +185,17 @@ def _read_outcome(record: RunRecord) -> tuple[float, int]:
     return latency, tokens
 
 
-class _NoApprove:
-    """Plan only: the operator declines, so nothing moves (``--no-execute``)."""
+class _NoApprove(Operator):
+    """Plan only: the same words, but the operator declines, so nothing moves (``--no-execute``)."""
 
     def __init__(self, inner: SimulatedOperator) -> None:
         self.inner = inner
 
-    def __getattr__(self, name: str) -> object:
-        return getattr(self.inner, name)
+    def words(self, detections: DetectionsFile) -> str:
+        return self.inner.words(detections)
+
+    def answer(self, question: str) -> str | None:
+        return self.inner.answer(question)
 
     def approve(self, plan: Plan) -> bool:
         return False
