@@ -1,0 +1,1 @@
+"""Studies on the twin that reproduce the paper's figures (camera-height range per part)."""
