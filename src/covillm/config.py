@@ -66,10 +66,41 @@ class LocalizationSettings(_Section):
     plane_iterations: int = Field(200, ge=10, le=5000)
     plane_inlier_m: float = Field(0.004, gt=0.0, le=0.05)
     plane_seed_band_m: float = Field(0.03, gt=0.0, le=0.5)
+    plane_bowl: bool = Field(
+        True, description="also fit a quadratic bend of the table (sensor bowl, sagging table)"
+    )
+    plane_max_count: int = Field(
+        4, ge=1, le=8, description="the table + up to this many − 1 tilted walls; 1 = table only"
+    )
+    plane_min_support: float = Field(
+        0.06, gt=0.0, le=1.0, description="a wall plane must hold this fraction of valid pixels"
+    )
+    plane_min_angle: float = Field(
+        0.175, gt=0.0, le=1.571, description="a wall is tilted at least this much (rad)"
+    )
     morph_open_px: int = Field(3, ge=0, le=31, description="opening kernel; 0 disables")
+    step_split_m: float = Field(
+        0.008, ge=0.0, le=0.5, description="split touching parts at depth steps above this; 0 off"
+    )
+    step_window_px: int = Field(3, ge=2, le=15, description="window the depth step is taken over")
+    split_min_px: float = Field(
+        150.0, ge=1.0, description="smallest piece split off (px at 640x480); smaller stay joined"
+    )
     area_min_px: float = Field(30.0, ge=0.0, description="A_min at 640x480")
     area_max_px: float = Field(40000.0, gt=0.0, description="A_max at 640x480")
     aspect_max: float = Field(6.0, ge=1.0, le=100.0, description="α_max = max(w,h)/min(w,h)")
+    reference_focal_px: float = Field(
+        384.0, gt=0.0, description="fx of the 640x480 D435 the pixel sizes above are given for"
+    )
+    border_max_fraction: float = Field(
+        0.2, ge=0.0, le=1.0, description="drop regions with more of their outline on the ROI edge"
+    )
+    centroid: Literal["top", "contour"] = Field(
+        "top", description="top: centre and depth of the top face; contour: the paper's moments"
+    )
+    top_band_m: float = Field(
+        0.002, gt=0.0, le=0.1, description="top face = pixels within this of the object's top"
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> LocalizationSettings:
@@ -88,7 +119,8 @@ class ExtrinsicSettings(_Section):
     """``T_flange_camera``: the depth camera's pose in the flange frame (hand-eye result)."""
 
     translation: tuple[float, float, float] = Field(
-        (0.0, 0.0, 0.0), description="camera origin in the flange frame (m)"
+        (0.075, 0.0, 0.030),
+        description="camera origin in the flange frame (m); default: D435 beside the G2",
     )
     rpy: tuple[float, float, float] = Field(
         (0.0, 0.0, 0.0), description="roll, pitch, yaw of the camera axes in the flange frame (rad)"
@@ -113,7 +145,12 @@ class RobotSettings(_Section):
     camera_height: float = Field(
         0.40, ge=0.15, le=1.0, description="scan: camera above surface (m)"
     )
-    scan_xy: tuple[float, float] = Field((0.40, 0.0), description="scan: camera above this point")
+    scan_xy: tuple[float, float] = Field(
+        (0.38, 0.20), description="scan: camera above this point (the staging area's centre)"
+    )
+    gripper_length: float = Field(
+        0.172, gt=0.0, le=0.4, description="flange face to fingertips along the flange z (m)"
+    )
     approach_height: float = Field(
         0.08, ge=0.01, le=0.3, description="pre-grasp/place clearance (m)"
     )

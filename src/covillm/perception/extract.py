@@ -1,0 +1,119 @@
+"""Algorithm 1, step 3: object regions from the binary mask.
+
+For every outer contour ``c`` of ``M_b`` (:func:`cv2.findContours`):
+
+    A = area(c),  (w, h) = boundingRect(c),  α = max(w, h) / (min(w, h) + ε)
+    keep c  iff  A_min·s ≤ A ≤ A_max·s  and  α ≤ α_max
+
+The area gates are given for the 640x480 D435 (``reference_focal_px`` = 384 px) and scale with
+``s = fx·fy / reference_focal_px²``: a part's image area grows with the square of the focal
+length, so the gates mean the same physical size at the same distance at any resolution. A region
+with more than ``border_max_fraction`` of its outline on the ROI edge is dropped (as whole
+regions are before splitting, see :mod:`.mask`).
+
+``M_obj`` is the filled contour (:func:`cv2.drawContours`). Two centroids:
+
+* ``contour`` (the paper): ``(c_x, c_y)`` from the contour moments, ``z = median D[M_obj]``.
+* ``top``: the top face, ``T = {p ∈ M_obj : height(p) ≥ h_top − top_band_m}`` with ``h_top``
+  the 95th percentile of the heights in ``M_obj``; ``(c_x, c_y)`` is the mean pixel of ``T`` and
+  ``z = median D[T]``. Away from the optical axis the camera sees a tall part's side as well as
+  its top, which pulls the contour's centroid toward the image centre; the top face does not move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from covillm.config import LocalizationSettings
+from covillm.geometry.intrinsics import Intrinsics
+from covillm.perception.mask import border_fraction
+
+EPS = 1e-6
+"""ε of the aspect ratio."""
+
+
+@dataclass(frozen=True)
+class ObjectRegion:
+    """One accepted contour with its centroid, depth and size."""
+
+    contour: NDArray[np.int32]
+    """Outline, (N, 2) pixel coordinates ``(u, v)``."""
+    area_px: float
+    bbox: tuple[int, int, int, int]
+    """``x, y, w, h`` of the bounding rectangle."""
+    pixel: tuple[float, float]
+    depth_m: float
+    height_m: float
+    """Top of the object above the surface (95th percentile of its heights)."""
+
+
+def contour_mask(contour: NDArray[np.int32], shape: tuple[int, int]) -> NDArray[np.bool_]:
+    """``M_obj``: the filled contour (N, 2) as a boolean image of ``shape``."""
+    out = np.zeros(shape, dtype=np.uint8)
+    cv2.drawContours(out, [contour.reshape(-1, 1, 2)], -1, 1, thickness=cv2.FILLED)
+    return out.astype(bool)
+
+
+def area_scale(intrinsics: Intrinsics, settings: LocalizationSettings) -> float:
+    """``s = fx·fy / reference_focal_px²``, the factor the pixel-area gates are multiplied by."""
+    return intrinsics.fx * intrinsics.fy / settings.reference_focal_px**2
+
+
+def extract_objects(
+    mask: NDArray[np.uint8],
+    depth_m: NDArray[np.float64],
+    valid: NDArray[np.bool_],
+    height_m: NDArray[np.float64],
+    intrinsics: Intrinsics,
+    settings: LocalizationSettings,
+    roi: tuple[int, int, int, int],
+) -> list[ObjectRegion]:
+    """The regions of ``mask`` that pass the gates, in the order OpenCV returns them."""
+    s = area_scale(intrinsics, settings)
+    a_min, a_max = settings.area_min_px * s, settings.area_max_px * s
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    regions = []
+    for c in contours:
+        area = float(cv2.contourArea(c))
+        x, y, w, h = cv2.boundingRect(c)
+        aspect = max(w, h) / (min(w, h) + EPS)
+        if not (a_min <= area <= a_max and aspect <= settings.aspect_max):
+            continue
+        pts = c.reshape(-1, 2)
+        if border_fraction(pts, roi) > settings.border_max_fraction:
+            continue
+        crop = np.zeros((h, w), dtype=np.uint8)
+        cv2.drawContours(crop, [c - np.array([x, y])], -1, 1, thickness=cv2.FILLED)
+        inside = crop.astype(bool) & valid[y : y + h, x : x + w]
+        if not inside.any():
+            continue
+        z_obj = depth_m[y : y + h, x : x + w][inside]
+        h_obj = height_m[y : y + h, x : x + w][inside]
+        h_top = float(np.percentile(h_obj, 95))
+        if settings.centroid == "top":
+            top = inside & (height_m[y : y + h, x : x + w] >= h_top - settings.top_band_m)
+            vv, uu = np.nonzero(top)
+            pixel = (float(uu.mean()) + x, float(vv.mean()) + y)
+            z = float(np.median(depth_m[y : y + h, x : x + w][top]))
+        else:
+            m = cv2.moments(c)
+            if m["m00"] > 0:
+                pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"])
+            else:
+                pixel = (float(pts[:, 0].mean()), float(pts[:, 1].mean()))
+            z = float(np.median(z_obj))
+        regions.append(
+            ObjectRegion(
+                contour=pts.astype(np.int32),
+                area_px=area,
+                bbox=(x, y, w, h),
+                pixel=pixel,
+                depth_m=z,
+                height_m=h_top,
+            )
+        )
+    return regions

@@ -1,0 +1,155 @@
+"""Surface models: the paper's histogram mode and the RANSAC table plane (with walls, bowl)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from covillm.config import LocalizationSettings
+from covillm.errors import CovillmError
+from covillm.geometry.intrinsics import d435_640x480
+from covillm.perception.errors import PerceptionError
+from covillm.perception.surface import Surface, fit_surface, histogram_mode, pixel_rays
+
+INTR = d435_640x480()
+XN, YN = pixel_rays(INTR)
+
+
+def plane_depth(normal, offset: float) -> np.ndarray:
+    """Depth of the plane ``n·P + c = 0`` along every pixel ray (``P = (x_n z, y_n z, z)``)."""
+    a, b, c = normal
+    return -offset / (a * XN + b * YN + c)
+
+
+def tilted_normal(deg: float) -> np.ndarray:
+    t = np.radians(deg)
+    return np.array([0.0, np.sin(t), -np.cos(t)])
+
+
+def noisy(depth: np.ndarray, seed: int = 0, rms: float = 0.0007) -> np.ndarray:
+    return depth + np.random.default_rng(seed).normal(0, rms, depth.shape)
+
+
+def test_histogram_mode_is_the_centre_of_the_fullest_bin() -> None:
+    s = LocalizationSettings(bin_width=0.002)
+    values = np.r_[np.full(600, 0.4011), np.full(400, 0.45)]
+    d_s = histogram_mode(values, s)
+    assert abs(d_s - 0.4011) <= 0.001
+    assert histogram_mode(np.r_[values, np.full(700, 0.3)], s) == pytest.approx(0.3, abs=0.001)
+
+
+def test_histogram_mode_of_nothing_is_a_perception_error() -> None:
+    with pytest.raises(PerceptionError, match="no valid depth"):
+        histogram_mode(np.array([]), LocalizationSettings())
+    assert issubclass(PerceptionError, CovillmError)
+
+
+def test_mode_surface_is_the_papers_threshold() -> None:
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.3, 0.5, size=(48, 64))
+    surface = Surface("mode", 0.42)
+    h_m = 0.008
+    ours = surface.height_m(depth, INTR) > h_m
+    paper = depth < 0.42 - h_m
+    assert np.array_equal(ours, paper)
+
+
+def test_plane_fit_recovers_a_tilted_table_under_parts() -> None:
+    n = tilted_normal(3.0)
+    table = plane_depth(n, 0.40)
+    depth = noisy(table)
+    depth[100:160, 100:200] -= 0.030  # parts ~30 mm tall on 8 % of the image
+    depth[300:380, 400:470] -= 0.050
+    valid = np.ones(depth.shape, bool)
+    s = LocalizationSettings()
+    surface = fit_surface(depth, valid, INTR, s)
+    assert surface.kind == "plane" and len(surface.planes) == 1
+    normal = np.array(surface.planes[0].normal)
+    assert np.degrees(np.arccos(normal @ n)) < 0.1
+    assert surface.planes[0].tilt_rad == pytest.approx(np.radians(3.0), abs=0.002)
+    h = surface.height_m(depth, INTR)
+    free = np.ones(depth.shape, bool)
+    free[90:170, 90:210] = free[290:390, 390:480] = False
+    assert np.percentile(np.abs(h[free]), 99.5) < 0.003
+    assert np.median(h[110:150, 110:190]) == pytest.approx(0.030 * abs(n[2]), abs=0.002)
+
+
+def test_a_tilted_table_defeats_the_constant_surface_but_not_the_plane() -> None:
+    depth = noisy(plane_depth(tilted_normal(3.0), 0.40))
+    depth[20:50, 300:330] -= 0.020  # a 20 mm gear on the near side of the table
+    depth[430:460, 300:330] -= 0.020  # and one on the far side, ~25 mm deeper
+    valid = np.ones(depth.shape, bool)
+    mode = fit_surface(depth, valid, INTR, LocalizationSettings(surface="mode"))
+    plane = fit_surface(depth, valid, INTR, LocalizationSettings(surface="plane"))
+    h_m = LocalizationSettings().h_m
+    h_mode, h_plane = mode.height_m(depth, INTR), plane.height_m(depth, INTR)
+    assert np.median(h_mode[25:45, 305:325]) > h_m
+    assert np.median(h_mode[435:455, 305:325]) < h_m  # the paper's threshold misses it
+    assert np.median(h_plane[25:45, 305:325]) == pytest.approx(0.020, abs=0.002)
+    assert np.median(h_plane[435:455, 305:325]) == pytest.approx(0.020, abs=0.002)
+
+
+def _bin_depth() -> np.ndarray:
+    """A box floor at 0.45 m with walls rising 40° at the left and right (the nearest plane
+    is what the camera sees inside a hollow)."""
+    floor = plane_depth((0.0, 0.0, -1.0), 0.45)
+    t = np.radians(40.0)
+    right = plane_depth((-np.sin(t), 0.0, -np.cos(t)), 0.45 * np.cos(t) + 0.20 * np.sin(t))
+    left = plane_depth((np.sin(t), 0.0, -np.cos(t)), 0.45 * np.cos(t) + 0.20 * np.sin(t))
+    walls = np.where(right > 0, right, np.inf), np.where(left > 0, left, np.inf)
+    return np.minimum(floor, np.minimum(*walls))
+
+
+def test_bin_walls_are_background_when_wall_planes_are_allowed() -> None:
+    clean = _bin_depth()
+    depth = noisy(clean)
+    depth[220:260, 300:340] -= 0.020  # a part on the floor
+    valid = np.ones(depth.shape, bool)
+    walls = fit_surface(depth, valid, INTR, LocalizationSettings(plane_max_count=4))
+    assert len(walls.planes) == 3
+    h = walls.height_m(depth, INTR)
+    on_wall = clean < 0.445
+    assert on_wall.mean() > 0.15
+    assert np.percentile(np.abs(h[on_wall]), 99) < 0.004
+    assert np.median(h[225:255, 305:335]) == pytest.approx(0.020, abs=0.002)
+    table_only = fit_surface(depth, valid, INTR, LocalizationSettings(plane_max_count=1))
+    assert len(table_only.planes) == 1
+    assert np.mean(table_only.height_m(depth, INTR)[on_wall] > 0.008) > 0.5
+
+
+def test_a_large_flat_box_is_never_taken_for_a_wall() -> None:
+    depth = noisy(plane_depth(tilted_normal(2.0), 0.40))
+    depth[50:300, 50:350] -= 0.030  # a box lying flat: a parallel plane with 30 % support
+    valid = np.ones(depth.shape, bool)
+    surface = fit_surface(depth, valid, INTR, LocalizationSettings())
+    assert len(surface.planes) == 1
+    assert np.median(surface.height_m(depth, INTR)[60:290, 60:340]) == pytest.approx(
+        0.030, abs=0.002
+    )
+
+
+def test_the_bowl_takes_out_a_slow_bend_of_the_table() -> None:
+    bend = 0.02 * XN**2  # ~5 mm at the left and right edges, like the real frames
+    depth = noisy(plane_depth(tilted_normal(2.0), 0.45) - bend)
+    valid = np.ones(depth.shape, bool)
+    with_bowl = fit_surface(depth, valid, INTR, LocalizationSettings(plane_bowl=True))
+    without = fit_surface(depth, valid, INTR, LocalizationSettings(plane_bowl=False))
+    assert np.percentile(np.abs(with_bowl.height_m(depth, INTR)), 99.5) < 0.003
+    assert np.percentile(np.abs(without.height_m(depth, INTR)), 99.5) > 0.003
+    assert len(with_bowl.planes[0].bowl) == 6 and not without.planes[0].bowl
+
+
+def test_too_few_pixels_for_a_plane_is_a_perception_error() -> None:
+    depth = np.full((INTR.height, INTR.width), 0.4)
+    valid = np.zeros(depth.shape, bool)
+    valid[10, 10:12] = True
+    with pytest.raises(PerceptionError, match="too few"):
+        fit_surface(depth, valid, INTR, LocalizationSettings())
+
+
+def test_the_same_frame_always_gives_the_same_plane() -> None:
+    depth = noisy(plane_depth(tilted_normal(2.5), 0.40), seed=5)
+    valid = np.ones(depth.shape, bool)
+    a = fit_surface(depth, valid, INTR, LocalizationSettings())
+    b = fit_surface(depth, valid, INTR, LocalizationSettings())
+    assert a == b
