@@ -1,0 +1,159 @@
+"""Plan accuracy and latency of the planners on generated scenes and the hand-written set.
+
+    python bench/grounding.py [--scenes 300] [--planners rules,local,openai] [--seed 0]
+
+For 2, 3 and 4 parts: ``--scenes`` random scenes (scatter, row, column and grid layouts) with an
+operator request phrased by :mod:`covillm.grounding.phrasing`; a plan counts when its steps
+(component, detection) equal the truth in order. Then impossible requests (unknown part, no
+instruction, contradiction, ambiguous name or location, pointing at nothing, an instructed part
+never located) that must come back as a question. Then the hand-written requests in
+``tests/grounding/data/requests.jsonl`` (set A, written before the grounder was tuned),
+``requests_b.jsonl``, ``requests_c.jsonl`` and ``requests_d.jsonl`` (sets B, C and D, each
+written before the round of fixes that followed it; their first, untuned scores are in
+``tests/grounding/data/README.md``). Prints a table per planner:
+accuracy, questions asked when needed, wrong plans (a plan that is not the truth: never
+acceptable), wall-clock latency median and p95, and the p95 of CPU time (on a shared machine the
+wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases per set for LLM planners.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import statistics
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from covillm.catalog import load_catalog
+from covillm.config import PlannerSettings
+from covillm.grounding import phrasing
+from covillm.grounding.scenes import Scene, build_scene, random_scene
+from covillm.planning.plan import Plan
+from covillm.planning.planner import Planner, PlanningError, PlanOutcome, make_planner
+
+HERE = Path(__file__).resolve().parents[1]
+DATA = HERE / "tests" / "grounding" / "data"
+HAND = {"hand-written A": DATA / "requests.jsonl", "hand-written B": DATA / "requests_b.jsonl",
+        "hand-written C": DATA / "requests_c.jsonl", "hand-written D": DATA / "requests_d.jsonl"}
+
+
+@dataclass
+class Row:
+    planner: str
+    set: str
+    n: int
+    accuracy: float
+    wrong_plans: int
+    questions: str
+    median_ms: float
+    p95_ms: float
+    cpu_p95_ms: float
+
+
+def _steps(outcome: PlanOutcome) -> list[tuple[str, int]] | None:
+    if not isinstance(outcome.result, Plan):
+        return None
+    return [(s.component, s.detection_id) for s in outcome.result.steps]
+
+
+def _p95(xs: list[float]) -> float:
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, round(0.95 * (len(xs) - 1)))]
+
+
+def cases(n_scenes: int, seed: int) -> dict[str, list[tuple[Scene, phrasing.Request]]]:
+    catalog = load_catalog()
+    rng = random.Random(seed)
+    out: dict[str, list[tuple[Scene, phrasing.Request]]] = {}
+    for n in (2, 3, 4):
+        out[f"{n} parts"] = []
+        for _ in range(n_scenes):
+            scene = random_scene(rng, n, catalog)
+            out[f"{n} parts"].append((scene, phrasing.request(scene, rng)))
+    imp = []
+    for k in range(max(n_scenes, 70)):
+        kind = phrasing.IMPOSSIBLE_KINDS[k % len(phrasing.IMPOSSIBLE_KINDS)]
+        scene = random_scene(rng, rng.choice((2, 3, 4)), catalog)
+        imp.append(phrasing.impossible(scene, rng, kind, catalog))
+    out["impossible"] = imp
+    for label, path in HAND.items():
+        hand = []
+        for line in path.read_text().splitlines():
+            r = json.loads(line)
+            sc = build_scene([(c, u, v) for _, c, u, v in r["parts"]], catalog,
+                             ids=[i for i, *_ in r["parts"]])
+            exp = (None if r["expected"] == "clarify"
+                   else [(str(c), int(d)) for c, d in r["expected"]])
+            hand.append((sc, phrasing.Request(r["messages"], exp, r["id"])))
+        out[label] = hand
+    return out
+
+
+def run(planner: Planner, data: dict[str, list[tuple[Scene, phrasing.Request]]],
+        verbose: bool) -> Iterator[Row]:
+    """One row per set, yielded as soon as the set is done (LLM planners take a while)."""
+    for level, items in data.items():
+        right = wrong_plans = questions_needed = questions_asked = 0
+        lat: list[float] = []
+        cpu: list[float] = []
+        for scene, req in items:
+            c0 = time.process_time()
+            out = planner.plan(scene.detections, req.messages)
+            cpu.append(time.process_time() - c0)
+            lat.append(out.latency_s)
+            got = _steps(out)
+            if req.expected is None:
+                questions_needed += 1
+                if got is None:
+                    questions_asked += 1
+                    right += 1
+                else:
+                    wrong_plans += 1
+            elif got == req.expected:
+                right += 1
+            elif got is not None:
+                wrong_plans += 1
+            if verbose and (got != req.expected):
+                print(f"  [{level}/{req.kind}] {req.messages!r}\n    expected {req.expected}"
+                      f"\n    got {got} {getattr(out.result, 'question', '')}", file=sys.stderr)
+        yield Row(planner.name, level, len(items), right / len(items), wrong_plans,
+                  f"{questions_asked}/{questions_needed}", 1000 * statistics.median(lat),
+                  1000 * _p95(lat), 1000 * _p95(cpu))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--scenes", type=int, default=300, help="scenes per part count (>= 300)")
+    ap.add_argument("--planners", default="rules", help="comma list: rules,local,openai,auto")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--verbose", action="store_true", help="print every miss to stderr")
+    ap.add_argument("--llm-limit", type=int, default=None,
+                    help="cases per set for LLM planners (they take seconds per request)")
+    args = ap.parse_args()
+    data = cases(args.scenes, args.seed)
+    settings = PlannerSettings()
+    print("| planner | set | n | accuracy | questions asked / needed | wrong plans "
+          "| median ms | p95 ms | CPU p95 ms |\n|---|---|---|---|---|---|---|---|---|")
+    for name in args.planners.split(","):
+        try:
+            planner = make_planner(name.strip(), settings, load_catalog())
+        except PlanningError as exc:
+            print(f"| {name} | skipped: {exc} | | | | | | | |")
+            continue
+        subset = data
+        if name.strip() != "rules" and args.llm_limit:
+            subset = {k: v[: args.llm_limit] for k, v in data.items()}
+        t0 = time.perf_counter()
+        for r in run(planner, subset, args.verbose):
+            print(f"| {r.planner} | {r.set} | {r.n} | {100 * r.accuracy:.1f} % "
+                  f"| {r.questions} | {r.wrong_plans} | {r.median_ms:.2f} | {r.p95_ms:.2f} "
+                  f"| {r.cpu_p95_ms:.2f} |", flush=True)
+        print(f"<!-- {name}: {time.perf_counter() - t0:.1f} s total -->")
+
+
+if __name__ == "__main__":
+    main()

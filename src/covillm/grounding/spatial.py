@@ -1,0 +1,206 @@
+"""Spatial facts per detection, in the image as the operator sees the overlay.
+
+Image axes: ``u`` grows to the right (columns), ``v`` grows downwards (rows); "left" is small ``u``,
+"top" is small ``v``. Every selector returns the ids of the detections that fit best: one id means
+the cue resolved, none means it points at nothing, several mean it is ambiguous. Two values count
+as equal when they differ by at most ``tol`` pixels (``tol`` relative for areas), so "the leftmost"
+of two parts standing side by side vertically is ambiguous rather than guessed.
+
+Selectors:
+
+- ``extreme``: smallest or largest coordinate (leftmost, topmost, ...);
+- ``ranked``: the k-th from a side; it must be separated from its neighbours by more than ``tol``;
+- ``anchored``: nearest to an anchor of the parts' bounding box (corners: top left = (u_min, v_min);
+  "middle" = the box centre on the axes not named);
+- ``lines``: rows (or columns) as clusters of ``v`` (or ``u``) split at gaps above ``line_gap``;
+- ``relation``: right of / left of / above / below a reference: in the 90° cone around that
+  direction (else the half-plane), the part with the lowest ``along + 2·across`` (distance along
+  the direction plus twice the offset across it: "right of" prefers what is level with the
+  reference), with a margin to the runner-up;
+- ``nearest``: next to / beside / closest to a reference;
+- ``between``: a part whose projection on the segment A-B falls inside it, nearest the segment;
+- ``by_size``: biggest or smallest image area (k-th), areas within 10 % count as equal.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from covillm.perception.detections import DetectionsFile
+
+Side = str  # "left" | "right" | "top" | "bottom"
+
+TOL_PX = 15.0
+MARGIN_PX = 20.0
+LINE_GAP_PX = 40.0
+AREA_TOL = 0.10
+
+
+@dataclass(frozen=True)
+class Point:
+    id: int
+    u: float
+    v: float
+    area: float
+
+
+@dataclass(frozen=True)
+class DetectionFacts:
+    """What an operator could say about one detection (ranks count from 1)."""
+
+    id: int
+    pixel: tuple[float, float]
+    rank_from_left: int
+    rank_from_top: int
+    region: str
+    size_rank: int
+
+    def describe(self) -> str:
+        return (f"part {self.id}: {self.region}, {_nth(self.rank_from_left)} from the left, "
+                f"{_nth(self.rank_from_top)} from the top, {_nth(self.size_rank)} largest")
+
+
+def _nth(k: int) -> str:
+    return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
+
+
+def points_of(detections: DetectionsFile) -> list[Point]:
+    return [Point(d.id, float(d.pixel[0]), float(d.pixel[1]), float(d.area_px))
+            for d in detections.detections]
+
+
+def region(u: float, v: float, width: float, height: float) -> str:
+    """Image thirds: ``top|middle|bottom`` × ``left|centre|right`` ("middle centre" = "centre")."""
+    col = "left" if u < width / 3 else ("right" if u >= 2 * width / 3 else "centre")
+    row = "top" if v < height / 3 else ("bottom" if v >= 2 * height / 3 else "middle")
+    if row == "middle" and col == "centre":
+        return "centre"
+    return f"{row} {col}"
+
+
+def _rank(values: dict[int, float]) -> dict[int, int]:
+    order = sorted(values, key=lambda i: (values[i], i))
+    return {i: k + 1 for k, i in enumerate(order)}
+
+
+def facts(detections: DetectionsFile) -> list[DetectionFacts]:
+    """Per-detection ranks and image region (for prompts and for explaining questions)."""
+    pts = points_of(detections)
+    w = detections.frame.intrinsics.width
+    h = detections.frame.intrinsics.height
+    left = _rank({p.id: p.u for p in pts})
+    top = _rank({p.id: p.v for p in pts})
+    size = _rank({p.id: -p.area for p in pts})
+    return [DetectionFacts(p.id, (p.u, p.v), left[p.id], top[p.id], region(p.u, p.v, w, h),
+                           size[p.id]) for p in pts]
+
+
+def _coord(p: Point, side: Side) -> float:
+    """A coordinate that grows towards ``side``."""
+    return {"left": -p.u, "right": p.u, "top": -p.v, "bottom": p.v}[side]
+
+
+def extreme(points: Sequence[Point], side: Side, tol: float = TOL_PX) -> list[int]:
+    return ranked(points, side, 1, tol)
+
+
+def ranked(points: Sequence[Point], side: Side, k: int, tol: float = TOL_PX) -> list[int]:
+    """The k-th part counted from ``side`` (k = 1 is the extreme); ties within ``tol`` → all."""
+    if k < 1 or k > len(points):
+        return []
+    order = sorted(points, key=lambda p: -_coord(p, side))
+    target = _coord(order[k - 1], side)
+    return [p.id for p in order if abs(_coord(p, side) - target) <= tol]
+
+
+def _best(scored: list[tuple[float, int]], margin: float) -> list[int]:
+    """Ids whose score is within ``margin`` of the lowest score."""
+    if not scored:
+        return []
+    scored = sorted(scored)
+    return [i for s, i in scored if s - scored[0][0] <= margin]
+
+
+def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | None,
+             margin: float = MARGIN_PX) -> list[int]:
+    """Nearest to an anchor on the parts' bounding box (see module docstring)."""
+    if not points:
+        return []
+    u0, u1 = min(p.u for p in points), max(p.u for p in points)
+    v0, v1 = min(p.v for p in points), max(p.v for p in points)
+    au = {"left": u0, "right": u1}.get(horizontal or "middle", (u0 + u1) / 2)
+    av = {"top": v0, "bottom": v1}.get(vertical or "middle", (v0 + v1) / 2)
+    return _best([(math.hypot(p.u - au, p.v - av), p.id) for p in points], margin)
+
+
+def lines(points: Sequence[Point], axis: Literal["row", "column"],
+          gap: float = LINE_GAP_PX) -> list[list[Point]]:
+    """Rows (top to bottom) or columns (left to right): clusters split where the gap > ``gap``."""
+    key = (lambda p: p.v) if axis == "row" else (lambda p: p.u)
+    out: list[list[Point]] = []
+    for p in sorted(points, key=key):
+        if out and key(p) - key(out[-1][-1]) <= gap:
+            out[-1].append(p)
+        else:
+            out.append([p])
+    return out
+
+
+_DIRS: dict[str, tuple[float, float]] = {
+    "right": (1.0, 0.0), "left": (-1.0, 0.0), "above": (0.0, -1.0), "below": (0.0, 1.0),
+}
+
+
+def relation(points: Sequence[Point], ref: Point, direction: str, tol: float = TOL_PX,
+             margin: float = MARGIN_PX) -> list[int]:
+    """The part right of / left of / above / below ``ref`` (see the module docstring)."""
+    du, dv = _DIRS[direction]
+    cone: list[tuple[float, int]] = []
+    half: list[tuple[float, int]] = []
+    for p in points:
+        if p.id == ref.id:
+            continue
+        along = (p.u - ref.u) * du + (p.v - ref.v) * dv
+        across = abs((p.u - ref.u) * dv - (p.v - ref.v) * du)
+        if along <= tol:
+            continue
+        score = along + 2.0 * across
+        half.append((score, p.id))
+        if across <= along:
+            cone.append((score, p.id))
+    return _best(cone or half, margin)
+
+
+def nearest(points: Sequence[Point], ref: Point, margin: float = MARGIN_PX) -> list[int]:
+    return _best([(math.hypot(p.u - ref.u, p.v - ref.v), p.id) for p in points if p.id != ref.id],
+                 margin)
+
+
+def between(points: Sequence[Point], a: Point, b: Point, margin: float = MARGIN_PX) -> list[int]:
+    du, dv = b.u - a.u, b.v - a.v
+    length2 = du * du + dv * dv
+    if length2 == 0:
+        return []
+    scored = []
+    for p in points:
+        if p.id in (a.id, b.id):
+            continue
+        t = ((p.u - a.u) * du + (p.v - a.v) * dv) / length2
+        if not 0.1 < t < 0.9:
+            continue
+        off = abs((p.u - a.u) * dv - (p.v - a.v) * du) / math.sqrt(length2)
+        if off <= 0.6 * math.sqrt(length2):
+            scored.append((off, p.id))
+    return _best(scored, margin)
+
+
+def by_size(points: Sequence[Point], largest: bool, k: int = 1, tol: float = AREA_TOL) -> list[int]:
+    """The k-th biggest (or smallest) image area; areas within ``tol`` (relative) tie."""
+    if k < 1 or k > len(points):
+        return []
+    order = sorted(points, key=lambda p: -p.area if largest else p.area)
+    target = order[k - 1].area
+    return [p.id for p in order if abs(p.area - target) <= tol * max(target, 1.0)]

@@ -1,0 +1,38 @@
+"""Operator phrasing: seeded, varied, and every family shows up."""
+
+from __future__ import annotations
+
+import random
+
+from covillm.grounding import phrasing
+from covillm.grounding.scenes import random_scene
+from tests.grounding.grounding_helpers import CATALOG
+
+
+def _texts(seed: int, n: int = 200) -> list[str]:
+    rng = random.Random(seed)
+    out = []
+    for _ in range(n):
+        sc = random_scene(rng, rng.choice((2, 3, 4)), CATALOG)
+        out.append(phrasing.request(sc, rng).messages[0])
+    return out
+
+
+def test_seeded_and_varied() -> None:
+    a, b = _texts(11, 60), _texts(11, 60)
+    assert a == b
+    assert len(set(a)) == len(a)
+    joined = "\n".join(_texts(12)).lower()
+    for words in ("part ", "leftmost", "right of", "from the", "corner", "row", "then", "first",
+                  "finally", "1.", "->", "largest", "round", "square", "cog", "peg", "little",
+                  "large", "middle-sized", "biggest", "next to", "below", "between",
+                  "in that order", "before", "after"):
+        assert words in joined, words
+
+
+def test_impossible_requests_expect_a_question() -> None:
+    rng = random.Random(5)
+    for kind in phrasing.IMPOSSIBLE_KINDS:
+        sc, req = phrasing.impossible(random_scene(rng, 3, CATALOG), rng, kind, CATALOG)
+        assert req.expected is None and req.kind == kind and req.messages[0]
+        assert set(sc.truth.values()) <= set(CATALOG.names())

@@ -1,0 +1,34 @@
+"""The hand-written operator requests (data/requests*.jsonl): never a wrong plan."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.grounding.grounding_helpers import scene, steps
+
+DATA = Path(__file__).parent / "data"
+
+
+def _load(name: str) -> list[dict[str, object]]:
+    return [json.loads(line) for line in (DATA / name).read_text().splitlines()]
+
+
+@pytest.mark.parametrize(("name", "minimum"), [("requests.jsonl", 46), ("requests_b.jsonl", 23),
+                                                ("requests_c.jsonl", 22),
+                                                ("requests_d.jsonl", 18)])
+def test_hand_written_requests(name: str, minimum: int) -> None:
+    rows = _load(name)
+    assert len(rows) >= 20
+    right = 0
+    for r in rows:
+        sc = scene(*[tuple(p) for p in r["parts"]])  # type: ignore[attr-defined]
+        got = steps(sc, *r["messages"])  # type: ignore[misc]
+        expected = None if r["expected"] == "clarify" else [
+            (c, d) for c, d in r["expected"]]  # type: ignore[attr-defined]
+        # a plan is either exactly right or absent: a question is safe, a wrong plan is not
+        assert got is None or got == expected, (r["id"], got, expected)
+        right += got == expected
+    assert right >= minimum

@@ -1,0 +1,55 @@
+"""Spatial selectors: ties within the tolerance are reported, never broken."""
+
+from __future__ import annotations
+
+from covillm.grounding import spatial
+from covillm.grounding.spatial import Point
+from tests.grounding.grounding_helpers import scene
+
+PTS = [Point(1, 100, 100, 400), Point(2, 300, 110, 1500), Point(3, 500, 300, 60),
+       Point(4, 110, 400, 390)]
+
+
+def test_extremes_and_ties() -> None:
+    assert spatial.extreme(PTS, "right") == [3]
+    assert spatial.extreme(PTS, "top") == [1, 2]  # 10 px apart: a tie
+    assert spatial.extreme(PTS, "top", tol=5) == [1]
+    assert sorted(spatial.extreme(PTS, "left")) == [1, 4]
+
+
+def test_ranked_from_a_side() -> None:
+    assert spatial.ranked(PTS, "right", 2) == [2]
+    assert spatial.ranked(PTS, "bottom", 2) == [3]
+    assert spatial.ranked(PTS, "left", 9) == []
+
+
+def test_corners_and_middle() -> None:
+    assert spatial.anchored(PTS, "right", "bottom") == [3]
+    assert spatial.anchored(PTS, "left", "bottom") == [4]
+    assert sorted(spatial.anchored(PTS, "right", "top")) == [2, 3]  # both 200 px away
+
+
+def test_relations() -> None:
+    assert spatial.relation(PTS, PTS[0], "right") == [2]
+    assert spatial.relation(PTS, PTS[0], "below") == [4]
+    assert spatial.relation(PTS, PTS[0], "above") == []
+    assert spatial.nearest(PTS, PTS[2]) == [2]
+    assert spatial.between(PTS, PTS[0], PTS[2]) == [2]
+
+
+def test_rows_and_sizes() -> None:
+    rows = spatial.lines(PTS, "row")
+    assert [[p.id for p in r] for r in rows] == [[1, 2], [3], [4]]
+    assert spatial.by_size(PTS, largest=True) == [2]
+    assert spatial.by_size(PTS, largest=False) == [3]
+    assert sorted(spatial.by_size(PTS, largest=True, k=2)) == [1, 4]  # 400 vs 390: a tie
+
+
+def test_facts_per_detection() -> None:
+    sc = scene((1, "small gear", 80, 60), (2, "big gear", 600, 450), (3, "small circular pin",
+                                                                      320, 240))
+    f = {x.id: x for x in spatial.facts(sc.detections)}
+    assert f[1].region == "top left" and f[2].region == "bottom right" and f[3].region == "centre"
+    assert (f[1].rank_from_left, f[2].rank_from_left, f[3].rank_from_left) == (1, 3, 2)
+    assert f[2].size_rank == 1 and f[3].size_rank == 3
+    assert "part 1: top left" in f[1].describe()

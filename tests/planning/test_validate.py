@@ -1,0 +1,129 @@
+"""The validator: no reply that breaks a rule ever becomes an ok plan."""
+
+from __future__ import annotations
+
+import json
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from covillm.catalog import load_catalog
+from covillm.grounding import ground
+from covillm.grounding.scenes import build_scene
+from covillm.planning.plan import PlannerReply, ReplyStep
+from covillm.planning.validate import validate
+
+CATALOG = load_catalog()
+SCENE = build_scene([("small gear", 100, 300), ("big circular pin", 520, 90),
+                     ("small rectangular pin", 180, 420)], CATALOG)
+TEXT = ("The leftmost one is the small gear, the one at the top right is a big round pin, the part "
+        "below the gear is the small rectangular pin. Assemble the gear first, then the square "
+        "pin, then the round pin.")
+CUES = ground(SCENE.detections, [TEXT], CATALOG).cues
+GOOD = [("small gear", 1), ("small rectangular pin", 3), ("big circular pin", 2)]
+
+
+def reply(steps: list[tuple[str, int]], status: str = "ok", question: str = "") -> PlannerReply:
+    return PlannerReply(status=status,
+                        steps=[ReplyStep(component=c, detection_id=d) for c, d in steps],
+                        question=question)
+
+
+def codes(r: object) -> set[str]:
+    v = validate(r, SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert (v.plan is None) == bool(v.findings) or v.clarify is not None
+    return {f.code for f in v.findings}
+
+
+def test_the_right_reply_becomes_a_plan_with_slots_and_pick_positions() -> None:
+    v = validate(reply(GOOD), SCENE.detections, TEXT, CATALOG)  # cues computed from the text
+    assert v.ok and v.plan is not None
+    assert [(s.step, s.component, s.target) for s in v.plan.steps] == [
+        (1, "small gear", "shaft_small"), (2, "small rectangular pin", "rect_8"),
+        (3, "big circular pin", "round_16")]
+    assert v.plan.steps[0].pick_base_m == SCENE.detections.by_id(1).base_m
+    # base_m absent in the detections: the plan still validates, without pick positions
+    bare = SCENE.detections.model_copy(deep=True)
+    for d in bare.detections:
+        d.base_m = None
+    v2 = validate(reply(GOOD), bare, TEXT, CATALOG, cues=CUES)
+    assert v2.plan is not None and v2.plan.steps[0].pick_base_m is None
+
+
+def test_each_rule_has_its_finding() -> None:
+    assert codes("{not json") == {"schema"}
+    assert codes({"status": "ok", "steps": [{"component": "small gear"}], "question": ""}) == {
+        "schema"}
+    assert codes(reply([], "clarify", "  ")) == {"empty_question"}
+    assert codes(reply([], "clarify", "Which one is the gear?")) == set()
+    assert "no_steps" in codes(reply([]))
+    assert "unknown_detection" in codes(reply([("small gear", 9), *GOOD[1:]]))
+    assert "duplicate_detection" in codes(reply([("small gear", 1), ("small rectangular pin", 1),
+                                                 ("big circular pin", 2)]))
+    assert "unknown_component" in codes(reply([("hex bolt", 1), *GOOD[1:]]))
+    assert "unknown_component" in codes(reply([("small cog", 1), *GOOD[1:]]))  # synonym: no
+    assert "duplicate_component" in codes(reply([*GOOD, ("small gear", 1)]))
+    assert "missing_component" in codes(reply(GOOD[:2]))
+    assert "not_instructed" in codes(reply([*GOOD[:2], ("big gear", 2)]))
+    assert codes(reply([GOOD[1], GOOD[0], GOOD[2]])) == {"wrong_order"}
+    assert "cue_mismatch" in codes(reply([("small gear", 3), ("small rectangular pin", 1),
+                                          ("big circular pin", 2)]))
+
+
+def test_findings_read_as_feedback_for_a_retry() -> None:
+    v = validate(reply([GOOD[1], GOOD[0], GOOD[2]]), SCENE.detections, TEXT, CATALOG, cues=CUES)
+    text = v.feedback()
+    assert "[wrong_order]" in text and "small gear → small rectangular pin" in text
+
+
+def test_an_impossible_request_accepts_only_a_question() -> None:
+    text = "Part 1 is the small gear. Assemble the small gear and the hex bolt."
+    v = validate(reply([("small gear", 1)]), SCENE.detections, text, CATALOG)
+    assert "request_blocked" in {f.code for f in v.findings} and v.plan is None
+    ok = validate(reply([], "clarify", "What is a hex bolt?"), SCENE.detections, text, CATALOG)
+    assert ok.ok and ok.clarify is not None
+
+
+NAMES = [*CATALOG.names(), "hex bolt", "small cog", "", "SMALL GEAR"]
+steps_st = st.lists(st.tuples(st.sampled_from(NAMES), st.integers(-2, 8)), max_size=6)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(steps=steps_st, status=st.sampled_from(["ok", "clarify"]), question=st.text(max_size=20))
+def test_random_replies_never_sneak_through(steps: list[tuple[str, int]], status: str,
+                                            question: str) -> None:
+    v = validate(reply(steps, status, question), SCENE.detections, TEXT, CATALOG, cues=CUES)
+    if v.plan is not None:
+        # the only executable plan is the one the words describe
+        assert [(s.component, s.detection_id) for s in v.plan.steps] == GOOD
+    if status == "clarify":
+        assert v.plan is None
+        assert (v.clarify is not None) == bool(question.strip())
+
+
+@settings(max_examples=100, deadline=None)
+@given(perm=st.permutations(GOOD), drop=st.integers(0, 3), swap_ids=st.booleans())
+def test_mutated_good_replies_fail(perm: list[tuple[str, int]], drop: int, swap_ids: bool) -> None:
+    steps = list(perm)
+    if drop < len(steps) and drop > 0:
+        steps = steps[:-drop]
+    if swap_ids and len(steps) >= 2:
+        (c0, d0), (c1, d1) = steps[0], steps[1]
+        steps[0], steps[1] = (c0, d1), (c1, d0)
+    v = validate(reply(steps), SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert (v.plan is not None) == (steps == GOOD)
+
+
+@settings(max_examples=100, deadline=None)
+@given(raw=st.one_of(
+    st.text(max_size=40),
+    st.dictionaries(st.sampled_from(["status", "steps", "question", "extra"]),
+                    st.one_of(st.none(), st.integers(), st.text(max_size=5),
+                              st.lists(st.dictionaries(st.sampled_from(
+                                  ["component", "detection_id"]), st.one_of(
+                                  st.integers(0, 4), st.sampled_from(NAMES))), max_size=3))),
+))
+def test_malformed_replies_are_schema_findings(raw: object) -> None:
+    text = raw if isinstance(raw, str) else json.dumps(raw)
+    v = validate(text, SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert v.plan is None or [(s.component, s.detection_id) for s in v.plan.steps] == GOOD
