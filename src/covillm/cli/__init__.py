@@ -8,20 +8,41 @@ from __future__ import annotations
 
 import sys
 
-from covillm.cli import localize as _localize  # noqa: F401  (registers commands)
+import typer
+
+from covillm.cli import bench as _bench  # noqa: F401  (registers commands)
+from covillm.cli import demo as _demo  # noqa: F401
+from covillm.cli import localize as _localize  # noqa: F401
+from covillm.cli import plan as _plan  # noqa: F401
+from covillm.cli import run as _run  # noqa: F401
+from covillm.cli import twin as _twin  # noqa: F401
 from covillm.cli.app import app
 from covillm.errors import CovillmError
 
 
+# typer bundles its own click; its usage errors (bad option values, unknown commands) share the
+# base class of the public ``typer.BadParameter``.
+_USAGE_ERROR: type = typer.BadParameter.__mro__[1]
+
+
 def main() -> None:
     try:
-        app()
+        code = app(standalone_mode=False)
+    except _USAGE_ERROR as exc:
+        ctx = getattr(exc, "ctx", None)
+        hint = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
+        print(f"covillm: error: {exc.format_message()}{hint}", file=sys.stderr)
+        sys.exit(2)
+    except typer.Abort:
+        print("covillm: interrupted", file=sys.stderr)
+        sys.exit(130)
     except CovillmError as exc:
         print(f"covillm: error: {exc}", file=sys.stderr)
         sys.exit(2)
     except KeyboardInterrupt:
         print("covillm: interrupted", file=sys.stderr)
         sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 __all__ = ["app", "main"]

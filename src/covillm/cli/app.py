@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import typer
 
+from covillm import __version__
+
 app = typer.Typer(
     name="covillm",
     help=(
@@ -16,3 +18,18 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"covillm {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Commands: demo, run, bench, replay, localize, plan, twin, study, dataset, finetune."""

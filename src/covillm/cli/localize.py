@@ -64,13 +64,6 @@ Examples:
 """
 
 
-if app.registered_callback is None:
-
-    @app.callback()
-    def _group() -> None:
-        """Keep ``covillm localize`` a named sub-command even while it is the only command."""
-
-
 @app.command(help=_HELP)
 def localize(
     out: Annotated[
