@@ -1,0 +1,117 @@
+"""The planner prompt and the strict reply schema (pure functions)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from pydantic import ValidationError
+
+from covillm.catalog import load_catalog
+from covillm.perception.detections import DetectionsFile
+from covillm.planning.plan import PlannerReply
+from covillm.planning.prompt import (
+    build_messages,
+    localization_text,
+    operator_text,
+    reply_schema,
+    reply_text,
+    system_prompt,
+)
+
+CATALOG = load_catalog()
+WORDS = "the small gear is the rightmost part, assemble it"
+
+
+def scene() -> DetectionsFile:
+    """Three parts at 0.4 m: a big flat one on the right, two small tall ones left and centre."""
+    k = {"width": 640, "height": 480, "fx": 384.0, "fy": 384.0, "ppx": 320.0, "ppy": 240.0}
+    dets = [
+        {"id": 1, "pixel": [500, 100], "depth_m": 0.38, "area_px": 2000, "bbox_px": [62, 62]},
+        {"id": 2, "pixel": [100, 400], "depth_m": 0.35, "area_px": 60, "bbox_px": [8, 8]},
+        {"id": 3, "pixel": [320, 240], "depth_m": 0.35, "area_px": 110, "bbox_px": [12, 8]},
+    ]
+    return DetectionsFile.model_validate({
+        "frame": {"intrinsics": k, "depth_scale": 0.001, "surface_depth_m": 0.40},
+        "detections": dets,
+    })
+
+
+def test_system_prompt_holds_rules_catalog_and_board() -> None:
+    text = system_prompt(CATALOG)
+    for part in CATALOG.parts:
+        assert f"- {part.name}: " in text
+        assert f"slot {part.slot}" in text
+    assert "at most once" in text
+    assert "Never invent" in text
+    assert '"status": "clarify"' in text
+    assert "384 x 384 mm board" in text
+    assert "60 teeth, diameter 62 mm" in text  # big gear
+    assert "section 16 x 10 mm" in text  # big rectangular pin
+    assert "cog = gear" in text
+
+
+def test_localization_lists_every_detection_with_spatial_facts() -> None:
+    text = localization_text(scene())
+    lines = text.splitlines()
+    assert len(lines) == 4
+    assert lines[0] == "Localization (3 parts; valid ids: 1, 2, 3):"
+    one, two, three = lines[1:]
+    # footprint = bbox · z / f (62 px · 0.38 m / 384 px = 61 mm), height = d_s − z
+    assert one == ("- id 1: pixel (500, 100), 3rd from left, 1st from top, top right, "
+                   "1st largest, 61 x 61 mm, 20 mm tall")
+    assert "1st from left, 3rd from top, bottom left, 3rd largest" in two
+    assert two.endswith("7 x 7 mm, 50 mm tall")
+    assert ", centre, 2nd largest" in three
+
+
+def test_operator_text_keeps_message_order() -> None:
+    assert operator_text(["take the gear"]) == "Operator: take the gear"
+    text = operator_text(["take the gear", "  ", "no, the left one"])
+    assert "later message overrides" in text
+    assert text.index("1. take the gear") < text.index("2. no, the left one")
+
+
+def test_build_messages_is_system_then_user_and_pure() -> None:
+    dets = scene()
+    before = dets.model_dump()
+    msgs = build_messages(dets, [WORDS], CATALOG)
+    assert [m["role"] for m in msgs] == ["system", "user"]
+    assert msgs[0]["content"] == system_prompt(CATALOG)
+    assert msgs[1]["content"].startswith("Localization (3 parts")
+    assert msgs[1]["content"].endswith(f"Operator: {WORDS}")
+    assert build_messages(dets, [WORDS], CATALOG) == msgs
+    assert dets.model_dump() == before
+
+
+def test_reply_schema_is_strict_with_enums() -> None:
+    schema = reply_schema([3, 1, 2, 3], CATALOG)
+    assert schema["additionalProperties"] is False
+    assert set(schema["required"]) == set(schema["properties"]) == {"status", "steps", "question"}
+    step = schema["properties"]["steps"]["items"]
+    assert step["additionalProperties"] is False
+    assert set(step["required"]) == {"component", "detection_id"}
+    assert step["properties"]["detection_id"]["enum"] == [1, 2, 3]
+    assert step["properties"]["component"]["enum"] == CATALOG.names()
+    assert schema["properties"]["status"]["enum"] == ["ok", "clarify"]
+    assert schema["properties"]["steps"]["maxItems"] == 3
+    json.dumps(schema)  # plain JSON for the API
+
+
+def test_reply_schema_without_detections_only_allows_asking() -> None:
+    schema = reply_schema([], CATALOG)
+    assert schema["properties"]["status"]["enum"] == ["clarify"]
+    assert schema["properties"]["steps"]["maxItems"] == 0
+
+
+def test_reply_schema_matches_planner_reply_model() -> None:
+    """The schema's field set is the pydantic model's, so a schema-valid reply parses."""
+    schema = reply_schema([1, 2], CATALOG)
+    model = PlannerReply.model_json_schema()
+    assert set(schema["properties"]) == set(model["properties"])
+    good = reply_text([("small gear", 2), ("big gear", 1)])
+    assert PlannerReply.model_validate_json(good).steps[1].detection_id == 1
+    asks = PlannerReply.model_validate_json(reply_text(question="Which one is the gear?"))
+    assert asks.status == "clarify" and asks.steps == []
+    with pytest.raises(ValidationError):
+        PlannerReply.model_validate_json('{"status": "ok", "steps": []}')
