@@ -165,10 +165,13 @@ class RobotSettings(_Section):
 class PlannerSettings(_Section):
     """Which planner turns the operator's words into a plan, and how the LLMs are reached."""
 
-    planner: Literal["rules", "openai", "local", "auto"] = "rules"
+    planner: Literal["rules", "openai", "local", "local-ft", "auto"] = "rules"
     openai_model: str = "gpt-4.1-mini"
     base_url: str | None = Field(None, description="OpenAI-compatible server, e.g. Ollama or vLLM")
     local_model_path: str | None = Field(None, description="GGUF file; None = SmolLM2 from PyPI")
+    finetuned_adapter: str | None = Field(
+        None, description="LoRA adapter dir for planner local-ft; None = adapters/smollm2-lora"
+    )
     timeout_s: float = Field(30.0, gt=0, le=600)
     retries: int = Field(2, ge=0, le=10)
 
