@@ -14,7 +14,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from covillm.errors import ConfigError
+from covillm.errors import ConfigError, describe_validation
 
 Category = Literal["gear", "circular pin", "rectangular pin"]
 Size = Literal["small", "medium", "big"]
@@ -124,9 +124,7 @@ def load_catalog_file(path: str | Path) -> Catalog:
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(f"catalog {path} is not readable TOML: {exc}") from exc
     except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"])
-        raise ConfigError(f"catalog {path}: {where}: {first['msg']}") from exc
+        raise ConfigError(f"catalog {path}: {describe_validation(exc)}") from exc
 
 
 @lru_cache(maxsize=1)

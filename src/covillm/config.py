@@ -15,7 +15,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from covillm.errors import ConfigError
+from covillm.errors import ConfigError, describe_validation
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.geometry.transforms import T_from_xyz_rpy
 
@@ -185,21 +185,11 @@ class CellConfig(_Section):
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
 
 
-def _describe(err: Any) -> str:
-    where = ".".join(str(p) for p in err["loc"]) or "config"
-    msg = err["msg"]
-    ctx = err.get("ctx") or {}
-    bounds = [f"{k.replace('_', ' ')} {v}" for k, v in ctx.items() if k in ("ge", "gt", "le", "lt")]
-    if bounds:
-        msg += f" (allowed: {', '.join(bounds)})"
-    return f"{where}: {msg}"
-
-
 def parse_config(data: dict[str, Any]) -> CellConfig:
     try:
         return CellConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(_describe(exc.errors()[0])) from exc
+        raise ConfigError(describe_validation(exc, "config")) from exc
 
 
 def load_config(path: str | Path | None = None) -> CellConfig:

@@ -15,3 +15,19 @@ class ConfigError(CovillmError):
 
 class InputError(CovillmError):
     """A user-supplied file or argument is missing, malformed or inconsistent."""
+
+
+def describe_validation(exc: Exception, default: str = "value") -> str:
+    """``"field.path: message (allowed: ge 0.0, le 1.0)"`` for the first error of a pydantic
+    ``ValidationError``: the one line a user needs to fix a file."""
+    errors = getattr(exc, "errors", None)
+    if errors is None:
+        return str(exc)
+    first = errors()[0]
+    where = ".".join(str(p) for p in first["loc"]) or default
+    ctx = first.get("ctx") or {}
+    bounds = [f"{k} {v}" for k, v in ctx.items() if k in ("ge", "gt", "le", "lt")]
+    msg = str(first["msg"])
+    if bounds:
+        msg += f" (allowed: {', '.join(bounds)})"
+    return f"{where}: {msg}"

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from covillm.errors import InputError
+from covillm.errors import InputError, describe_validation
 
 
 class Intrinsics(BaseModel):
@@ -60,9 +60,7 @@ class Intrinsics(BaseModel):
         try:
             return cls.model_validate(data)
         except ValidationError as exc:
-            first = exc.errors()[0]
-            where = ".".join(str(p) for p in first["loc"]) or "file"
-            raise InputError(f"intrinsics file {path}: {where}: {first['msg']}") from exc
+            raise InputError(f"intrinsics file {path}: {describe_validation(exc, 'file')}") from exc
 
     def to_json(self, path: str | Path) -> None:
         Path(path).write_text(json.dumps(self.model_dump(), indent=2) + "\n")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from covillm.errors import InputError
+from covillm.errors import InputError, describe_validation
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.geometry.transforms import as_T
 
@@ -89,6 +89,4 @@ def read_detections(path: str | Path) -> DetectionsFile:
     try:
         return DetectionsFile.model_validate(raw)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "file"
-        raise InputError(f"detections file {path}: {where}: {first['msg']}") from exc
+        raise InputError(f"detections file {path}: {describe_validation(exc, 'file')}") from exc
