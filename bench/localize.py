@@ -10,7 +10,8 @@ frame it times
 * whole — the chain, the copy to a ``DepthFrame``, and ``localize`` (surface, mask, contours,
   Eye2Hand),
 
-and prints the medians and their ratio (target: whole ≤ 1.6 × chain). The process is pinned to
+and prints the medians and their ratio (target: whole ≤ 1.6 × chain), then the median and mean
+time of each stage of the whole (``localize(..., timings=)``). The process is pinned to
 one CPU with OpenCV, OpenMP and BLAS limited to one thread. ``--profile N`` then profiles ``N``
 calls of ``localize`` with cProfile and lists where its time goes, by perception module.
 """
@@ -79,13 +80,14 @@ def pin_one_core() -> int:
 
 def run(
     n_frames: int, settings: LocalizationSettings, warmup: int = 10
-) -> tuple[list[float], list[float], DepthFrame]:
+) -> tuple[list[float], list[float], DepthFrame, dict[str, list[float]]]:
     frames = scene_frames(n_frames + warmup)
     T_base_flange = T_from_xyz_rpy([0.4, 0.0, 0.45], [np.pi, 0.0, 0.0])
     T_flange_camera = np.eye(4)
     chain_only = FilterChain.from_settings(FilterSettings())
     chain_whole = FilterChain.from_settings(FilterSettings())
     t_chain, t_whole = [], []
+    stages: dict[str, list[float]] = defaultdict(list)
     last: DepthFrame | None = None
     with SoftwareDepthCamera(INTR, frames) as cam:
         for k in range(n_frames + warmup):
@@ -94,15 +96,19 @@ def run(
             chain_only.process(raw)
             t1 = time.perf_counter()
             filtered = chain_whole.process(raw)
+            t_filtered = time.perf_counter()
             last = to_depth_frame(filtered, cam, T_base_flange)
-            result = localize(last, settings, T_flange_camera)
+            timings = {"chain": t_filtered - t1, "copy": time.perf_counter() - t_filtered}
+            result = localize(last, settings, T_flange_camera, timings=timings)
             t2 = time.perf_counter()
             if k >= warmup:
                 t_chain.append(t1 - t0)
                 t_whole.append(t2 - t1)
+                for name, dt in timings.items():
+                    stages[name].append(dt)
     assert last is not None
     print(f"parts found in the last frame: {len(result.detections)} (scene has {len(BLOCKS)})")
-    return t_chain, t_whole, last
+    return t_chain, t_whole, last, stages
 
 
 def profile(frame: DepthFrame, settings: LocalizationSettings, calls: int) -> None:
@@ -135,7 +141,7 @@ def main() -> None:
     args = parser.parse_args()
     settings = LocalizationSettings(surface=args.surface)
     core = pin_one_core()
-    t_chain, t_whole, last = run(args.frames, settings)
+    t_chain, t_whole, last, stages = run(args.frames, settings)
     chain_ms = 1000 * float(np.median(t_chain))
     whole_ms = 1000 * float(np.median(t_whole))
     ratio = whole_ms / chain_ms
@@ -149,6 +155,14 @@ def main() -> None:
           f"{1000 * np.percentile(t_whole, 90):7.2f} ms")
     verdict = "meets" if ratio <= TARGET_RATIO else "misses"
     print(f"ratio whole / chain   {ratio:.2f}  ({verdict} the target ≤ {TARGET_RATIO})")
+    print("per stage of the whole ('chain' is the whole's own filter pass, 'copy' the DepthFrame")
+    print("copy, 'height' includes marking invalid pixels NaN; means add up, medians do not):")
+    print(f"  {'stage':<9} {'median':>8}    {'mean':>8}    {'mean / chain':>12}")
+    for name, ts in stages.items():
+        med, mean = 1000 * float(np.median(ts)), 1000 * float(np.mean(ts))
+        print(f"  {name:<9} {med:8.2f} ms {mean:8.2f} ms  {mean / chain_ms:8.2f} x")
+    local = sum(np.array(ts) for name, ts in stages.items() if name not in ("chain", "copy"))
+    print(f"  localize() alone: median {1000 * np.median(local):.2f} ms per frame")
     if args.profile > 0:
         profile(last, settings, args.profile)
 

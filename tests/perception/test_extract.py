@@ -8,7 +8,13 @@ import pytest
 
 from covillm.config import LocalizationSettings
 from covillm.geometry.intrinsics import d435_640x480
-from covillm.perception.extract import area_scale, contour_mask, extract_objects
+from covillm.perception.extract import (
+    area_scale,
+    contour_mask,
+    extract_objects,
+    median,
+    percentile95,
+)
 from covillm.perception.surface import fit_surface
 from tests.perception.synth import Part, make_scene
 
@@ -90,3 +96,14 @@ def test_top_face_centroid_is_unbiased_where_the_contour_is_not() -> None:
     assert np.hypot(*(np.array(paper.pixel) - truth)) > 3.0  # the side pulls it inward
     assert top.depth_m == pytest.approx(0.35, abs=0.001)  # the top face, 50 mm above the table
     assert top.height_m == pytest.approx(0.050, abs=0.002)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_percentile_and_median_are_numpys_bit_for_bit(dtype) -> None:
+    rng = np.random.default_rng(0)
+    for n in [1, 2, 3, 19, 20, 21, 257, 1000, 4001]:
+        for values in (rng.normal(0.03, 0.01, n), np.round(rng.normal(0.4, 0.01, n), 3)):
+            v = values.astype(dtype)
+            p, m = percentile95(v.copy()), median(v.copy())
+            assert p == np.percentile(v, 95) and type(p) is type(np.percentile(v, 95))
+            assert m == np.median(v)

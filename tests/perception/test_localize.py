@@ -168,3 +168,25 @@ def test_the_papers_algorithm_is_one_setting_away(level) -> None:
     loc = localize(level.frame, paper, level.T_flange_camera)
     assert len(loc.detections) == 9
     assert loc.surface.planes == ()
+
+
+def test_timings_get_every_stage_and_change_nothing(level: Scene) -> None:
+    timings: dict[str, float] = {}
+    timed = localize(level.frame, LocalizationSettings(), level.T_flange_camera, timings=timings)
+    plain = localize(level.frame, LocalizationSettings(), level.T_flange_camera)
+    stages = {"valid", "surface", "height", "mask", "split", "border", "extract", "eye2hand"}
+    assert set(timings) == stages and all(t >= 0.0 for t in timings.values())
+    assert [d.to_detection() for d in timed.detections] == [
+        d.to_detection() for d in plain.detections
+    ]
+
+
+@pytest.mark.parametrize("surface", ["plane", "mode"])
+def test_localize_is_deterministic(level: Scene, surface: str) -> None:
+    s = LocalizationSettings(surface=surface)
+    a = localize(level.frame, s, level.T_flange_camera)
+    b = localize(level.frame, s, level.T_flange_camera)
+    assert a.surface == b.surface
+    np.testing.assert_array_equal(a.mask, b.mask)
+    np.testing.assert_array_equal(a.height_m, b.height_m)
+    assert [d.to_detection() for d in a.detections] == [d.to_detection() for d in b.detections]

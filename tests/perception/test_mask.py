@@ -17,9 +17,11 @@ from covillm.perception.mask import (
     border_fraction,
     drop_border_regions,
     kernel_px,
+    raw_bounds,
     roi_box,
     split_at_steps,
     valid_mask,
+    valid_mask_raw,
 )
 
 INTR = d435_640x480()
@@ -167,3 +169,35 @@ def test_a_small_lower_lobe_stays_with_its_object_and_a_small_tall_pin_does_not(
     split = split_at_steps(mask, depth, valid, s, INTR.fx, 150.0, 0.40 - depth)
     assert n_regions(split[190:270, 190:280]) == 1
     assert n_regions(split[290:370, 290:380]) == 2
+
+
+@pytest.mark.parametrize("scale", [0.001, 0.0001, 1e-3 / 3])
+@pytest.mark.parametrize("roi", [None, (5, 7, 600, 400)])
+def test_raw_valid_mask_is_the_float_one(scale: float, roi) -> None:
+    """The range test on the raw image gives the float test's pixels, edges included."""
+    s = LocalizationSettings(d_min=0.15, d_max=1.2, roi_px=roi)
+    lo, hi = raw_bounds(scale, s)
+    assert lo * scale > s.d_min >= (lo - 1) * scale
+    assert hi * scale < s.d_max <= (hi + 1) * scale
+    rng = np.random.default_rng(0)
+    raw = rng.integers(0, int(1.5 / scale), SHAPE).astype(np.uint16)
+    raw[:3, :8] = [[lo - 1, lo, lo + 1, hi - 1, hi, hi + 1, 0, 65535]] * 3
+    np.testing.assert_array_equal(
+        valid_mask_raw(raw, scale, s), valid_mask(raw.astype(np.float64) * scale, s)
+    )
+
+
+def test_raw_valid_mask_of_nothing_is_a_perception_error() -> None:
+    with pytest.raises(PerceptionError, match="no valid depth"):
+        valid_mask_raw(np.zeros(SHAPE, np.uint16), 0.001, LocalizationSettings())
+
+
+def test_separate_parts_with_one_core_each_come_back_unsplit() -> None:
+    """Two blocks apart: each region holds one core, so the mask is returned as it is."""
+    depth = np.full(SHAPE, 0.40)
+    depth[100:160, 100:160] = 0.37
+    depth[100:160, 300:360] = 0.35
+    mask = np.where(depth < 0.392, 255, 0).astype(np.uint8)
+    valid = np.ones(SHAPE, bool)
+    out = split_at_steps(mask, depth, valid, LocalizationSettings(), INTR.fx, 10, 0.40 - depth)
+    assert out is mask

@@ -9,10 +9,19 @@ from covillm.config import LocalizationSettings
 from covillm.errors import CovillmError
 from covillm.geometry.intrinsics import d435_640x480
 from covillm.perception.errors import PerceptionError
-from covillm.perception.surface import Surface, fit_surface, histogram_mode, pixel_rays
+from covillm.perception.surface import (
+    Plane,
+    Surface,
+    fit_surface,
+    histogram_mode,
+    histogram_mode_raw,
+    pixel_rays,
+    ray_axes,
+)
 
 INTR = d435_640x480()
 XN, YN = pixel_rays(INTR)
+SHAPE_ = (INTR.height, INTR.width)
 
 
 def plane_depth(normal, offset: float) -> np.ndarray:
@@ -153,3 +162,50 @@ def test_the_same_frame_always_gives_the_same_plane() -> None:
     a = fit_surface(depth, valid, INTR, LocalizationSettings())
     b = fit_surface(depth, valid, INTR, LocalizationSettings())
     assert a == b
+
+
+@pytest.mark.parametrize("scale", [0.001, 0.0001, 0.00025])
+def test_raw_histogram_is_the_float_histogram_bit_for_bit(scale: float) -> None:
+    """Quantized depths sit exactly on bin edges; the raw-count path must bin them as
+    np.histogram does (the ROI's valid depths only)."""
+    rng = np.random.default_rng(int(scale * 1e5))
+    s = LocalizationSettings(d_min=0.2, d_max=0.9, bin_width=0.002)
+    for _ in range(40):
+        raw = np.round(rng.normal(0.5, 0.2, (60, 80)) / scale).clip(0, 65535).astype(np.uint16)
+        raw[rng.random(raw.shape) < 0.3] = raw.flat[0]  # a crowded level decides the mode
+        depth = raw.astype(np.float64) * scale
+        valid = (depth > s.d_min) & (depth < s.d_max)
+        assert histogram_mode_raw(raw, scale, s) == histogram_mode(depth[valid], s)
+
+
+def test_raw_histogram_without_valid_depth_is_a_perception_error() -> None:
+    with pytest.raises(PerceptionError):
+        histogram_mode_raw(np.zeros((4, 4), np.uint16), 0.001, LocalizationSettings())
+
+
+def test_a_given_surface_depth_is_used_as_is() -> None:
+    depth = np.full(SHAPE_, 0.40)
+    valid = np.ones(SHAPE_, bool)
+    s = LocalizationSettings(surface="mode")
+    assert fit_surface(depth, valid, INTR, s).depth_m == histogram_mode(depth[valid], s)
+    assert fit_surface(depth, valid, INTR, s, d_s=0.5).depth_m == 0.5
+
+
+def test_row_and_column_rays_are_the_pixel_rays() -> None:
+    xn, yn = ray_axes(INTR)
+    assert xn.shape == (1, INTR.width) and yn.shape == (INTR.height, 1)
+    np.testing.assert_allclose(np.broadcast_to(xn, XN.shape), XN, atol=1e-6)
+    np.testing.assert_allclose(np.broadcast_to(yn, YN.shape), YN, atol=1e-6)
+
+
+def test_float32_plane_height_matches_the_float64_formula() -> None:
+    plane = Plane((0.01, 0.2, -0.98), 0.39, 1.0, bowl=(1e-3, 2e-3, -1e-3, 3e-3, 4e-3, -2e-3))
+    depth = noisy(np.full(SHAPE_, 0.40))
+    a, b, c = plane.normal
+    bw = plane.bowl
+    want = depth * (a * XN + b * YN + c) + plane.offset - (
+        bw[0] + bw[1] * XN + bw[2] * YN + bw[3] * XN**2 + bw[4] * XN * YN + bw[5] * YN**2
+    )
+    got = Surface("plane", 0.4, (plane,)).height_m(depth, INTR)
+    assert got.dtype == np.float32
+    np.testing.assert_allclose(got, want, atol=2e-7)

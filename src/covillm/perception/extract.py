@@ -51,6 +51,31 @@ class ObjectRegion:
     """Top of the object above the surface (95th percentile of its heights)."""
 
 
+def percentile95(values: NDArray[np.floating]) -> np.floating:
+    """``np.percentile(values, 95)`` (linear method), bit for bit, from one partial sort:
+    virtual index ``i = (n − 1)·0.95``, ``a, b`` the values at ``⌊i⌋`` and ``⌊i⌋ + 1``, and
+    numpy's two-sided interpolation with ``g = i − ⌊i⌋``."""
+    n = values.size
+    vi = (n - 1) * 0.95
+    lo = min(int(np.floor(vi)), n - 1)
+    hi = min(lo + 1, n - 1)
+    g = vi - lo
+    part = np.partition(values, (lo, hi) if hi != lo else lo)
+    a, b = part[lo], part[hi]
+    d = b - a
+    return b - d * (1 - g) if g >= 0.5 else a + d * g
+
+
+def median(values: NDArray[np.floating]) -> np.floating:
+    """``np.median(values)`` bit for bit (finite values): the middle one or the mean of two."""
+    n = values.size
+    k = n // 2
+    if n % 2:
+        return np.partition(values, k)[k]
+    part = np.partition(values, (k - 1, k))
+    return (part[k - 1] + part[k]) / 2
+
+
 def contour_mask(contour: NDArray[np.int32], shape: tuple[int, int]) -> NDArray[np.bool_]:
     """``M_obj``: the filled contour (N, 2) as a boolean image of ``shape``."""
     out = np.zeros(shape, dtype=np.uint8)
@@ -67,7 +92,7 @@ def extract_objects(
     mask: NDArray[np.uint8],
     depth_m: NDArray[np.float64],
     valid: NDArray[np.bool_],
-    height_m: NDArray[np.float64],
+    height_m: NDArray[np.floating],
     intrinsics: Intrinsics,
     settings: LocalizationSettings,
     roi: tuple[int, int, int, int],
@@ -87,25 +112,24 @@ def extract_objects(
         if border_fraction(pts, roi) > settings.border_max_fraction:
             continue
         crop = np.zeros((h, w), dtype=np.uint8)
-        cv2.drawContours(crop, [c - np.array([x, y])], -1, 1, thickness=cv2.FILLED)
-        inside = crop.astype(bool) & valid[y : y + h, x : x + w]
+        cv2.drawContours(crop, [c], -1, 1, thickness=cv2.FILLED, offset=(-x, -y))
+        inside = crop.view(np.bool_) & valid[y : y + h, x : x + w]  # crop holds 0 / 1
         if not inside.any():
             continue
-        z_obj = depth_m[y : y + h, x : x + w][inside]
-        h_obj = height_m[y : y + h, x : x + w][inside]
-        h_top = float(np.percentile(h_obj, 95))
+        depth_box, height_box = depth_m[y : y + h, x : x + w], height_m[y : y + h, x : x + w]
+        h_top = float(percentile95(height_box[inside]))
         if settings.centroid == "top":
-            top = inside & (height_m[y : y + h, x : x + w] >= h_top - settings.top_band_m)
-            vv, uu = np.nonzero(top)
-            pixel = (float(uu.mean()) + x, float(vv.mean()) + y)
-            z = float(np.median(depth_m[y : y + h, x : x + w][top]))
+            top = inside & (height_box >= h_top - settings.top_band_m)
+            vv, uu = np.nonzero(top)  # integer sums are exact: the same as numpy's mean
+            pixel = (float(uu.sum()) / len(uu) + x, float(vv.sum()) / len(vv) + y)
+            z = float(median(depth_box[top]))
         else:
             m = cv2.moments(c)
             if m["m00"] > 0:
                 pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"])
             else:
                 pixel = (float(pts[:, 0].mean()), float(pts[:, 1].mean()))
-            z = float(np.median(z_obj))
+            z = float(median(depth_box[inside]))
         regions.append(
             ObjectRegion(
                 contour=pts.astype(np.int32),

@@ -1,6 +1,6 @@
 """Localization (Algorithm 1, steps 2–3) and Eye2Hand on one filtered depth frame.
 
-    valid   = ROI ∧ (d_min < D < d_max)                          (mask.valid_mask)
+    valid   = ROI ∧ (d_min < D < d_max)                          (mask.valid_mask_raw)
     surface = mode d_s | table plane (+ bin walls, + bowl)        (surface.fit_surface)
     M_b     = valid ∧ height > h_m, opened                        (mask.binary_mask)
     pieces  = M_b split at depth steps, edge background dropped   (mask.split_at_steps,
@@ -17,6 +17,7 @@ the camera's pose on the flange.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,9 +36,9 @@ from covillm.perception.mask import (
     drop_border_regions,
     roi_box,
     split_at_steps,
-    valid_mask,
+    valid_mask_raw,
 )
-from covillm.perception.surface import Surface, fit_surface
+from covillm.perception.surface import Surface, fit_surface, histogram_mode_raw
 
 
 @dataclass(frozen=True)
@@ -80,8 +81,9 @@ class Localization:
     surface: Surface
     mask: NDArray[np.uint8]
     """``M_b`` after the opening (0/255)."""
-    height_m: NDArray[np.float64]
-    """Height of every pixel above the surface (m); NaN where the depth is invalid."""
+    height_m: NDArray[np.floating]
+    """Height of every pixel above the surface (m); NaN where the depth is invalid (float32 with
+    the plane surface, float64 with the paper's mode)."""
 
     def to_file(self) -> DetectionsFile:
         T = self.frame.T_base_flange
@@ -105,27 +107,61 @@ def _check_T(T: NDArray[np.float64] | None, name: str) -> NDArray[np.float64] | 
         raise PerceptionError(str(exc)) from exc
 
 
+class _Stages:
+    """Wall-clock time of each step into ``timings`` (seconds, added up), when one is given."""
+
+    def __init__(self, timings: dict[str, float] | None) -> None:
+        self.timings = timings
+        self.t = time.perf_counter() if timings is not None else 0.0
+
+    def __call__(self, name: str) -> None:
+        if self.timings is not None:
+            t = time.perf_counter()
+            self.timings[name] = self.timings.get(name, 0.0) + t - self.t
+            self.t = t
+
+
 def localize(
     frame: DepthFrame,
     settings: LocalizationSettings,
     T_flange_camera: NDArray[np.float64] | None = None,
+    timings: dict[str, float] | None = None,
 ) -> Localization:
-    """Find the parts in ``frame`` and, given the hand-eye pose, their base-frame positions."""
+    """Find the parts in ``frame`` and, given the hand-eye pose, their base-frame positions.
+
+    ``timings``, if given, gets the seconds spent in each step added to it (keys ``valid``,
+    ``surface``, ``height``, ``mask``, ``split``, ``border``, ``extract``, ``eye2hand``).
+    """
+    stage = _Stages(timings)
     T_base_flange = _check_T(frame.T_base_flange, "T_base_flange")
     T_flange_camera = _check_T(T_flange_camera, "T_flange_camera")
     intr = frame.intrinsics
-    depth_m = frame.depth_m
+    # The range test and the histogram run on the raw uint16 image (exactly what they give on
+    # the depth in metres, at a quarter of the memory traffic); D in metres is one pass.
+    depth_m = np.multiply(frame.depth, intr.depth_scale, dtype=np.float64)
     roi = roi_box((depth_m.shape[0], depth_m.shape[1]), settings)
-    valid = valid_mask(depth_m, settings)
-    surface = fit_surface(depth_m, valid, intr, settings)
-    height = surface.height_m(depth_m, intr)
+    valid = valid_mask_raw(frame.depth, intr.depth_scale, settings)
+    stage("valid")
+    x0, y0, x1, y1 = roi
+    d_s = histogram_mode_raw(frame.depth[y0:y1, x0:x1], intr.depth_scale, settings)
+    surface = fit_surface(depth_m, valid, intr, settings, d_s)
+    stage("surface")
+    if surface.kind == "plane":  # float32 heights straight from the raw image
+        height = surface.height_m(frame.depth, intr, intr.depth_scale)
+    else:
+        height = surface.height_m(depth_m, intr)
+    stage("height")
     focal = float(np.sqrt(intr.fx * intr.fy))
     regions = binary_mask(height, valid, settings, focal)
+    stage("mask")
     marker_min = settings.split_min_px * area_scale(intr, settings)
     pieces = split_at_steps(regions, depth_m, valid, settings, focal, marker_min, height)
+    stage("split")
     mask = drop_border_regions(pieces, regions, height, roi, settings)
+    stage("border")
     found = extract_objects(mask, depth_m, valid, height, intr, settings, roi)
     found.sort(key=lambda r: (r.pixel[0], r.pixel[1]))
+    stage("extract")
 
     bases: list[tuple[float, float, float] | None] = [None] * len(found)
     if found and T_base_flange is not None and T_flange_camera is not None:
@@ -138,13 +174,16 @@ def localize(
         )
         bases = [(float(x), float(y), float(z)) for x, y, z in p]
     detections = [_result(k + 1, r, b) for k, (r, b) in enumerate(zip(found, bases, strict=True))]
+    stage("eye2hand")
+    np.copyto(height, np.nan, where=~valid)  # height is ours: no copy needed
+    stage("height")
     return Localization(
         frame=frame,
         detections=detections,
         surface_depth_m=surface.depth_m,
         surface=surface,
         mask=mask,
-        height_m=np.where(valid, height, np.nan),
+        height_m=height,
     )
 
 

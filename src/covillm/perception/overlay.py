@@ -27,7 +27,7 @@ _BLACK = (0, 0, 0)
 _BADGE = (40, 40, 40)
 
 
-def colorize_height(height_m: NDArray[np.float64], top_m: float) -> NDArray[np.uint8]:
+def colorize_height(height_m: NDArray[np.floating], top_m: float) -> NDArray[np.uint8]:
     """BGR image of the depth measured from the surface: TURBO from the surface (blue) to
     ``top_m`` above it (red); invalid (NaN) pixels black."""
     valid = np.isfinite(height_m)
