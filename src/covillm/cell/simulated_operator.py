@@ -66,6 +66,9 @@ def operator_request(
 class SimulatedOperator(Operator):
     """Describes the parts it sees (``truth``) in generated words and approves every plan.
 
+    A generated request may come in several messages (a person adding what they forgot): the
+    first opens the conversation, each later one answers the next question asked back.
+
     ``truth`` is a callable so that it reads the scene when the words are needed (after the scan).
     """
 
@@ -82,16 +85,19 @@ class SimulatedOperator(Operator):
         self.typo_rate = typo_rate
         self.request: Request | None = None
         self.questions: list[str] = []
+        self._later: list[str] = []
 
     def words(self, detections: DetectionsFile) -> str:
         self.request = operator_request(
             detections, self.truth(), self.order, self.rng, typo_rate=self.typo_rate
         )
-        return " ".join(self.request.messages)
+        self._later = list(self.request.messages[1:])
+        return self.request.messages[0]
 
     def answer(self, question: str) -> str | None:
+        """Later messages of the request answer the questions, in order; then give up."""
         self.questions.append(question)
-        return None
+        return self._later.pop(0) if self._later else None
 
     def approve(self, plan: Plan) -> bool:
         return True

@@ -133,7 +133,7 @@ def run_trial(
         ]
         err_mm = max(errs) * 1000 if errs else float("nan")
         if operator.request is not None:
-            words = " ".join(operator.request.messages)
+            words = " | ".join(operator.request.messages)
             expected = operator.request.expected or []
             ref_outcome = _read_outcome(record)
             planners.append(
