@@ -12,6 +12,7 @@ import typer
 
 from covillm.cli import bench as _bench  # noqa: F401  (registers commands)
 from covillm.cli import demo as _demo  # noqa: F401
+from covillm.cli import finetune as _finetune  # noqa: F401
 from covillm.cli import localize as _localize  # noqa: F401
 from covillm.cli import plan as _plan  # noqa: F401
 from covillm.cli import run as _run  # noqa: F401

@@ -1,0 +1,174 @@
+"""Base vs LoRA-tuned SmolLM2-135M as planner, on held-out synthetic scenes.
+
+Evaluation scenes are ``covillm.finetune.dataset.test_example(i)`` (seeds ``TEST_SEED_BASE + i``,
+disjoint from every training seed; 4 parts, solvable requests by default). Each model runs as
+:class:`~covillm.planning.llm_planner.LLMPlanner` over
+:class:`~covillm.finetune.ft_backend.TransformersBackend` (same greedy, grammar-constrained
+decoding, same validator guard, same retries). Per request:
+
+- ``first right``: the model's first reply, before any check, is exactly the expected plan;
+- ``plan right``: the planner's final answer (after guard + retries) is the expected plan;
+- ``asked``: the planner ended with a question; ``wrong ok``: an ok plan that is not expected;
+- latency: wall time of the whole request (retries included).
+
+    python bench/finetune_curve.py --label base --n 100 --json out/base.json
+    python bench/finetune_curve.py --adapter adapters/smollm2-lora --label ft100 --json out/ft.json
+    python bench/finetune_curve.py --summarize out/*.json --plot docs/img/finetune_accuracy.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from covillm.catalog import load_catalog
+from covillm.errors import CovillmError
+from covillm.finetune.dataset import test_example
+from covillm.finetune.ft_backend import TransformersBackend
+from covillm.planning.llm_planner import LLMPlanner
+from covillm.planning.plan import Plan
+from covillm.planning.validate import parse_reply
+
+
+def first_right(raw: str, expected: list[tuple[str, int]] | None) -> bool:
+    try:
+        reply = parse_reply(raw)
+    except ValueError:
+        return False
+    if expected is None:
+        return reply.status == "clarify"
+    return reply.status == "ok" and [(s.component, s.detection_id) for s in reply.steps] == expected
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    catalog = load_catalog()
+    backend = TransformersBackend(args.adapter, timeout_s=args.timeout,
+                                  constrained=not args.unconstrained)
+    planner = LLMPlanner(backend, catalog, retries=args.retries, name=args.label)
+    rows: list[dict[str, Any]] = []
+    out = {"label": args.label, "adapter": args.adapter, "n_train": args.n_train, "rows": rows,
+           "parts": args.parts, "retries": args.retries}
+    t_start = time.perf_counter()
+    for i in range(args.start, args.start + args.n):
+        ex = test_example(i, catalog, n_parts=args.parts, impossible_rate=args.impossible)
+        outcome = planner.plan(ex.scene.detections, ex.words)
+        got = ([(s.component, s.detection_id) for s in outcome.result.steps]
+               if isinstance(outcome.result, Plan) else None)
+        first = planner.calls[0].text if planner.calls else ""
+        row = {
+            "i": i, "first_right": first_right(first, ex.expected),
+            "plan_right": got == ex.expected if ex.expected is not None else not outcome.ok,
+            "asked": not outcome.ok, "wrong_ok": outcome.ok and got != ex.expected,
+            "latency_s": outcome.latency_s, "attempts": outcome.attempts, "first": first,
+        }
+        rows.append(row)
+        if args.verbose:
+            print(f"{i}: first={row['first_right']} plan={row['plan_right']} "
+                  f"{outcome.latency_s:.1f}s {first[:100]}", flush=True)
+        if args.json:
+            Path(args.json).write_text(json.dumps(out, indent=1))
+        if args.budget_s and time.perf_counter() - t_start > args.budget_s:
+            break
+    return out
+
+
+def summary(result: dict[str, Any]) -> dict[str, Any]:
+    rows = result["rows"]
+    n = len(rows)
+    lat = [r["latency_s"] for r in rows]
+    return {
+        "label": result["label"], "n": n,
+        "first_right": sum(r["first_right"] for r in rows),
+        "plan_right": sum(r["plan_right"] for r in rows),
+        "asked": sum(r["asked"] for r in rows), "wrong_ok": sum(r["wrong_ok"] for r in rows),
+        "latency_mean_s": statistics.fmean(lat) if lat else float("nan"),
+        "latency_p50_s": statistics.median(lat) if lat else float("nan"),
+        "n_train": result.get("n_train"),
+    }
+
+
+def print_table(sums: list[dict[str, Any]]) -> None:
+    print(f"{'model':<10} {'n':>4} {'first right':>12} {'plan right':>12} {'asked':>6} "
+          f"{'wrong ok':>9} {'lat mean':>9} {'lat p50':>8}")
+    for s in sums:
+        n = max(1, s["n"])
+        print(f"{s['label']:<10} {s['n']:>4} {s['first_right']:>5} ({s['first_right'] / n:5.1%})"
+              f" {s['plan_right']:>4} ({s['plan_right'] / n:5.1%}) {s['asked']:>6} "
+              f"{s['wrong_ok']:>9} {s['latency_mean_s']:>8.2f}s {s['latency_p50_s']:>7.2f}s")
+    base = next((s for s in sums if s["label"] == "base"), None)
+    if base and base["plan_right"]:
+        for s in sums:
+            if s is not base:
+                ratio = (s["plan_right"] / max(1, s["n"])) / (base["plan_right"] / base["n"])
+                print(f"{s['label']}: plan-right rate {ratio:.1f}x the base model's")
+
+
+def plot(sums: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = sorted(((s["n_train"] or 0), s) for s in sums)
+    xs = [p[0] for p in pts]
+    fig, ax = plt.subplots(figsize=(5.6, 3.6), dpi=120)
+    for key, lab in (("plan_right", "plan right (after guard)"),
+                     ("first_right", "first reply right")):
+        ax.plot(xs, [100 * s[key] / max(1, s["n"]) for _, s in pts], "o-", label=lab)
+    ax.set_xlabel("training examples (0 = base model)")
+    ax.set_ylabel("% of held-out 4-part requests")
+    ax.set_title(f"SmolLM2-135M LoRA, n = {min(s['n'] for s in sums)} test requests per point")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    print(f"wrote {path}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--adapter", default=None, help="LoRA adapter dir (none: the base model)")
+    ap.add_argument("--label", default=None)
+    ap.add_argument("--n-train", type=int, default=None, help="examples the adapter saw")
+    ap.add_argument("--n", type=int, default=100, help="test requests")
+    ap.add_argument("--start", type=int, default=0, help="first test index")
+    ap.add_argument("--parts", type=int, default=4)
+    ap.add_argument("--impossible", type=float, default=0.0, help="share needing a question")
+    ap.add_argument("--retries", type=int, default=2)
+    ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--budget-s", type=float, default=0.0, help="stop after this many seconds")
+    ap.add_argument("--unconstrained", action="store_true", help="plain greedy decoding")
+    ap.add_argument("--json", default=None, help="write per-request results here")
+    ap.add_argument("--summarize", nargs="*", default=None, help="result JSON files to tabulate")
+    ap.add_argument("--plot", default=None, help="accuracy vs training examples PNG")
+    ap.add_argument("-v", "--verbose", action="store_true")
+    args = ap.parse_args(argv)
+    if args.summarize is not None:
+        sums = [summary(json.loads(Path(p).read_text())) for p in args.summarize]
+        print_table(sums)
+        if args.plot:
+            plot(sums, Path(args.plot))
+        return 0
+    args.label = args.label or ("base" if args.adapter is None else Path(args.adapter).name)
+    if args.adapter is None and args.n_train is None:
+        args.n_train = 0
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    try:
+        result = run(args)
+    except CovillmError as exc:
+        print(f"finetune_curve: {exc}", file=sys.stderr)
+        return 2
+    print_table([summary(result)])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
