@@ -60,6 +60,13 @@ def plan_command(
         str | None, typer.Option(help="rules | openai | local | auto (default: config, rules)")
     ] = None,
     config: Annotated[Path | None, typer.Option(help="cell TOML (planner section)")] = None,
+    model: Annotated[
+        str | None,
+        typer.Option(help="OpenAI model id for --planner openai, e.g. a fine-tuned ft:... id"),
+    ] = None,
+    base_url: Annotated[
+        str | None, typer.Option(help="OpenAI-compatible server, e.g. http://127.0.0.1:8080/v1")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON only")] = False,
     interactive: Annotated[
         bool, typer.Option(help="ask the question here and merge the answer")
@@ -71,6 +78,10 @@ def plan_command(
     if not say:
         raise InputError("covillm plan needs the operator's words: --say TEXT (repeatable)")
     settings = load_config(config).planner if config else PlannerSettings()
+    if model is not None:
+        settings = settings.model_copy(update={"openai_model": model})
+    if base_url is not None:
+        settings = settings.model_copy(update={"base_url": base_url})
     scene = read_detections(detections)
     chosen = make_planner(planner or settings.planner, settings, load_catalog())
     messages = list(say)
