@@ -22,15 +22,15 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from rich.console import Console  # noqa: E402
+from rich.console import Console
 
-from covillm.cell.loop import AssemblyLoop, Cell  # noqa: E402
-from covillm.cell.records import RunRecord  # noqa: E402
-from covillm.cell.simulated_operator import SimulatedOperator  # noqa: E402
-from covillm.config import CellConfig  # noqa: E402
-from covillm.planning.planner import make_planner  # noqa: E402
-from covillm.products import get_product  # noqa: E402
-from covillm.twin.cell import TwinCell  # noqa: E402
+from covillm.cell.loop import AssemblyLoop, Cell
+from covillm.cell.records import RunRecord
+from covillm.cell.simulated_operator import SimulatedOperator
+from covillm.config import CellConfig
+from covillm.planning.planner import make_planner
+from covillm.products import get_product
+from covillm.twin.cell import TwinCell
 
 TARGET_S = 1.0
 

@@ -20,10 +20,9 @@ from covillm.cli import twin as _twin  # noqa: F401
 from covillm.cli.app import app
 from covillm.errors import CovillmError
 
-
 # typer bundles its own click; its usage errors (bad option values, unknown commands) share the
 # base class of the public ``typer.BadParameter``.
-_USAGE_ERROR: type = typer.BadParameter.__mro__[1]
+_USAGE_ERROR: type[Exception] = typer.BadParameter.__mro__[1]
 
 
 def main() -> None:
@@ -32,7 +31,8 @@ def main() -> None:
     except _USAGE_ERROR as exc:
         ctx = getattr(exc, "ctx", None)
         hint = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
-        print(f"covillm: error: {exc.format_message()}{hint}", file=sys.stderr)
+        message = exc.format_message()  # type: ignore[attr-defined]
+        print(f"covillm: error: {message}{hint}", file=sys.stderr)
         sys.exit(2)
     except typer.Abort:
         print("covillm: interrupted", file=sys.stderr)
