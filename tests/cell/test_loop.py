@@ -21,6 +21,7 @@ from covillm.cell.simulated_operator import SimulatedOperator
 from covillm.config import CellConfig
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.perception.detections import DetectionsFile
+from covillm.planning.plan import PlanStep
 from covillm.planning.planner import Planner, PlanningError, PlanOutcome, RulesPlanner
 from covillm.robot.base import Robot, RobotError
 from covillm.twin.cell import TwinCell
@@ -54,10 +55,10 @@ class FlakyCamera(Camera):
 
 
 class FailingRobot(Robot):
-    """The twin arm, but the controller reports an error on the ``fail_at``-th grasp."""
+    """The twin arm, but once ``armed`` the controller reports an error on the next grasp."""
 
-    def __init__(self, inner: Robot, fail_at: int) -> None:
-        self.inner, self.fail_at, self.closes, self.stopped = inner, fail_at, 0, False
+    def __init__(self, inner: Robot) -> None:
+        self.inner, self.armed, self.stopped = inner, False, False
 
     def connect(self) -> None:
         self.inner.connect()
@@ -72,10 +73,8 @@ class FailingRobot(Robot):
         self.inner.move_to(T_base_flange, speed)
 
     def set_gripper(self, width: float) -> None:
-        if width < 0.03:
-            self.closes += 1
-            if self.closes == self.fail_at:
-                raise RobotError("xArm error code 1: controller error (C31 collision detected)")
+        if self.armed and width < 0.03:
+            raise RobotError("xArm error code 1: controller error (C31 collision detected)")
         self.inner.set_gripper(width)
 
     def gripper_width(self) -> float:
@@ -188,8 +187,15 @@ def test_words_that_contradict_the_scene_ask_back(tmp_path: Path) -> None:
 def test_robot_error_on_step_two_stops_safely(tmp_path: Path) -> None:
     with TwinCell(CellConfig(), PARTS, SEED) as twin:
         twin.robot.connect()
-        robot = FailingRobot(twin.robot, fail_at=2)
-        result = _loop(tmp_path, twin, robot=robot).run()
+        robot = FailingRobot(twin.robot)
+        loop = _loop(tmp_path, twin, robot=robot)
+
+        def verify_then_arm(step: PlanStep) -> bool:
+            robot.armed = True  # the fault comes during step 2's grasp
+            return part_in_slot(twin.scene, step.component)
+
+        loop.cell.verify = verify_then_arm
+        result = loop.run()
         assert part_in_slot(twin.scene, PARTS[0])
     assert result.status == "stopped" and "collision" in result.message
     assert result.steps_done == 1 and robot.stopped

@@ -104,8 +104,8 @@ def finetune_openai(
         err = getattr(job, "error", None)
         raise FinetuneError(f"job {job.id} {job.status}: {getattr(err, 'message', '') or ''}")
     console.print(f"fine-tuned model: [bold]{job.fine_tuned_model}[/]")
-    console.print(f"use it: set planner.openai_model = \"{job.fine_tuned_model}\" in the cell "
-                  "TOML and run `covillm plan --planner openai --config cell.toml ...`")
+    console.print(f"use it: covillm plan --planner openai --model {job.fine_tuned_model} ... "
+                  "(or planner.openai_model in the cell TOML)")
 
 
 @finetune_app.command("local")
