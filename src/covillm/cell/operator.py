@@ -11,9 +11,8 @@ from collections.abc import Sequence
 
 from rich.console import Console
 from rich.prompt import Confirm, Prompt
-from rich.table import Table
 
-from covillm.perception.detections import DetectionsFile
+from covillm.perception.detections import DetectionsFile, detections_table
 from covillm.planning.plan import Plan
 
 
@@ -56,17 +55,7 @@ class TerminalOperator(Operator):
         self.message = message
 
     def words(self, detections: DetectionsFile) -> str:
-        table = Table(title="Localized parts (ids as on the overlay)")
-        for col in ("id", "pixel (u, v)", "size (px)", "base (mm)"):
-            table.add_column(col)
-        for d in detections.detections:
-            base = "—" if d.base_m is None else ", ".join(f"{v * 1000:.0f}" for v in d.base_m)
-            table.add_row(
-                str(d.id),
-                f"{d.pixel[0]:.0f}, {d.pixel[1]:.0f}",
-                f"{d.bbox_px[0]}x{d.bbox_px[1]}",
-                base,
-            )
+        table = detections_table(detections, "Localized parts (ids as on the overlay)")
         self.console.print(table)
         if self.message:
             self.console.print(f"[bold]operator:[/] {self.message}")

@@ -15,7 +15,6 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 from rich.console import Console
-from rich.table import Table
 
 from covillm.camera.base import Camera
 from covillm.camera.factory import (
@@ -31,7 +30,7 @@ from covillm.geometry.intrinsics import Intrinsics
 from covillm.geometry.transforms import T_from_xyz_rpy, as_T
 from covillm.perception.capture import capture
 from covillm.perception.denoise import FilterChain
-from covillm.perception.detections import DetectionsFile, read_detections
+from covillm.perception.detections import DetectionsFile, detections_table, read_detections
 from covillm.perception.localize import localize as run_localization
 from covillm.perception.localize import save_localization
 
@@ -239,20 +238,7 @@ def read_flange_pose(path: Path) -> np.ndarray:
 
 
 def _print_table(data: DetectionsFile, json_path: Path, png_path: Path) -> None:
-    title = f"{len(data.detections)} parts · surface {data.frame.surface_depth_m:.3f} m"
-    table = Table(title=title)
-    for column in ("id", "pixel u, v", "depth (m)", "area (px)", "bbox w×h", "base x, y, z (m)"):
-        table.add_column(column, justify="right")
-    for d in data.detections:
-        base = "—" if d.base_m is None else ", ".join(f"{v:+.3f}" for v in d.base_m)
-        table.add_row(
-            str(d.id),
-            f"{d.pixel[0]:.1f}, {d.pixel[1]:.1f}",
-            f"{d.depth_m:.3f}",
-            f"{d.area_px:.0f}",
-            f"{d.bbox_px[0]}×{d.bbox_px[1]}",
-            base,
-        )
+    table = detections_table(data)
     console = Console()
     console.print(table)
     console.print(f"wrote {json_path} and {png_path}")

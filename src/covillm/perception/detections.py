@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from rich.table import Table
 
 from covillm.errors import InputError, describe_validation
 from covillm.geometry.intrinsics import Intrinsics
@@ -90,3 +91,23 @@ def read_detections(path: str | Path) -> DetectionsFile:
         return DetectionsFile.model_validate(raw)
     except ValidationError as exc:
         raise InputError(f"detections file {path}: {describe_validation(exc, 'file')}") from exc
+
+
+def detections_table(data: DetectionsFile, title: str | None = None) -> Table:
+    """The detections as a rich table (ids as drawn on the overlay), for the terminal."""
+    table = Table(
+        title=title or f"{len(data.detections)} parts · surface {data.frame.surface_depth_m:.3f} m"
+    )
+    for column in ("id", "pixel u, v", "depth (m)", "area (px)", "bbox w×h", "base x, y, z (m)"):
+        table.add_column(column, justify="right")
+    for d in data.detections:
+        base = "—" if d.base_m is None else ", ".join(f"{v:+.3f}" for v in d.base_m)
+        table.add_row(
+            str(d.id),
+            f"{d.pixel[0]:.1f}, {d.pixel[1]:.1f}",
+            f"{d.depth_m:.3f}",
+            f"{d.area_px:.0f}",
+            f"{d.bbox_px[0]}×{d.bbox_px[1]}",
+            base,
+        )
+    return table
