@@ -53,7 +53,11 @@ def test_factory() -> None:
 
 def test_llm_planners_fail_clearly_when_their_module_is_missing(
         monkeypatch: pytest.MonkeyPatch) -> None:
+    import covillm.planning
+
     monkeypatch.setitem(sys.modules, "covillm.planning.llm_planner", None)
+    # an earlier import leaves the submodule as a package attribute, which `from … import` uses
+    monkeypatch.delattr(covillm.planning, "llm_planner", raising=False)
     with pytest.raises(PlanningError, match="llm_planner"):
         make_planner("openai")
 
