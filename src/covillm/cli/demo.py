@@ -9,14 +9,18 @@ from __future__ import annotations
 import random
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
 
 from covillm.cli.app import app
 from covillm.config import load_config
+
+if TYPE_CHECKING:
+    from covillm.twin.cell import TwinCell
 
 EXIT_FAILED = 1
 
@@ -33,37 +37,9 @@ The run is kept under --runs (depth, detections, overlay, words, plan, robot com
 """
 
 
-def twin_loop_cell(twin: object) -> object:
-    """A loop :class:`Cell` on a :class:`~covillm.twin.cell.TwinCell`, checked by its physics."""
-    from covillm.cell.loop import Cell
-    from covillm.planning.plan import PlanStep
-    from covillm.twin.cell import TwinCell
-    from covillm.twin.success import part_in_slot
-
-    assert isinstance(twin, TwinCell)
-    done: list[str] = []
-
-    def verify(step: PlanStep) -> bool:
-        ok = part_in_slot(twin.scene, step.component)
-        # in order: what earlier steps inserted must still be in place
-        ok = ok and all(part_in_slot(twin.scene, name) for name in done)
-        done.append(step.component)
-        return ok
-
-    return Cell(
-        camera=twin.camera,
-        robot=twin.robot,
-        slot_pose=twin.scene.slot_pose,
-        verify=verify,
-        name="twin",
-    )
-
-
-def _final_table(console: Console, twin: object, parts: list[str]) -> bool:
-    from covillm.twin.cell import TwinCell
+def _final_table(console: Console, twin: TwinCell, parts: list[str]) -> bool:
     from covillm.twin.success import part_in_slot, slot_error
 
-    assert isinstance(twin, TwinCell)
     table = Table(title="Assembled board, checked from the physics")
     for col in ("part", "in slot", "lateral (mm)", "depth (mm)", "tilt (°)"):
         table.add_column(col)
@@ -77,7 +53,7 @@ def _final_table(console: Console, twin: object, parts: list[str]) -> bool:
             "[green]yes[/]" if ok else "[red]no[/]",
             f"{e.lateral * 1000:.2f}",
             f"{e.depth * 1000:.2f}",
-            f"{e.tilt * 57.2958:.1f}",
+            f"{np.degrees(e.tilt):.1f}",
         )
     console.print(table)
     return all_ok
@@ -107,6 +83,7 @@ def demo(
     from covillm.cell.operator import Operator, TerminalOperator
     from covillm.cell.records import RunRecord
     from covillm.cell.simulated_operator import SimulatedOperator
+    from covillm.cell.twin_adapter import twin_loop_cell
     from covillm.planning.planner import make_planner
     from covillm.products import get_product
     from covillm.twin.cell import TwinCell
@@ -136,7 +113,7 @@ def demo(
     with twin:
         twin.robot.connect()
         cell = twin_loop_cell(twin)
-        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)  # type: ignore[arg-type]
+        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)
         result = loop.run()
         console.print(f"run kept in {record.folder}")
         if result.status in ("clarify", "rejected"):
@@ -151,4 +128,4 @@ def demo(
     raise typer.Exit(EXIT_FAILED)
 
 
-__all__ = ["demo", "twin_loop_cell"]
+__all__ = ["demo"]

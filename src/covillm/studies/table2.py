@@ -23,10 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from covillm.cell.loop import AssemblyLoop, Cell
+from covillm.cell.loop import AssemblyLoop
 from covillm.cell.operator import Operator
 from covillm.cell.records import RunRecord
 from covillm.cell.simulated_operator import SimulatedOperator, match_truth
+from covillm.cell.twin_adapter import twin_loop_cell
 from covillm.config import CellConfig
 from covillm.perception.detections import DetectionsFile, read_detections
 from covillm.planning.plan import Plan
@@ -72,16 +73,6 @@ def plan_is_correct(result: object, expected: Sequence[tuple[str, int]]) -> bool
     ] == list(expected)
 
 
-def _twin_cell(twin: TwinCell) -> Cell:
-    return Cell(
-        camera=twin.camera,
-        robot=twin.robot,
-        slot_pose=twin.scene.slot_pose,
-        verify=lambda step: part_in_slot(twin.scene, step.component),
-        name="twin",
-    )
-
-
 def run_trial(
     product: Product,
     trial: int,
@@ -104,7 +95,7 @@ def run_trial(
         record = RunRecord.create(
             runs, kind="bench", product=product.label, planner=reference.name, seed=seed
         )
-        cell = _twin_cell(twin)
+        cell = twin_loop_cell(twin, in_order=False)
         if not execute:
             cell.verify = None
         loop = AssemblyLoop(cell, reference, operator, config, record, quiet)
