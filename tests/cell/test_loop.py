@@ -218,3 +218,16 @@ def test_operator_rejects_plan_nothing_moves(tmp_path: Path) -> None:
         result = _loop(tmp_path, twin, operator=op).run()
     assert result.status == "rejected" and result.plan is not None
     assert len(_moves(result.run)) == 1
+
+
+def test_llm_jsonl_keeps_every_prompt_reply_and_finding() -> None:
+    from covillm.cell.loop import outcome_record
+    from covillm.planning.llm_planner import LLMPlanner
+    from tests.planning.test_llm_planner import CATALOG, WORDS, Scripted, scene
+
+    backend = Scripted(["not json at all", '{"status": "ok"}'])
+    outcome = LLMPlanner(backend, CATALOG, retries=1).plan(scene(), WORDS)
+    entry = json.loads(json.dumps(outcome_record(outcome)))  # must serialise
+    assert [e["reply"] for e in entry["exchanges"]] == ["not json at all", '{"status": "ok"}']
+    assert entry["exchanges"][1]["messages"][-1]["role"] == "user"  # the findings fed back
+    assert entry["findings"] and entry["result"]["status"] == "clarify"

@@ -35,7 +35,7 @@ from covillm.perception.denoise import FilterChain
 from covillm.perception.detections import DetectionsFile
 from covillm.perception.localize import localize, save_localization
 from covillm.planning.plan import Clarify, Plan, PlanStep
-from covillm.planning.planner import Planner
+from covillm.planning.planner import Planner, PlanOutcome
 from covillm.robot import skills
 from covillm.robot.base import Robot, RobotError
 
@@ -270,24 +270,17 @@ class AssemblyLoop:
             self.record.event("stop", 0.0, f"stop failed: {exc}")
 
 
-def outcome_record(outcome: object) -> dict[str, object]:
-    """What of a planner outcome goes to ``llm.jsonl``: prompts, raw reply, findings, accounting."""
-    keep = {}
-    for name in (
-        "planner",
-        "messages",
-        "prompt",
-        "raw",
-        "raw_reply",
-        "findings",
-        "latency_s",
-        "prompt_tokens",
-        "completion_tokens",
-        "attempts",
-    ):
-        if hasattr(outcome, name):
-            keep[name] = getattr(outcome, name)
-    result = getattr(outcome, "result", None)
-    if result is not None and hasattr(result, "model_dump"):
-        keep["result"] = result.model_dump(mode="json")
-    return keep
+def outcome_record(outcome: PlanOutcome) -> dict[str, object]:
+    """What of a planner outcome goes to ``llm.jsonl``: every prompt sent and raw reply, the
+    validator's findings, the result, and the accounting."""
+    return {
+        "planner": outcome.planner,
+        "exchanges": outcome.exchanges,
+        "raw": outcome.raw,
+        "findings": [{"code": f.code, "message": f.message} for f in outcome.findings],
+        "latency_s": outcome.latency_s,
+        "prompt_tokens": outcome.prompt_tokens,
+        "completion_tokens": outcome.completion_tokens,
+        "attempts": outcome.attempts,
+        "result": outcome.result.model_dump(mode="json"),
+    }

@@ -80,7 +80,10 @@ class LLMPlanner(Planner):
         if not detections.detections:
             return PlanOutcome(
                 result=Clarify(question="No parts were localized; rescan the workspace first."),
-                planner=self.name, attempts=0, cues=cues, latency_s=time.perf_counter() - t0,
+                planner=self.name,
+                attempts=0,
+                cues=cues,
+                latency_s=time.perf_counter() - t0,
             )
         ids = [d.id for d in detections.detections]
         schema = reply_schema(ids, self.catalog)
@@ -97,6 +100,15 @@ class LLMPlanner(Planner):
                 findings.append(Finding("timeout", str(exc)))
                 break
             self.calls.append(call)
+            outcome.exchanges.append(
+                {
+                    "messages": list(chat),
+                    "reply": call.text,
+                    "latency_s": call.latency_s,
+                    "model": call.model,
+                    "mode": call.mode,
+                }
+            )
             outcome.raw = call.text
             outcome.prompt_tokens += call.prompt_tokens
             outcome.completion_tokens += call.completion_tokens

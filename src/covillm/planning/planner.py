@@ -48,6 +48,8 @@ class PlanOutcome:
     completion_tokens: int = 0
     attempts: int = 1
     cues: Cues | None = None
+    exchanges: list[dict[str, object]] = field(default_factory=list)
+    """Per model call: the chat messages sent and the raw reply (empty for the rules planner)."""
 
     @property
     def ok(self) -> bool:
@@ -106,11 +108,18 @@ class RulesPlanner(Planner):
         elif v.clarify is not None:
             result = v.clarify
         else:  # the grounder's own plan broke a rule: never execute, say why
-            result = Clarify(question="I could not build a safe plan: "
-                             + "; ".join(f.message for f in v.findings))
+            result = Clarify(
+                question="I could not build a safe plan: "
+                + "; ".join(f.message for f in v.findings)
+            )
         return PlanOutcome(
-            result=result, planner=self.name, reply=reply, raw=reply.model_dump_json(),
-            findings=v.findings, latency_s=time.perf_counter() - t0, cues=g.cues,
+            result=result,
+            planner=self.name,
+            reply=reply,
+            raw=reply.model_dump_json(),
+            findings=v.findings,
+            latency_s=time.perf_counter() - t0,
+            cues=g.cues,
         )
 
 
