@@ -53,3 +53,21 @@ def test_facts_per_detection() -> None:
     assert (f[1].rank_from_left, f[2].rank_from_left, f[3].rank_from_left) == (1, 3, 2)
     assert f[2].size_rank == 1 and f[3].size_rank == 3
     assert "part 1: top left" in f[1].describe()
+
+
+def test_singled_out_lists_only_phrases_that_resolve_to_one_part() -> None:
+    where = spatial.singled_out(PTS)
+    assert "rightmost" in where[3] and "bottom-most" in where[4]
+    assert "2nd from right" in where[2] and "2nd from bottom" in where[3]
+    assert "bottom-right corner" in where[3] and "bottom-left corner" in where[4]
+    assert "right of #1" in where[2] and "below #1" in where[4] and "between #1 and #3" in where[2]
+    assert "largest" in where[2] and "smallest" in where[3]
+    # ties are never listed: 1 and 2 are level at the top, 1 and 4 level on the left
+    every = [p for phrases in where.values() for p in phrases]
+    for tied in ("top-most", "leftmost", "top-right corner", "above #1"):
+        assert tied not in every
+    assert len(every) == len(set(every))  # a phrase points at one part
+
+
+def test_singled_out_needs_two_parts() -> None:
+    assert spatial.singled_out(PTS[:1]) == {1: []}

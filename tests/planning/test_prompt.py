@@ -58,11 +58,12 @@ def test_localization_lists_every_detection_with_spatial_facts() -> None:
     assert lines[0] == "Localization (3 parts; valid ids: 1, 2, 3):"
     one, two, three = lines[1:]
     # footprint = bbox · z / f (62 px · 0.38 m / 384 px = 61 mm), height = d_s − z
-    assert one == ("- id 1: pixel (500, 100), 3rd from left, 1st from top, top right, "
-                   "1st largest, 61 x 61 mm, 20 mm tall")
-    assert "1st from left, 3rd from top, bottom left, 3rd largest" in two
-    assert two.endswith("7 x 7 mm, 50 mm tall")
-    assert ", centre, 2nd largest" in three
+    assert one == ("- id 1: pixel (500, 100), 1st largest, 61 x 61 mm, 20 mm tall; rightmost, "
+                   "top-most, top-right corner, largest, right of #3, above #3, next to #3")
+    assert two.startswith("- id 2: pixel (100, 400), 3rd largest, 7 x 7 mm, 50 mm tall; ")
+    assert "leftmost" in two and "bottom-most" in two and "smallest" in two
+    assert "between #1 and #2" in three  # the centre part
+    assert "leftmost" not in one + three and "largest, " not in two.split("; ")[1]
 
 
 def test_operator_text_keeps_message_order() -> None:

@@ -204,3 +204,58 @@ def by_size(points: Sequence[Point], largest: bool, k: int = 1, tol: float = ARE
     order = sorted(points, key=lambda p: -p.area if largest else p.area)
     target = order[k - 1].area
     return [p.id for p in order if abs(p.area - target) <= tol * max(target, 1.0)]
+
+
+def _ord(k: int) -> str:
+    return {2: "2nd", 3: "3rd"}.get(k, f"{k}th")
+
+
+def singled_out(points: Sequence[Point], tol: float = TOL_PX,
+                margin: float = MARGIN_PX) -> dict[int, list[str]]:
+    """Every location phrase that picks out exactly one detection, by detection id.
+
+    The same selectors the grounder resolves, run forwards: ``extreme`` ("leftmost"), ``ranked``
+    from each side ("2nd from right"), ``anchored`` corners ("top-left corner") and the middle,
+    ``lines`` ("left in top row"), ``by_size`` ("largest"), and, relative to each other detection
+    ``#r``, ``relation`` ("above #r"), ``nearest`` ("next to #r") and ``between``
+    ("between #a and #b"). A phrase is listed only when its selector returns a single id, so the
+    list is a lookup table from what an operator may say to the detection meant.
+    """
+    out: dict[int, list[str]] = {p.id: [] for p in points}
+    n = len(points)
+
+    def add(ids: list[int], phrase: str) -> None:
+        if len(ids) == 1:
+            out[ids[0]].append(phrase)
+
+    if n < 2:
+        return out
+    for side, word in (("left", "leftmost"), ("right", "rightmost"), ("top", "top-most"),
+                       ("bottom", "bottom-most")):
+        add(extreme(points, side, tol), word)
+    for side in ("left", "right", "top", "bottom"):
+        for k in range(2, n):
+            add(ranked(points, side, k, tol), f"{_ord(k)} from {side}")
+    if n >= 3:
+        for v in ("top", "bottom"):
+            for h in ("left", "right"):
+                add(anchored(points, h, v, margin), f"{v}-{h} corner")
+        add(anchored(points, None, None, margin), "middle")
+    rows = lines(points, "row")
+    if len(rows) >= 2:
+        names = ["top"] + ["middle"] * (len(rows) - 2) + ["bottom"]
+        for rname, row in zip(names, rows, strict=True):
+            if len(row) >= 2:
+                for h in ("left", "right"):
+                    add(extreme(row, h, tol), f"{h} in {rname} row")
+    add(by_size(points, True), "largest")
+    add(by_size(points, False), "smallest")
+    for ref in points:
+        for rel, word in (("right", "right of"), ("left", "left of"), ("above", "above"),
+                          ("below", "below")):
+            add(relation(points, ref, rel, tol, margin), f"{word} #{ref.id}")
+        add(nearest(points, ref, margin), f"next to #{ref.id}")
+    for i, a in enumerate(points):
+        for b in points[i + 1:]:
+            add(between(points, a, b, margin), f"between #{a.id} and #{b.id}")
+    return out

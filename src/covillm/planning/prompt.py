@@ -5,8 +5,8 @@ A request is two chat messages:
 - **system**: operational rules, safety constraints and task knowledge - the reply format, the
   nine catalog parts with their sizes and slots, the synonyms operators use;
 - **user**: the localization list, one line per detection with precomputed spatial facts (pixel,
-  rank from the left and from the top, image region, size rank, footprint and height above the
-  table), then what the operator said.
+  size rank, footprint and height above the table, and the
+  location phrases that single it out), then what the operator said.
 
 The text is kept short on purpose: a small local model pays for every prompt token (the system
 part is the same for every request, so llama.cpp's prefix cache evaluates it once per process).
@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from covillm.catalog import Catalog, Part
-from covillm.grounding.spatial import DetectionFacts, facts
+from covillm.grounding.spatial import DetectionFacts, facts, points_of, singled_out
 from covillm.perception.detections import Detection, DetectionsFile
 
 RULES = """\
@@ -39,7 +39,8 @@ Rules:
    and only the parts the operator asked for.
 3. Never invent parts, ids or positions. Never give coordinates; the robot takes them from the
    localization.
-4. Use the spatial facts: left/right = rank from the left, top/bottom = rank from the top,
+4. Use the spatial facts: each line ends with the places that single that part out
+   ("leftmost", "2nd from right", "top-left corner", "above #3" = just above part 3, ...);
    big/small = size rank and footprint; gears are 20 mm tall, pins 50 mm.
 5. Safety: if a part is not in the catalog, a description fits no detection or several, the words
    contradict each other, or you are unsure, do not guess: reply {"status": "clarify",
@@ -81,27 +82,39 @@ def _nth(k: int) -> str:
     return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
 
 
-def detection_line(det: Detection, fact: DetectionFacts, detections: DetectionsFile) -> str:
-    """One localization line: id, pixel, ranks, region, size rank, footprint and height."""
+def detection_line(det: Detection, fact: DetectionFacts, detections: DetectionsFile,
+                   where: Sequence[str] = ()) -> str:
+    """One localization line: id, pixel, size rank, footprint, height, and where it lies.
+
+    Raw ranks from the left and from the top are left out: with two parts level within the
+    grounder's tolerance they would name an order the operator cannot see; ``where`` carries
+    only the ranks that are clear.
+    """
     k = detections.frame.intrinsics
     z = det.depth_m
     w_mm = det.bbox_px[0] * z / k.fx * 1000
     h_mm = det.bbox_px[1] * z / k.fy * 1000
     top_mm = (detections.frame.surface_depth_m - z) * 1000
-    return (
+    line = (
         f"- id {det.id}: pixel ({det.pixel[0]:.0f}, {det.pixel[1]:.0f}), "
-        f"{_nth(fact.rank_from_left)} from left, {_nth(fact.rank_from_top)} from top, "
-        f"{fact.region}, {_nth(fact.size_rank)} largest, "
-        f"{w_mm:.0f} x {h_mm:.0f} mm, {top_mm:.0f} mm tall"
+        f"{_nth(fact.size_rank)} largest, {w_mm:.0f} x {h_mm:.0f} mm, {top_mm:.0f} mm tall"
     )
+    return f"{line}; {', '.join(where)}" if where else line
 
 
 def localization_text(detections: DetectionsFile) -> str:
-    """The localization list with precomputed spatial facts, one line per detection."""
+    """The localization list with precomputed spatial facts, one line per detection.
+
+    Each line ends with the location phrases that single out that detection
+    (:func:`covillm.grounding.spatial.singled_out`: "leftmost", "2nd from right", "above #3",
+    ...), so that matching the operator's words to a detection is a look-up, not geometry.
+    """
     by_id = {f.id: f for f in facts(detections)}
+    where = singled_out(points_of(detections))
     ids = ", ".join(str(d.id) for d in detections.detections)
     lines = [f"Localization ({len(detections.detections)} parts; valid ids: {ids}):"]
-    lines += [detection_line(d, by_id[d.id], detections) for d in detections.detections]
+    lines += [detection_line(d, by_id[d.id], detections, where.get(d.id, ()))
+              for d in detections.detections]
     return "\n".join(lines)
 
 
