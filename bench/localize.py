@@ -8,9 +8,10 @@ frame it times
 
 * chain — ``FilterChain.process`` alone (disparity → spatial → temporal → hole fill → depth);
 * whole — the chain, the copy to a ``DepthFrame``, and ``localize`` (surface, mask, contours,
-  Eye2Hand),
+  Eye2Hand), with its own chain instance on the same frame,
 
-and prints the medians and their ratio (target: whole ≤ 1.6 × chain), then the median and mean
+the two in alternating order (so neither always runs in the caches the other leaves), and prints
+the medians and their ratio (target: whole ≤ 1.6 × chain), then the median and mean
 time of each stage of the whole (``localize(..., timings=)``). The process is pinned to
 one CPU with OpenCV, OpenMP and BLAS limited to one thread. ``--profile N`` then profiles ``N``
 calls of ``localize`` with cProfile and lists where its time goes, by perception module.
@@ -28,6 +29,7 @@ from collections import defaultdict
 
 import cv2
 import numpy as np
+import pyrealsense2 as rs
 
 from covillm.camera.base import DepthFrame
 from covillm.camera.software import D435_BASELINE_M, SoftwareDepthCamera
@@ -36,7 +38,7 @@ from covillm.geometry.intrinsics import d435_640x480
 from covillm.geometry.transforms import T_from_xyz_rpy
 from covillm.perception.capture import to_depth_frame
 from covillm.perception.denoise import FilterChain
-from covillm.perception.localize import localize
+from covillm.perception.localize import Localization, localize
 
 TARGET_RATIO = 1.6
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -78,12 +80,36 @@ def pin_one_core() -> int:
     return core
 
 
+def _chain(raw: rs.frame, chain: FilterChain) -> float:
+    """Seconds of the bare filter chain on one frame."""
+    t0 = time.perf_counter()
+    chain.process(raw)
+    return time.perf_counter() - t0
+
+
+def _whole(
+    raw: rs.frame,
+    cam: SoftwareDepthCamera,
+    chain: FilterChain,
+    settings: LocalizationSettings,
+    T: tuple[np.ndarray, np.ndarray],
+) -> tuple[float, DepthFrame, dict[str, float], Localization]:
+    """Seconds of the whole localization of one frame: its own chain, the copy to a
+    ``DepthFrame`` and ``localize`` with Eye2Hand; the frame, the stage times, the result."""
+    t0 = time.perf_counter()
+    filtered = chain.process(raw)
+    t_filtered = time.perf_counter()
+    frame = to_depth_frame(filtered, cam, T[0])
+    timings = {"chain": t_filtered - t0, "copy": time.perf_counter() - t_filtered}
+    result = localize(frame, settings, T[1], timings=timings)
+    return time.perf_counter() - t0, frame, timings, result
+
+
 def run(
     n_frames: int, settings: LocalizationSettings, warmup: int = 10
 ) -> tuple[list[float], list[float], DepthFrame, dict[str, list[float]]]:
     frames = scene_frames(n_frames + warmup)
-    T_base_flange = T_from_xyz_rpy([0.4, 0.0, 0.45], [np.pi, 0.0, 0.0])
-    T_flange_camera = np.eye(4)
+    T = T_from_xyz_rpy([0.4, 0.0, 0.45], [np.pi, 0.0, 0.0]), np.eye(4)  # base←flange←camera
     chain_only = FilterChain.from_settings(FilterSettings())
     chain_whole = FilterChain.from_settings(FilterSettings())
     t_chain, t_whole = [], []
@@ -92,18 +118,17 @@ def run(
     with SoftwareDepthCamera(INTR, frames) as cam:
         for k in range(n_frames + warmup):
             raw = cam.read()
-            t0 = time.perf_counter()
-            chain_only.process(raw)
-            t1 = time.perf_counter()
-            filtered = chain_whole.process(raw)
-            t_filtered = time.perf_counter()
-            last = to_depth_frame(filtered, cam, T_base_flange)
-            timings = {"chain": t_filtered - t1, "copy": time.perf_counter() - t_filtered}
-            result = localize(last, settings, T_flange_camera, timings=timings)
-            t2 = time.perf_counter()
+            # Alternate which of the two runs first, so that neither always finds the caches
+            # in the state the other one leaves them in.
+            if k % 2:
+                t_whole_k, last, timings, result = _whole(raw, cam, chain_whole, settings, T)
+                t_chain_k = _chain(raw, chain_only)
+            else:
+                t_chain_k = _chain(raw, chain_only)
+                t_whole_k, last, timings, result = _whole(raw, cam, chain_whole, settings, T)
             if k >= warmup:
-                t_chain.append(t1 - t0)
-                t_whole.append(t2 - t1)
+                t_chain.append(t_chain_k)
+                t_whole.append(t_whole_k)
                 for name, dt in timings.items():
                     stages[name].append(dt)
     assert last is not None

@@ -190,3 +190,18 @@ def test_localize_is_deterministic(level: Scene, surface: str) -> None:
     np.testing.assert_array_equal(a.mask, b.mask)
     np.testing.assert_array_equal(a.height_m, b.height_m)
     assert [d.to_detection() for d in a.detections] == [d.to_detection() for d in b.detections]
+
+
+def test_pose_checks_accept_and_reject_as_as_T_does(level) -> None:
+    """The quick rigidity test in front of ``as_T`` must not change which poses pass."""
+    from covillm.geometry.transforms import as_T
+    from covillm.perception.localize import _check_T
+
+    nearly = np.eye(4)
+    nearly[0, 1] = 3e-6  # inside as_T's tolerance, outside the quick test's
+    mirror = np.diag([1.0, 1.0, -1.0, 1.0])
+    assert np.array_equal(_check_T(nearly, "T"), as_T(nearly))
+    assert _check_T(np.eye(4), "T") is not None and _check_T(None, "T") is None
+    for bad in (mirror, np.ones((4, 4)), np.eye(3), np.full((4, 4), np.nan)):
+        with pytest.raises(PerceptionError):
+            _check_T(bad, "T")

@@ -201,3 +201,35 @@ def test_separate_parts_with_one_core_each_come_back_unsplit() -> None:
     valid = np.ones(SHAPE, bool)
     out = split_at_steps(mask, depth, valid, LocalizationSettings(), INTR.fx, 10, 0.40 - depth)
     assert out is mask
+
+
+@pytest.mark.parametrize("scale", [0.001, 0.0001, 0.00025])
+def test_step_cores_on_raw_depth_are_the_float_ones_bit_for_bit(scale: float) -> None:
+    """The uint16 path (window min / max of raw values and a tabulated step limit) must cut the
+    same pixels as the float32 metres path, steps right at ``step_split_m`` included."""
+    from covillm.perception.mask import _core, _core_of, metres
+
+    rng = np.random.default_rng(int(scale * 1e5))
+    split = 0.008
+    step = round(split / scale)
+    for _ in range(10):
+        raw = (0.4 / scale + rng.integers(0, step // 3, (40, 50))).astype(np.uint16)
+        raw[:, 25:] += np.uint16(rng.integers(step - 2, step + 3))
+        raw[rng.random(raw.shape) < 0.1] = 0
+        valid = raw > 0
+        inside = rng.random(raw.shape) < 0.7
+        for k in (3, 5):
+            fast = _core_of(inside, raw, valid, k, split, scale)
+            slow = _core(inside, metres(raw, scale), valid, k, split)
+            assert np.array_equal(fast, slow)
+            assert not fast.all() and fast.any()  # the steps are cut, the flats kept
+
+
+def test_localize_on_raw_depth_splits_touching_parts_as_on_metres() -> None:
+    depth, valid, mask = _touching(0.05, 0.02)
+    raw = np.round(depth / INTR.depth_scale).astype(np.uint16)
+    s = LocalizationSettings(surface="mode")
+    metres_split = split_at_steps(mask, raw * INTR.depth_scale, valid, s, INTR.fx, 10, 0.4 - depth)
+    raw_split = split_at_steps(mask, raw, valid, s, INTR.fx, 10, 0.4 - depth, INTR.depth_scale)
+    assert np.array_equal(raw_split, metres_split)
+    assert n_regions(raw_split) == 2

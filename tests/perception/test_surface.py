@@ -209,3 +209,43 @@ def test_float32_plane_height_matches_the_float64_formula() -> None:
     got = Surface("plane", 0.4, (plane,)).height_m(depth, INTR)
     assert got.dtype == np.float32
     np.testing.assert_allclose(got, want, atol=2e-7)
+
+
+def test_raw_histogram_of_a_large_image_is_the_float_histogram_bit_for_bit() -> None:
+    """Images above the bincount size take the counted-bins proof path; same answer."""
+    rng = np.random.default_rng(7)
+    s = LocalizationSettings()
+    for tilt in (0.0, 4.0):  # a level table (one full bin) and a tilted one (several close bins)
+        z = noisy(plane_depth(tilted_normal(tilt), 0.40), seed=int(tilt))
+        raw = np.round(z / 0.001).astype(np.uint16)
+        raw[rng.random(raw.shape) < 0.05] = 0
+        depth = raw * 0.001
+        valid = (depth > s.d_min) & (depth < s.d_max)
+        assert histogram_mode_raw(raw, 0.001, s) == histogram_mode(depth[valid], s)
+        total = int(np.count_nonzero(valid))
+        assert histogram_mode_raw(raw, 0.001, s, total=total) == histogram_mode(depth[valid], s)
+
+
+@pytest.mark.parametrize("scale", [0.001, 0.0001])
+def test_mode_mask_from_raw_values_is_the_height_threshold(scale: float) -> None:
+    raw = np.arange(65536, dtype=np.uint16).reshape(256, 256)
+    for d_s in (0.4, 0.4011, 3.2):
+        surface = Surface("mode", d_s)
+        above = surface.raw_above(raw, scale, 0.008)
+        want = surface.height_m(raw, INTR, scale) > 0.008
+        assert above is not None and np.array_equal(above > 0, want)
+    flat = Surface("plane", 0.4, (Plane((0.0, 0.0, -1.0), 0.4, 1.0),))
+    assert flat.raw_above(raw, scale, 0.008) is None
+
+
+@pytest.mark.parametrize("kind", ["mode", "plane"])
+def test_heights_are_nan_exactly_where_the_depth_is_invalid(kind: str) -> None:
+    depth = noisy(np.full(SHAPE_, 0.40))
+    raw = np.round(depth / INTR.depth_scale).astype(np.uint16)
+    valid = np.random.default_rng(2).random(SHAPE_) > 0.1
+    plane = Plane((0.01, 0.02, -0.9997), 0.40, 1.0, bowl=(1e-3, 0.0, 0.0, 2e-3, 1e-3, 0.0))
+    surface = Surface("mode", 0.40) if kind == "mode" else Surface("plane", 0.40, (plane,))
+    plain = surface.height_m(raw, INTR, INTR.depth_scale)
+    marked = surface.height_m(raw, INTR, INTR.depth_scale, valid)
+    assert np.array_equal(np.isnan(marked), ~valid)
+    assert np.array_equal(marked[valid], plain[valid])

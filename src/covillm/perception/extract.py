@@ -22,7 +22,9 @@ regions are before splitting, see :mod:`.mask`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -30,7 +32,7 @@ from numpy.typing import NDArray
 
 from covillm.config import LocalizationSettings
 from covillm.geometry.intrinsics import Intrinsics
-from covillm.perception.mask import border_fraction
+from covillm.perception.mask import border_fraction, metres, outer_contours
 
 EPS = 1e-6
 """ε of the aspect ratio."""
@@ -53,27 +55,29 @@ class ObjectRegion:
 
 def percentile95(values: NDArray[np.floating]) -> np.floating:
     """``np.percentile(values, 95)`` (linear method), bit for bit, from one partial sort:
-    virtual index ``i = (n − 1)·0.95``, ``a, b`` the values at ``⌊i⌋`` and ``⌊i⌋ + 1``, and
-    numpy's two-sided interpolation with ``g = i − ⌊i⌋``."""
+    virtual index ``i = (n − 1)·0.95``, ``a, b`` the values at ``⌊i⌋`` and ``⌊i⌋ + 1`` (the
+    smallest value above position ``⌊i⌋`` of the partition), and numpy's two-sided
+    interpolation with ``g = i − ⌊i⌋``."""
     n = values.size
     vi = (n - 1) * 0.95
     lo = min(int(np.floor(vi)), n - 1)
-    hi = min(lo + 1, n - 1)
     g = vi - lo
-    part = np.partition(values, (lo, hi) if hi != lo else lo)
-    a, b = part[lo], part[hi]
+    part = np.partition(values, lo)
+    a = part[lo]
+    b = part[lo + 1 :].min() if lo + 1 < n else a
     d = b - a
     return b - d * (1 - g) if g >= 0.5 else a + d * g
 
 
 def median(values: NDArray[np.floating]) -> np.floating:
-    """``np.median(values)`` bit for bit (finite values): the middle one or the mean of two."""
+    """``np.median(values)`` bit for bit (finite values): the middle one or the mean of two
+    (the lower one the largest value below the partition's middle)."""
     n = values.size
     k = n // 2
+    part = np.partition(values, k)
     if n % 2:
-        return np.partition(values, k)[k]
-    part = np.partition(values, (k - 1, k))
-    return (part[k - 1] + part[k]) / 2
+        return part[k]
+    return (part[:k].max() + part[k]) / 2
 
 
 def contour_mask(contour: NDArray[np.int32], shape: tuple[int, int]) -> NDArray[np.bool_]:
@@ -90,17 +94,23 @@ def area_scale(intrinsics: Intrinsics, settings: LocalizationSettings) -> float:
 
 def extract_objects(
     mask: NDArray[np.uint8],
-    depth_m: NDArray[np.float64],
+    depth: NDArray[Any],
     valid: NDArray[np.bool_],
     height_m: NDArray[np.floating],
     intrinsics: Intrinsics,
     settings: LocalizationSettings,
     roi: tuple[int, int, int, int],
+    depth_scale: float = 1.0,
+    contours: Sequence[NDArray[np.int32]] | None = None,
 ) -> list[ObjectRegion]:
-    """The regions of ``mask`` that pass the gates, in the order OpenCV returns them."""
+    """The regions of ``mask`` that pass the gates, in the order OpenCV returns them;
+    ``D = depth·depth_scale`` (metres, or raw units with their scale). ``contours``, the outer
+    contours of ``mask`` (:func:`~covillm.perception.mask.outer_contours`), are found unless
+    given."""
     s = area_scale(intrinsics, settings)
     a_min, a_max = settings.area_min_px * s, settings.area_max_px * s
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if contours is None:
+        contours = outer_contours(mask)
     regions = []
     for c in contours:
         area = float(cv2.contourArea(c))
@@ -109,30 +119,33 @@ def extract_objects(
         if not (a_min <= area <= a_max and aspect <= settings.aspect_max):
             continue
         pts = c.reshape(-1, 2)
-        if border_fraction(pts, roi) > settings.border_max_fraction:
-            continue
+        clear = x > roi[0] and y > roi[1] and x + w < roi[2] and y + h < roi[3]
+        if not clear and border_fraction(pts, roi) > settings.border_max_fraction:
+            continue  # (an outline clear of the ROI edge has no point on it)
         crop = np.zeros((h, w), dtype=np.uint8)
         cv2.drawContours(crop, [c], -1, 1, thickness=cv2.FILLED, offset=(-x, -y))
         inside = crop.view(np.bool_) & valid[y : y + h, x : x + w]  # crop holds 0 / 1
-        if not inside.any():
+        depth_box = depth[y : y + h, x : x + w]
+        height_box = height_m[y : y + h, x : x + w]
+        heights = height_box[inside]
+        if heights.size == 0:
             continue
-        depth_box, height_box = depth_m[y : y + h, x : x + w], height_m[y : y + h, x : x + w]
-        h_top = float(percentile95(height_box[inside]))
+        h_top = float(percentile95(heights))
         if settings.centroid == "top":
             top = inside & (height_box >= h_top - settings.top_band_m)
-            vv, uu = np.nonzero(top)  # integer sums are exact: the same as numpy's mean
-            pixel = (float(uu.sum()) / len(uu) + x, float(vv.sum()) / len(vv) + y)
-            z = float(median(depth_box[top]))
+            m = cv2.moments(top.view(np.uint8), binaryImage=True)  # exact integer sums
+            pixel = (m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y)
+            z = float(median(metres(depth_box[top], depth_scale)))
         else:
             m = cv2.moments(c)
             if m["m00"] > 0:
                 pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"])
             else:
                 pixel = (float(pts[:, 0].mean()), float(pts[:, 1].mean()))
-            z = float(median(depth_box[inside]))
+            z = float(median(metres(depth_box[inside], depth_scale)))
         regions.append(
             ObjectRegion(
-                contour=pts.astype(np.int32),
+                contour=pts.astype(np.int32, copy=False),
                 area_px=area,
                 bbox=(x, y, w, h),
                 pixel=pixel,

@@ -13,14 +13,20 @@ this is exactly the paper's Algorithm 1. Ids count from 1 in reading order acros
 the centroid's column ``u``, then its row ``v`` (left to right as the operator looks at the
 overlay). ``base_m`` is filled only when the frame carries the flange pose and the caller gives
 the camera's pose on the flange.
+
+Every step reads the raw uint16 image with its scale (the range test, the histogram, the heights,
+the depth steps), and ``D`` in metres is formed only in the crops where it is read, bit for bit
+as on the whole image in metres.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -34,11 +40,15 @@ from covillm.perception.extract import ObjectRegion, area_scale, contour_mask, e
 from covillm.perception.mask import (
     binary_mask,
     drop_border_regions,
+    outer_contours,
     roi_box,
     split_at_steps,
     valid_mask_raw,
 )
 from covillm.perception.surface import Surface, fit_surface, histogram_mode_raw
+
+_PLANE_MODE_STEP = 4
+"""With the plane surface, ``d_s`` is the histogram mode of every 4th row and column."""
 
 
 @dataclass(frozen=True)
@@ -77,7 +87,8 @@ class Localization:
     frame: DepthFrame
     detections: list[DetectionResult]
     surface_depth_m: float
-    """``d_s``, the histogram mode of the valid depths (m)."""
+    """``d_s``, the histogram mode of the valid depths (m); with the plane surface, of those on
+    every 4th row and column."""
     surface: Surface
     mask: NDArray[np.uint8]
     """``M_b`` after the opening (0/255)."""
@@ -98,9 +109,38 @@ class Localization:
         )
 
 
+def _is_rigid(T: NDArray[np.float64]) -> bool:
+    """Cheap sufficient test that :func:`as_T` accepts ``T`` (4x4 float): finite, last row
+    ``0 0 0 1``, ``R Rᵀ = I`` and ``det R > 0``, on 16 Python floats and with tolerances a
+    little tighter than :func:`as_T`'s, so that passing here means passing there."""
+    (r0, r1, r2, last) = T.tolist()
+    if not all(map(math.isfinite, r0 + r1 + r2 + last)):
+        return False
+    if max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1.0)) > 0.5e-9:
+        return False
+    rows = (r0[:3], r1[:3], r2[:3])
+    for i in range(3):
+        for j in range(i, 3):
+            dot = rows[i][0] * rows[j][0] + rows[i][1] * rows[j][1] + rows[i][2] * rows[j][2]
+            if abs(dot - (i == j)) > 0.5e-5:
+                return False
+    a, b, c = rows
+    det = (
+        a[0] * (b[1] * c[2] - b[2] * c[1])
+        - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+    )
+    return det > 0.0
+
+
 def _check_T(T: NDArray[np.float64] | None, name: str) -> NDArray[np.float64] | None:
+    """``T`` validated by :func:`as_T` (a :class:`PerceptionError` if it is no rigid 4x4
+    transform); the common, clearly rigid case is decided by :func:`_is_rigid` alone."""
     if T is None:
         return None
+    M = np.asarray(T, dtype=float)
+    if M.shape == (4, 4) and _is_rigid(M):
+        return M
     try:
         return as_T(T, name)
     except ValueError as exc:
@@ -136,30 +176,32 @@ def localize(
     T_base_flange = _check_T(frame.T_base_flange, "T_base_flange")
     T_flange_camera = _check_T(T_flange_camera, "T_flange_camera")
     intr = frame.intrinsics
-    # The range test and the histogram run on the raw uint16 image (exactly what they give on
-    # the depth in metres, at a quarter of the memory traffic); D in metres is one pass.
-    depth_m = np.multiply(frame.depth, intr.depth_scale, dtype=np.float64)
-    roi = roi_box((depth_m.shape[0], depth_m.shape[1]), settings)
-    valid = valid_mask_raw(frame.depth, intr.depth_scale, settings)
+    # Everything runs on the raw uint16 image with its scale: the range test and the histogram
+    # exactly as on the depth in metres, and D = raw·scale (float64) only where it is read.
+    raw, scale = frame.depth, intr.depth_scale
+    roi = roi_box((raw.shape[0], raw.shape[1]), settings)
+    valid = valid_mask_raw(raw, scale, settings)
+    n_valid = int(cv2.countNonZero(valid.view(np.uint8)))
     stage("valid")
-    x0, y0, x1, y1 = roi
-    d_s = histogram_mode_raw(frame.depth[y0:y1, x0:x1], intr.depth_scale, settings)
-    surface = fit_surface(depth_m, valid, intr, settings, d_s)
+    d_s = _surface_depth(raw, n_valid, roi, scale, settings)
+    surface = fit_surface(raw, valid, intr, settings, d_s, scale, n_valid)
     stage("surface")
-    if surface.kind == "plane":  # float32 heights straight from the raw image
-        height = surface.height_m(frame.depth, intr, intr.depth_scale)
-    else:
-        height = surface.height_m(depth_m, intr)
+    height = surface.height_m(raw, intr, scale, valid)  # NaN where invalid
     stage("height")
     focal = float(np.sqrt(intr.fx * intr.fy))
-    regions = binary_mask(height, valid, settings, focal)
+    above = surface.raw_above(raw, scale, settings.h_m)  # mode: from the raw image
+    regions = binary_mask(height, valid, settings, focal, above)
     stage("mask")
     marker_min = settings.split_min_px * area_scale(intr, settings)
-    pieces = split_at_steps(regions, depth_m, valid, settings, focal, marker_min, height)
+    outlines = outer_contours(regions)  # shared: the mask is mostly left as it is
+    pieces = split_at_steps(
+        regions, raw, valid, settings, focal, marker_min, height, scale, outlines
+    )
     stage("split")
-    mask = drop_border_regions(pieces, regions, height, roi, settings)
+    mask = drop_border_regions(pieces, regions, height, roi, settings, outlines)
     stage("border")
-    found = extract_objects(mask, depth_m, valid, height, intr, settings, roi)
+    same = outlines if mask is regions else None
+    found = extract_objects(mask, raw, valid, height, intr, settings, roi, scale, same)
     found.sort(key=lambda r: (r.pixel[0], r.pixel[1]))
     stage("extract")
 
@@ -175,8 +217,6 @@ def localize(
         bases = [(float(x), float(y), float(z)) for x, y, z in p]
     detections = [_result(k + 1, r, b) for k, (r, b) in enumerate(zip(found, bases, strict=True))]
     stage("eye2hand")
-    np.copyto(height, np.nan, where=~valid)  # height is ours: no copy needed
-    stage("height")
     return Localization(
         frame=frame,
         detections=detections,
@@ -185,6 +225,27 @@ def localize(
         mask=mask,
         height_m=height,
     )
+
+
+def _surface_depth(
+    raw: NDArray[np.uint16],
+    n_valid: int,
+    roi: tuple[int, int, int, int],
+    scale: float,
+    settings: LocalizationSettings,
+) -> float:
+    """``d_s``: the histogram mode of the valid depths. For the paper's ``mode`` surface it is
+    the surface itself and is taken over every valid pixel; for the ``plane`` it only centres
+    the band RANSAC seeds from, and is taken on every ``_PLANE_MODE_STEP``-th row and column."""
+    x0, y0, x1, y1 = roi
+    if settings.surface == "mode":
+        # valid = ROI ∧ range: n_valid is the count the histogram would make first
+        return histogram_mode_raw(raw[y0:y1, x0:x1], scale, settings, total=n_valid)
+    s = _PLANE_MODE_STEP
+    try:
+        return histogram_mode_raw(raw[y0 + s // 2 : y1 : s, x0 + s // 2 : x1 : s], scale, settings)
+    except PerceptionError:  # the grid missed every valid pixel: take them all
+        return histogram_mode_raw(raw[y0:y1, x0:x1], scale, settings, total=n_valid)
 
 
 def _result(

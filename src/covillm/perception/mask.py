@@ -28,7 +28,9 @@ box (grown by the window, so exactly as on the whole image); only then is the im
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Sequence
+from functools import lru_cache
+from typing import Any, cast
 
 import cv2
 import numpy as np
@@ -87,21 +89,25 @@ def valid_mask_raw(
     depth: NDArray[np.uint16], depth_scale: float, settings: LocalizationSettings
 ) -> NDArray[np.bool_]:
     """:func:`valid_mask` of ``depth·depth_scale`` (the same pixels, bit for bit), tested on the
-    raw uint16 image: a quarter of the memory traffic of the float test."""
+    raw uint16 image: one :func:`cv2.inRange` pass instead of two float comparisons."""
     x0, y0, x1, y1 = roi_box((depth.shape[0], depth.shape[1]), settings)
     lo, hi = raw_bounds(depth_scale, settings)
-    valid = np.zeros(depth.shape, dtype=bool)
-    roi = depth[y0:y1, x0:x1]
-    if lo <= hi:
-        inside = roi >= lo
-        inside &= roi <= hi
-        valid[y0:y1, x0:x1] = inside
-    if not valid.any():
+    valid: NDArray[np.uint8]
+    if lo > hi:
+        valid = np.zeros(depth.shape, dtype=np.uint8)
+    elif (x0, y0, x1, y1) == (0, 0, depth.shape[1], depth.shape[0]):
+        valid = np.asarray(cv2.inRange(depth, lo, hi), dtype=np.uint8)  # 0 / 255, one pass
+        np.bitwise_and(valid, 1, out=valid)
+    else:
+        valid = np.zeros(depth.shape, dtype=np.uint8)
+        valid[y0:y1, x0:x1] = cv2.inRange(depth[y0:y1, x0:x1], lo, hi)
+        np.bitwise_and(valid, 1, out=valid)
+    if not cv2.countNonZero(valid):
         raise PerceptionError(
             f"no valid depth in the ROI: no pixel lies between d_min {settings.d_min} m and "
             f"d_max {settings.d_max} m (is the camera covered, or the frame empty?)"
         )
-    return valid
+    return valid.view(np.bool_)  # 0 / 1 bytes
 
 
 def kernel_px(size_px: float, focal_px: float, settings: LocalizationSettings) -> int:
@@ -110,21 +116,45 @@ def kernel_px(size_px: float, focal_px: float, settings: LocalizationSettings) -
     return max(1, k | 1)
 
 
+@lru_cache(maxsize=8)
+def _ellipse(k: int) -> NDArray[np.uint8]:
+    """The k x k elliptical structuring element (cached, read-only)."""
+    kernel = np.asarray(cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)), dtype=np.uint8)
+    kernel.flags.writeable = False
+    return kernel
+
+
 def binary_mask(
     height_m: NDArray[np.floating],
     valid: NDArray[np.bool_],
     settings: LocalizationSettings,
     focal_px: float,
+    above: NDArray[np.uint8] | None = None,
 ) -> NDArray[np.uint8]:
-    """``M_b`` as a 0/255 ``uint8`` image (what :func:`cv2.findContours` takes)."""
-    above = height_m > settings.h_m
-    above &= valid
-    mask: NDArray[np.uint8] = above.view(np.uint8) * np.uint8(255)
+    """``M_b`` as a 0/255 ``uint8`` image (what :func:`cv2.findContours` takes); ``above``, the
+    0/255 image of ``height_m > h_m``, is computed unless given
+    (:meth:`~covillm.perception.surface.Surface.raw_above`)."""
+    mask: NDArray[np.uint8]
+    if above is not None or height_m.dtype in (np.float32, np.float64):  # NaN compares false
+        if above is None:
+            above = cv2.compare(height_m, settings.h_m, cv2.CMP_GT)  # type: ignore[call-overload]
+        mask = np.asarray(cv2.multiply(above, valid.view(np.uint8)), dtype=np.uint8)  # 255·{0,1}
+    else:
+        inside = height_m > settings.h_m
+        inside &= valid
+        mask = np.asarray(inside.view(np.uint8) * np.uint8(255), dtype=np.uint8)
     if settings.morph_open_px > 0:
         k = kernel_px(settings.morph_open_px, focal_px, settings)
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
-        mask = np.asarray(cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
+        mask = np.asarray(cv2.morphologyEx(mask, cv2.MORPH_OPEN, _ellipse(k)), dtype=np.uint8)
     return mask
+
+
+def metres(depth: NDArray[Any], depth_scale: float) -> NDArray[np.float64]:
+    """``D = depth·depth_scale`` in float64 (``depth`` itself when it is already metres): on a
+    crop of the raw image, bit for bit the same crop of the whole image in metres."""
+    if depth_scale == 1.0 and depth.dtype == np.float64:
+        return depth
+    return np.multiply(depth, depth_scale, dtype=np.float64)
 
 
 def _top(values: NDArray[np.float64]) -> float:
@@ -174,6 +204,55 @@ def _core(
     return core
 
 
+@lru_cache(maxsize=4)
+def _step_limits(depth_scale: float, split_m: float) -> NDArray[np.uint16]:
+    """``T[n]``, for every raw value ``n``, the largest raw ``r`` with ``f(r) − f(n) ≤ split_m``
+    in float32, ``f(r) = float32(r·depth_scale)`` (the depths :func:`_core` compares). ``f`` is
+    monotone, so a window of raw values steps by at most ``split_m`` exactly when its largest
+    value is at most ``T[its smallest]`` (cached per scale and step, read-only)."""
+    f = np.multiply(np.arange(65536), depth_scale, dtype=np.float64).astype(np.float32)
+    s = np.float32(split_m)
+    n = np.arange(65536)
+    t = np.searchsorted(f, f.astype(np.float64) + float(s), side="right") - 1
+    t = np.clip(t, n, 65535)
+    for _ in range(8):  # settle the float32 rounding at the edge, one raw value at a time
+        t += (t < 65535) & (f[np.minimum(t + 1, 65535)] - f <= s)
+        t -= (t > n) & (f[t] - f > s)
+    up = f[np.minimum(t + 1, 65535)] - f
+    if not (np.all(f[t] - f <= s) and np.all((t == 65535) | (up > s))):
+        raise PerceptionError(f"cannot tabulate depth steps of {split_m} m at scale {depth_scale}")
+    limits = t.astype(np.uint16)
+    limits.flags.writeable = False
+    return limits
+
+
+def _core_of(
+    inside: NDArray[np.bool_],
+    depth: NDArray[Any],
+    valid: NDArray[np.bool_],
+    k: int,
+    split_m: float,
+    depth_scale: float,
+) -> NDArray[np.bool_]:
+    """:func:`_core` of ``D = depth·depth_scale``; on a raw uint16 image without converting it:
+    the window's smallest and largest valid raw values (invalid pixels as 65535 and 0) and the
+    step test ``largest ≤ T[smallest]`` (:func:`_step_limits`), bit for bit the float test."""
+    if depth.dtype != np.uint16:
+        return _core(inside, metres(depth, depth_scale), valid, k, split_m)
+    kernel = np.ones((k, k), np.uint8)
+    near = np.asarray(cv2.erode(np.where(valid, depth, np.uint16(65535)), kernel), np.uint16)
+    far = np.asarray(cv2.dilate(depth * valid, kernel))
+    core = far <= np.take(_step_limits(depth_scale, split_m), near)
+    core &= inside
+    return core
+
+
+def outer_contours(mask: NDArray[np.uint8]) -> Sequence[NDArray[np.int32]]:
+    """The outer contours of a 0/255 mask, every outline point (N, 1, 2) kept."""
+    found = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
+    return cast(Sequence[NDArray[np.int32]], found)
+
+
 def _box(contour: NDArray[Any]) -> tuple[int, int, int, int]:
     x, y, w, h = cv2.boundingRect(contour)
     return int(x), int(y), int(w), int(h)
@@ -182,10 +261,11 @@ def _box(contour: NDArray[Any]) -> tuple[int, int, int, int]:
 def _holds_two_cores(
     mask: NDArray[np.uint8],
     box: tuple[int, int, int, int],
-    depth_m: NDArray[np.float64],
+    depth: NDArray[Any],
     valid: NDArray[np.bool_],
     k: int,
     split_m: float,
+    depth_scale: float = 1.0,
 ) -> bool:
     """Whether the mask inside ``box`` (``x, y, w, h``, one region's bounding box) falls into
     two or more cores, computed in the box grown by the window, so exactly as on the whole
@@ -193,20 +273,25 @@ def _holds_two_cores(
     x, y, w, h = box
     rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
     cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
-    core = _core(mask[rows, cols] > 0, depth_m[rows, cols], valid[rows, cols], k, split_m)
+    core = _core_of(mask[rows, cols] > 0, depth[rows, cols], valid[rows, cols], k, split_m,
+                    depth_scale)
     return int(cv2.connectedComponents(core.view(np.uint8), connectivity=8)[0]) > 2
 
 
 def split_at_steps(
     mask: NDArray[np.uint8],
-    depth_m: NDArray[np.float64],
+    depth: NDArray[Any],
     valid: NDArray[np.bool_],
     settings: LocalizationSettings,
     focal_px: float,
     marker_min_px: float,
     height_m: NDArray[np.floating],
+    depth_scale: float = 1.0,
+    outlines: Sequence[NDArray[Any]] | None = None,
 ) -> NDArray[np.uint8]:
-    """``mask`` with a seam cut between parts that meet at a depth step (see module docs)."""
+    """``mask`` with a seam cut between parts that meet at a depth step (see module docs);
+    ``D = depth·depth_scale`` (metres, or raw units with their scale). ``outlines``, the outer
+    contours of ``mask`` (:func:`outer_contours`), are found unless given."""
     if settings.step_split_m <= 0:
         return mask
     x, y, w, h = cv2.boundingRect(mask)
@@ -218,16 +303,21 @@ def split_at_steps(
     rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
     cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
     whole = mask
-    mask, depth_m = mask[rows, cols], depth_m[rows, cols]
+    mask, depth = mask[rows, cols], depth[rows, cols]
     valid, height_m = valid[rows, cols], height_m[rows, cols]
-    outlines = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[0]
+    if outlines is None:
+        outlines = outer_contours(whole)
+    boxes = [_box(c) for c in outlines]  # (in the whole image)
     if not any(
-        _holds_two_cores(mask, _box(c), depth_m, valid, k, settings.step_split_m)
-        for c in outlines
+        _holds_two_cores(
+            mask, (bx - cols.start, by - rows.start, bw, bh), depth, valid, k,
+            settings.step_split_m, depth_scale,
+        )
+        for bx, by, bw, bh in boxes
     ):
         return whole  # the common case, decided region by region in its own small box
     n_regions, regions = cv2.connectedComponents(mask, connectivity=8)
-    core = _core(mask > 0, depth_m, valid, k, settings.step_split_m)
+    core = _core_of(mask > 0, depth, valid, k, settings.step_split_m, depth_scale)
     n, markers = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
     on = markers > 0
     region_of_marker = np.zeros(n, dtype=np.int64)
@@ -266,8 +356,13 @@ def split_at_steps(
 
 
 def border_fraction(contour: NDArray[Any], roi: tuple[int, int, int, int]) -> float:
-    """Share of an outline's points (N, 2) that lie on the ROI's edge."""
+    """Share of an outline's points (N, 2) that lie on the ROI's edge (0 without counting when
+    the outline's bounding box stays clear of the edge)."""
     x0, y0, x1, y1 = roi
+    if contour.dtype == np.int32 and len(contour):
+        bx, by, bw, bh = cv2.boundingRect(contour)
+        if bx > x0 and by > y0 and bx + bw < x1 and by + bh < y1:
+            return 0.0
     u, v = contour[:, 0], contour[:, 1]
     return float(np.mean((u <= x0) | (u >= x1 - 1) | (v <= y0) | (v >= y1 - 1)))
 
@@ -278,9 +373,11 @@ def drop_border_regions(
     height_m: NDArray[np.floating],
     roi: tuple[int, int, int, int],
     settings: LocalizationSettings,
+    outlines: Sequence[NDArray[Any]] | None = None,
 ) -> NDArray[np.uint8]:
     """``pieces`` (the mask after :func:`split_at_steps`) without background that runs along the
-    ROI edge.
+    ROI edge; ``outlines``, the outer contours of ``regions`` (:func:`outer_contours`), are
+    found unless given.
 
     A region of the unsplit mask ``regions`` is background at the border when more than
     ``border_max_fraction`` of its outline lies on the ROI edge. Inside such a region the pieces
@@ -292,7 +389,7 @@ def drop_border_regions(
         return pieces
     starts = [
         c[0, 0]
-        for c in cv2.findContours(regions, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
+        for c in (outer_contours(regions) if outlines is None else outlines)
         if border_fraction(c.reshape(-1, 2), roi) > settings.border_max_fraction
     ]
     if not starts:
@@ -300,7 +397,9 @@ def drop_border_regions(
     _, region_id = cv2.connectedComponents(regions, connectivity=8)
     at_border = {int(region_id[v, u]) for u, v in starts}
     found: dict[int, list[tuple[Any, bool, float]]] = {}
-    for c in cv2.findContours(pieces, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]:
+    if outlines is None or pieces is not regions:
+        outlines = outer_contours(pieces)
+    for c in outlines:
         pts = c.reshape(-1, 2)
         rid = int(region_id[pts[0, 1], pts[0, 0]])
         if rid not in at_border:

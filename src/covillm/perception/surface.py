@@ -25,14 +25,16 @@ real tables sag and the D435's depth bends by a few millimetres toward the image
 plane alone leaves as ±5 mm of false height.
 
 Cost (per 640x480 frame, ``bench/localize.py``): the fit touches only the few thousand sample
-points; the full-image work is the height, computed in float32 from a row ``x_n`` and a column
-``y_n`` by broadcasting (two temporaries), and the histogram, counted on the raw uint16 image
-(:func:`histogram_mode_raw`, bit for bit the float histogram).
+points (their rays and bowl basis cached per intrinsics, the RANSAC triples drawn once from the
+fixed seed, :func:`_draws`); the full-image work is the height, computed in float32 as two small
+matrix products and one multiply-add per band of rows that stays in the cache, with NaN marked
+in the same band, and the histogram, counted on the raw uint16 image (:func:`histogram_mode_raw`,
+bit for bit the float histogram).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Literal
 
@@ -52,6 +54,10 @@ _RANSAC_SEED = 0
 """Fixed RNG seed: the same frame always gives the same planes."""
 _MODE_PROOF_BINS = 8
 """Histogram bins counted exactly, fullest first, before counting every raw value instead."""
+_MODE_BINCOUNT_MAX = 65_536
+"""Images of at most this many pixels get their histogram mode from one :func:`np.bincount`."""
+_HEIGHT_ROWS = 120
+"""Rows per band of the plane height (a band's temporaries fit in the L2 cache)."""
 _WALL_CANDIDATES = 32
 """Best-scoring RANSAC candidates examined for each further (wall) plane."""
 
@@ -80,6 +86,8 @@ class Plane:
         if dtype.kind != "f":
             dtype = np.dtype(np.float32)
         x, y = xn.astype(dtype, copy=False), yn.astype(dtype, copy=False)
+        if x.ndim == 2 and x.shape[0] == 1 and y.ndim == 2 and y.shape[1] == 1:
+            return self._height_separable(depth, x[0], y[:, 0], depth_scale)
         t = dtype.type
         a, b, c = (t(v * depth_scale) for v in self.normal)
         h = np.add(a * x + c, b * y, dtype=dtype)  # D's factor, broadcast to the image
@@ -91,6 +99,43 @@ class Plane:
             np.multiply(k[4] * x, y, out=rest)
             h -= rest
         return h
+
+    def _height_separable(
+        self,
+        depth: NDArray[Any],
+        x: NDArray[np.floating],
+        y: NDArray[np.floating],
+        scale: float,
+        valid: NDArray[np.bool_] | None = None,
+    ) -> NDArray[np.floating]:
+        """:meth:`height_m` for ``x_n`` of the column only (W,) and ``y_n`` of the row only
+        (H,). Both image-sized terms are sums of products of a row and a column function, so
+        each is one rank-2 or rank-3 matrix product (H, k) @ (k, W):
+
+            F = [y, 1] @ [b, a·x + c]ᵀ                              (D's factor, ×scale)
+            R = [1, y, −b2·y − b5·y²] @ [offset − b0 − b1·x − b3·x², −b4·x, 1]ᵀ
+
+        and the height is ``F·depth + R``, computed in bands of ``_HEIGHT_ROWS`` rows that stay
+        in the cache (NaN where ``valid``, if given, is false)."""
+        dtype = x.dtype
+        a, b, c = (v * scale for v in self.normal)
+        k = self.bowl or (0.0,) * 6
+        one_y, one_x = np.ones_like(y), np.ones_like(x)
+        factor_rows = np.column_stack((y, one_y))
+        factor_cols = np.vstack((b * one_x, a * x + c)).astype(dtype)
+        rest_rows = np.column_stack((one_y, y, -(k[2] + k[5] * y) * y)).astype(dtype)
+        rest_cols = np.vstack(((self.offset - k[0]) - (k[1] + k[3] * x) * x, -k[4] * x, one_x))
+        rest_cols = rest_cols.astype(dtype)
+        height = np.empty((len(y), len(x)), dtype=dtype)
+        rest = np.empty((min(_HEIGHT_ROWS, len(y)), len(x)), dtype=dtype)  # one band's R
+        for r in range(0, len(y), _HEIGHT_ROWS):
+            band = height[r : r + _HEIGHT_ROWS]
+            np.matmul(factor_rows[r : r + _HEIGHT_ROWS], factor_cols, out=band)
+            band *= depth[r : r + _HEIGHT_ROWS]
+            band += np.matmul(rest_rows[r : r + _HEIGHT_ROWS], rest_cols, out=rest[: len(band)])
+            if valid is not None:
+                mark_invalid(band, valid[r : r + _HEIGHT_ROWS])
+        return height
 
     @property
     def coefficients(self) -> tuple[float, float, float, float]:
@@ -111,45 +156,80 @@ class Surface:
     planes: tuple[Plane, ...] = ()
 
     def height_m(
-        self, depth: NDArray[Any], intrinsics: Intrinsics, depth_scale: float = 1.0
+        self,
+        depth: NDArray[Any],
+        intrinsics: Intrinsics,
+        depth_scale: float = 1.0,
+        valid: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.floating]:
         """Height of every pixel above the surface (m), ``D = depth·depth_scale`` (metres, or raw
-        units with their scale); meaningless where the depth is invalid.
+        units with their scale); meaningless where the depth is invalid, and NaN there when
+        ``valid`` is given (marked band by band, while the band is in the cache).
 
         ``mode``: ``d_s − D`` in float64, so that ``height > h_m`` is the paper's
         ``D < d_s − h_m`` exactly. ``plane``: float32 (its rounding, ~10⁻⁷ m, is far below the
         depth noise, and the planes' heights are no quantized levels)."""
-        if self.kind == "mode":
-            if depth_scale != 1.0 or depth.dtype != np.float64:
-                depth = np.multiply(depth, depth_scale, dtype=np.float64)
-            return self.depth_m - depth
+        if self.kind == "mode":  # d_s + depth·(−scale), bit for bit d_s − D; in bands (cache)
+            out = np.empty(depth.shape, dtype=np.float64)
+            for r in range(0, depth.shape[0], _HEIGHT_ROWS):
+                band = out[r : r + _HEIGHT_ROWS]
+                np.multiply(depth[r : r + _HEIGHT_ROWS], -depth_scale, out=band)
+                band += self.depth_m
+                if valid is not None:
+                    mark_invalid(band, valid[r : r + _HEIGHT_ROWS])
+            return out
         if depth.dtype == np.float64:
             depth = depth.astype(np.float32)
         xn, yn = ray_axes(intrinsics)
+        if len(self.planes) == 1 and xn.shape[0] == 1 and yn.shape[1] == 1:
+            return self.planes[0]._height_separable(depth, xn[0], yn[:, 0], depth_scale, valid)
         height = self.planes[0].height_m(depth, xn, yn, depth_scale)
         for plane in self.planes[1:]:
             np.minimum(height, plane.height_m(depth, xn, yn, depth_scale), out=height)
+        if valid is not None:
+            mark_invalid(height, valid)
         return height
 
 
-def _fit_bowl(
-    xy: NDArray[np.float64], h: NDArray[np.float64], tol: float
-) -> tuple[float, ...]:
-    """Least-squares quadratic through the table's residual heights, inliers re-selected twice."""
-    A = np.column_stack(
-        (np.ones(len(xy)), xy[:, 0], xy[:, 1], xy[:, 0] ** 2, xy[:, 0] * xy[:, 1], xy[:, 1] ** 2)
-    )
+    def raw_above(
+        self, raw: NDArray[np.uint16], depth_scale: float, h_m: float
+    ) -> NDArray[np.uint8] | None:
+        """``mode``: ``height_m > h_m`` as a 0/255 image, straight from the raw image, bit for
+        bit: the float64 height ``d_s + r·(−scale)`` falls with the raw value ``r``, so it
+        exceeds ``h_m`` exactly below the first raw value where it does not (one uint16
+        comparison instead of one on the float64 heights). ``None`` for the planes."""
+        if self.kind != "mode":
+            return None
+
+        def height(r: int) -> float:
+            return self.depth_m + r * -depth_scale  # as height_m computes it, in float64
+
+        r = min(max(int((self.depth_m - h_m) / depth_scale), 0), 65536)
+        while r > 0 and height(r - 1) <= h_m:
+            r -= 1
+        while r <= 65535 and height(r) > h_m:
+            r += 1
+        if r > 65535:  # every raw value is above
+            return np.full(raw.shape, 255, dtype=np.uint8)
+        return np.asarray(cv2.compare(raw, r, cv2.CMP_LT), dtype=np.uint8)  # type: ignore[call-overload]
+
+
+def _fit_bowl(A: NDArray[np.float64], h: NDArray[np.float64], tol: float) -> tuple[float, ...]:
+    """Least-squares quadratic through the table's residual heights ``h`` at sample points with
+    basis rows ``A = [1, x, y, x², x·y, y²]`` (:func:`_sample`), inliers re-selected twice."""
     keep = np.abs(h) < tol
     coef: NDArray[np.float64] = np.zeros(6)
     last: NDArray[np.bool_] | None = None
     for _ in range(3):
-        if np.count_nonzero(keep) < 6 or (last is not None and np.array_equal(keep, last)):
+        if np.count_nonzero(keep) < 6 or (last is not None and not np.any(keep ^ last)):
             break  # (the same inliers would give the same fit)
         last = keep
         Ak, hk = A.compress(keep, axis=0), h.compress(keep)
-        try:  # the normal equations (Aᵀ A) b = Aᵀ h: a 6x6 solve instead of an N x 6 SVD
-            coef = np.linalg.solve(Ak.T @ Ak, Ak.T @ hk)
-        except np.linalg.LinAlgError:
+        # the normal equations (Aᵀ A) b = Aᵀ h: a 6x6 LU solve instead of an N x 6 SVD
+        ok, sol = cv2.solve(Ak.T @ Ak, (Ak.T @ hk)[:, None], flags=cv2.DECOMP_LU)
+        if ok:
+            coef = sol[:, 0]
+        else:
             coef = np.asarray(np.linalg.lstsq(Ak, hk, rcond=None)[0], dtype=np.float64)
         keep = np.abs(h - A @ coef) < tol
     return tuple(float(v) for v in coef)
@@ -200,8 +280,31 @@ def _first_raw_at_least(value: float, depth_scale: float) -> int:
     return r
 
 
+@lru_cache(maxsize=8)
+def _bin_of_raw(
+    depth_scale: float, d_min: float, d_max: float, bin_width: float
+) -> tuple[int, NDArray[np.intp]]:
+    """``(cap, lut)``: ``lut[r]`` is the :func:`histogram_mode` bin of the depth ``r·scale`` for
+    every raw ``r ≤ cap``, or the number of bins ``n`` where it is outside ``(d_min, d_max)``;
+    ``cap``, the first raw value at or beyond ``d_max`` (or 65535), stands for all above it
+    (cached, read-only)."""
+    edges = np.arange(d_min, d_max + bin_width, bin_width)
+    n = len(edges) - 1
+    cap = min(_first_raw_at_least(d_max, depth_scale), 65535)
+    values = np.arange(cap + 1) * depth_scale
+    k = np.searchsorted(edges, values, side="right") - 1
+    k[values == edges[-1]] = n - 1
+    keep = (values > d_min) & (values < d_max) & (k >= 0) & (k < n)
+    lut = np.where(keep, k, n).astype(np.intp)
+    lut.flags.writeable = False
+    return cap, lut
+
+
 def histogram_mode_raw(
-    raw: NDArray[np.uint16], depth_scale: float, settings: LocalizationSettings
+    raw: NDArray[np.uint16],
+    depth_scale: float,
+    settings: LocalizationSettings,
+    total: int | None = None,
 ) -> float:
     """:func:`histogram_mode` of the depths ``raw·depth_scale`` that lie in ``(d_min, d_max)``
     (pass the ROI of a raw image: the valid depths of it), bit for bit.
@@ -211,7 +314,8 @@ def histogram_mode_raw(
     :func:`cv2.inRange` pass. The bins are counted in the order of a 1-in-16 subsample's
     histogram until the fullest one counted holds more than all pixels not yet counted: then
     no other bin can reach it and it is the (first) fullest bin. Without such a proof after a
-    few bins, every raw value is counted (:func:`numpy.bincount`).
+    few bins, every raw value is counted (:func:`numpy.bincount`). ``total``, the number of
+    pixels of ``raw`` in the range, is counted unless given.
     """
     edges = np.arange(settings.d_min, settings.d_max + settings.bin_width, settings.bin_width)
     n = len(edges) - 1
@@ -219,7 +323,15 @@ def histogram_mode_raw(
     hi = _first_raw_at_least(settings.d_max, depth_scale) - 1  # < d_max
     if lo > hi:
         raise PerceptionError("no valid depth to take the surface histogram of")
-    total = cv2.countNonZero(cv2.inRange(raw, lo, hi))
+    if raw.size <= _MODE_BINCOUNT_MAX:  # small (a subsample): count every raw value at once
+        cap, lut = _bin_of_raw(depth_scale, settings.d_min, settings.d_max, settings.bin_width)
+        counts = np.bincount(np.take(lut, np.minimum(raw, cap)).ravel(), minlength=n + 1)[:n]
+        if not counts.any():
+            raise PerceptionError("no valid depth to take the surface histogram of")
+        m = int(np.argmax(counts))
+        return float(0.5 * (edges[m] + edges[m + 1]))
+    if total is None:
+        total = int(cv2.countNonZero(cv2.inRange(raw, lo, hi)))
     if total == 0:
         raise PerceptionError("no valid depth to take the surface histogram of")
 
@@ -233,7 +345,12 @@ def histogram_mode_raw(
         keep = (k >= 0) & (k < n)
         return np.bincount(k[keep], weights=per_raw[levels][keep], minlength=n).astype(float)
 
-    guess = bin_counts(np.bincount(raw[::4, ::4].ravel()))
+    cap = min(hi + 1, 65535)  # raw values above the range all count as hi + 1 (not binned)
+
+    def per_raw(values: NDArray[np.uint16]) -> NDArray[np.int64]:
+        return np.bincount(np.minimum(values.ravel(), np.uint16(cap)))
+
+    guess = bin_counts(per_raw(raw[::4, ::4]))
     best_k, best, counted = -1, -1, 0
     for k in np.argsort(-guess, kind="stable")[:_MODE_PROOF_BINS]:
         a = max(_first_raw_at_least(edges[k], depth_scale), lo)
@@ -247,36 +364,71 @@ def histogram_mode_raw(
             best_k, best = int(k), c
         if best > total - counted:
             return float(0.5 * (edges[best_k] + edges[best_k + 1]))
-    m = int(np.argmax(bin_counts(np.bincount(raw.ravel()))))
+    m = int(np.argmax(bin_counts(per_raw(raw))))
     return float(0.5 * (edges[m] + edges[m + 1]))
 
 
 def fit_surface(
-    depth_m: NDArray[np.float64],
+    depth: NDArray[Any],
     valid: NDArray[np.bool_],
     intrinsics: Intrinsics,
     settings: LocalizationSettings,
     d_s: float | None = None,
+    depth_scale: float = 1.0,
+    n_valid: int | None = None,
 ) -> Surface:
-    """Fit the model ``settings.surface`` to the valid pixels of a depth image (m); ``d_s``,
-    the histogram mode of the valid depths, is computed unless given."""
+    """Fit the model ``settings.surface`` to the valid pixels of a depth image, ``D =
+    depth·depth_scale`` (metres, or raw units with their scale); ``d_s``, the histogram mode of
+    the valid depths, and ``n_valid``, their number, are computed unless given."""
     if d_s is None:
-        d_s = histogram_mode(depth_m[valid], settings)
+        d_s = histogram_mode(np.multiply(depth[valid], depth_scale, dtype=np.float64), settings)
     if settings.surface == "mode":
         return Surface("mode", d_s)
-    return Surface("plane", d_s, _fit_planes(depth_m, valid, intrinsics, d_s, settings))
+    planes = _fit_planes(depth, valid, intrinsics, d_s, settings, depth_scale, n_valid)
+    return Surface("plane", d_s, planes)
 
 
-def _plane_through(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Planes through point triples ``p`` (K, 3, 3): unit normals (K, 3) and offsets (K,)."""
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    norm = np.linalg.norm(n, axis=1)
-    n = n / np.maximum(norm, 1e-12)[:, None]
-    c = -np.einsum("kj,kj->k", n, p[:, 0])
-    flip = c < 0
-    n[flip], c[flip] = -n[flip], -c[flip]
-    n[norm < 1e-12] = 0.0
+@lru_cache(maxsize=4)
+def _nan_image(shape: tuple[int, int], dtype: np.dtype[Any]) -> NDArray[np.floating]:
+    image = np.full(shape, np.nan, dtype=dtype)
+    image.flags.writeable = False
+    return image
+
+
+def mark_invalid(height_m: NDArray[np.floating], valid: NDArray[np.bool_]) -> None:
+    """Set ``height_m`` to NaN, in place, wherever ``valid`` is false (one masked copy)."""
+    invalid = cv2.compare(valid.view(np.uint8), 0, cv2.CMP_EQ)  # type: ignore[call-overload]
+    shape = (height_m.shape[0], height_m.shape[1])
+    cv2.copyTo(_nan_image(shape, height_m.dtype), invalid, height_m)
+
+
+def _plane_through(
+    p: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Planes through point triples ``p`` (K, 3, 3): unit normals ``n = e1 × e2 / |e1 × e2|``
+    (``e1 = p1 − p0``, ``e2 = p2 − p0``) and offsets ``c = −n·p0``, oriented so that ``c ≥ 0``;
+    degenerate triples (``|e1 × e2| < 10⁻¹²``) are left out."""
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    n = np.empty_like(e1)
+    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    norm = np.sqrt(np.add.reduce(n * n, axis=1))
+    ok = norm >= 1e-12
+    n, p0 = n[ok] / norm[ok, None], p[ok, 0]
+    c = -np.add.reduce(n * p0, axis=1)
+    sign = np.where(c < 0, -1.0, 1.0)
+    n *= sign[:, None]
+    c *= sign
     return n, c
+
+
+def _smallest_eigenvector(S: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit eigenvector of the symmetric 3x3 ``S`` with the smallest eigenvalue."""
+    ok, _, vectors = cv2.eigen(S)  # eigenvalues descending, eigenvectors as rows
+    if ok:
+        return np.asarray(vectors[2], dtype=np.float64)
+    return np.asarray(np.linalg.eigh(S)[1][:, 0], dtype=np.float64)
 
 
 def _refine(
@@ -288,7 +440,7 @@ def _refine(
     last: NDArray[np.bool_] | None = None
     for _ in range(3):
         sel = np.abs(pts @ n + c) < tol
-        if last is not None and np.array_equal(sel, last):
+        if last is not None and not np.any(sel ^ last):
             break  # the same inliers give the same plane: the remaining rounds change nothing
         last = sel
         inl = pts.compress(sel, axis=0)
@@ -296,109 +448,149 @@ def _refine(
             break
         centre = np.add.reduce(inl, axis=0) / len(inl)
         d = inl - centre
-        n = np.linalg.eigh(d.T @ d)[1][:, 0]
+        n = _smallest_eigenvector(d.T @ d)
         c = -float(n @ centre)
         if c < 0:
             n, c = -n, -c
     return n, c
 
 
+@lru_cache(maxsize=8)
+def _draws(calls: int, iterations: int) -> NDArray[np.float64]:
+    """Uniform numbers in [0, 1), (calls, iterations, 3), drawn once from the fixed seed: the
+    ``j``-th RANSAC of a frame takes the point ``⌊u·N⌋`` of its pool of ``N`` for each ``u`` of
+    block ``j`` (read-only)."""
+    u = np.random.default_rng(_RANSAC_SEED).random((calls, iterations, 3))
+    u.flags.writeable = False
+    return u
+
+
 def _ransac(
-    pts: NDArray[np.float64],
-    pool: NDArray[np.float64],
-    tol: float,
-    iterations: int,
-    rng: np.random.Generator,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Candidate planes from triples of ``pool``, sorted by inlier count over ``pts`` (every
-    hypothesis scored at once on a regular subset of at most ``_SCORE_MAX`` points)."""
-    tri = pool[rng.integers(0, len(pool), size=(iterations, 3))]
-    n, c = _plane_through(tri)
-    keep = np.linalg.norm(n, axis=1) > 0
-    n, c = n[keep], c[keep]
+    pts: NDArray[np.float64], pool: NDArray[np.float64], tol: float, u: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.intp]]:
+    """Candidate planes through triples of ``pool`` (indices ``⌊u·N⌋``, ``u`` (K, 3) from
+    :func:`_draws`) and their inlier counts over ``pts`` (every hypothesis scored at once on a
+    regular subset of at most ``_SCORE_MAX`` points)."""
+    pick = (u * len(pool)).astype(np.intp)
+    np.minimum(pick, len(pool) - 1, out=pick)
+    n, c = _plane_through(pool[pick])
     sub = pts[:: max(1, len(pts) // _SCORE_MAX)]
-    score = np.zeros(len(n), dtype=np.int64)
-    for k in range(0, len(n), 64):  # blocks keep the temporaries small (cache-resident)
-        r = sub @ n[k : k + 64].T
-        r += c[k : k + 64]
-        score[k : k + 64] = np.count_nonzero(np.abs(r, out=r) < tol, axis=0)
-    order = np.argsort(-score, kind="stable")
-    return n[order], c[order]
+    r = n @ sub.T  # (K, ≤ 2·_SCORE_MAX) residuals, small enough to stay in the cache
+    r += c[:, None]
+    score = np.add.reduce(np.abs(r, out=r) < tol, axis=1, dtype=np.intp)
+    return n, c, score
+
+
+@lru_cache(maxsize=8)
+def _sample_grid(
+    intrinsics: Intrinsics, step: int
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Bowl basis ``[1, x_n, y_n, x_n², x_n·y_n, y_n²]`` (h, w, 6) and flat pixel indices (h, w)
+    of the pixels in every ``step``-th row and column from ``step // 2`` (cached, read-only)."""
+    o = step // 2
+    v, u = np.mgrid[o : intrinsics.height : step, o : intrinsics.width : step]
+    if intrinsics.has_distortion:
+        xn, yn = pixel_rays(intrinsics)
+        x, y = xn[v, u], yn[v, u]
+    else:
+        x, y = (u - intrinsics.ppx) / intrinsics.fx, (v - intrinsics.ppy) / intrinsics.fy
+    basis = np.stack((np.ones_like(x), x, y, x**2, x * y, y**2), axis=-1)
+    idx = v * intrinsics.width + u
+    basis.flags.writeable = idx.flags.writeable = False
+    return basis, idx
 
 
 def _sample(
-    valid: NDArray[np.bool_], intrinsics: Intrinsics
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``(x_n, y_n)`` (N, 2) and flat indices (N,) of the valid pixels on a regular grid of
-    every ``s``-th row and column, ``s`` chosen for about ``_SAMPLE_MAX`` of them."""
-    step = max(1, int(np.sqrt(np.count_nonzero(valid) / _SAMPLE_MAX)))
+    valid: NDArray[np.bool_], intrinsics: Intrinsics, n_valid: int | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Bowl basis rows ``[1, x_n, y_n, x_n², x_n·y_n, y_n²]`` (N, 6) and flat indices (N,) of
+    the valid pixels on a regular grid of every ``s``-th row and column, ``s`` chosen for about
+    ``_SAMPLE_MAX`` of them (``n_valid``: the number of valid pixels, counted unless given)."""
+    if n_valid is None:
+        n_valid = int(np.count_nonzero(valid))
+    step = max(1, int(np.sqrt(n_valid / _SAMPLE_MAX)))
     o = step // 2
-    vs, us = np.nonzero(valid[o::step, o::step])
-    v, u = o + step * vs, o + step * us
-    if intrinsics.has_distortion:
-        xn, yn = pixel_rays(intrinsics)
-        xy = np.column_stack((xn[v, u], yn[v, u]))
-    else:
-        xy = np.column_stack(
-            ((u - intrinsics.ppx) / intrinsics.fx, (v - intrinsics.ppy) / intrinsics.fy)
-        )
-    return xy, v * valid.shape[1] + u
+    basis, idx = _sample_grid(intrinsics, step)
+    on = valid[o::step, o::step]
+    return basis[on], idx[on]
+
+
+def _wall(
+    rest: NDArray[np.float64],
+    n_valid: int,
+    table: NDArray[np.float64],
+    normals: list[NDArray[np.float64]],
+    settings: LocalizationSettings,
+    u: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float] | None:
+    """The best further plane through the unexplained sample points ``rest``: holding at least
+    ``plane_min_support`` of the ``n_valid`` sample points, tilted ``plane_min_angle`` from
+    every accepted plane, and with the table's inliers (``table``) in front of it. The
+    candidates are the ``_WALL_CANDIDATES`` best RANSAC planes (draws ``u``), best first."""
+    tol = settings.plane_inlier_m
+    n_cand, c_cand, score = _ransac(rest, rest, tol, u)
+    for k in np.argsort(-score, kind="stable")[:_WALL_CANDIDATES]:
+        n, c = n_cand[k], c_cand[k]
+        share = np.count_nonzero(np.abs(rest @ n + c) < tol) / n_valid
+        if share < settings.plane_min_support:
+            break
+        n, c = _refine(rest, n, float(c), tol)
+        cos = np.abs(np.array(normals) @ n)
+        if np.any(cos > np.cos(settings.plane_min_angle)):
+            continue
+        if np.mean(table @ n + c < -tol) > 0.01:
+            continue
+        return n, c
+    return None
 
 
 def _fit_planes(
-    depth_m: NDArray[np.float64],
+    depth: NDArray[Any],
     valid: NDArray[np.bool_],
     intrinsics: Intrinsics,
     d_s: float,
     settings: LocalizationSettings,
+    depth_scale: float = 1.0,
+    n_valid: int | None = None,
 ) -> tuple[Plane, ...]:
-    xy, idx = _sample(valid, intrinsics)
-    z = depth_m.ravel()[idx]
-    pts = np.column_stack((xy[:, 0] * z, xy[:, 1] * z, z))
+    basis, idx = _sample(valid, intrinsics, n_valid)
+    z = np.multiply(depth.ravel()[idx], depth_scale, dtype=np.float64)
+    pts = basis[:, [1, 2, 0]] * z[:, None]  # (x_n·D, y_n·D, 1·D)
     tol = settings.plane_inlier_m
     seeds = pts.compress(np.abs(z - d_s) < settings.plane_seed_band_m, axis=0)
     if len(seeds) < 3 or len(pts) < 3:
         raise PerceptionError("too few valid depth pixels near the surface to fit a plane")
-    rng = np.random.default_rng(_RANSAC_SEED)
+    draws = _draws(settings.plane_max_count, settings.plane_iterations)
 
-    n_cand, c_cand = _ransac(pts, seeds, tol, settings.plane_iterations, rng)
+    n_cand, c_cand, score = _ransac(pts, seeds, tol, draws[0])
     if len(n_cand) == 0:
         raise PerceptionError("the valid depth pixels are collinear; no plane can be fitted")
-    n0, c0 = _refine(pts, n_cand[0], float(c_cand[0]), tol)
+    best = int(np.argmax(score))  # the first of the best, as a stable sort would rank them
+    n0, c0 = _refine(pts, n_cand[best], float(c_cand[best]), tol)
     normals, offsets = [n0], [c0]
-    table = pts.compress(np.abs(pts @ n0 + c0) < tol, axis=0)
+    residuals = [pts @ n0 + c0]  # the sample's signed height above each accepted plane
+    table: NDArray[np.float64] | None = None  # the first plane's inliers, when walls are tried
 
     while len(normals) < settings.plane_max_count:
-        heights = np.min(pts @ np.array(normals).T + np.array(offsets), axis=1)
-        rest = pts.compress(heights > tol, axis=0)
-        if len(rest) < settings.plane_min_support * len(pts):
+        heights = residuals[0] if len(residuals) == 1 else np.minimum.reduce(residuals)
+        unexplained = heights > tol
+        if np.count_nonzero(unexplained) < settings.plane_min_support * len(pts):
             break
-        n_cand, c_cand = _ransac(rest, rest, tol, settings.plane_iterations, rng)
-        found = False
-        for n, c in zip(n_cand[:_WALL_CANDIDATES], c_cand[:_WALL_CANDIDATES], strict=True):
-            share = np.count_nonzero(np.abs(rest @ n + c) < tol) / len(pts)
-            if share < settings.plane_min_support:
-                break
-            n, c = _refine(rest, n, float(c), tol)
-            cos = np.abs(np.array(normals) @ n)
-            if np.any(cos > np.cos(settings.plane_min_angle)):
-                continue
-            if np.mean(table @ n + c < -tol) > 0.01:
-                continue
-            normals.append(n)
-            offsets.append(c)
-            found = True
+        rest = pts.compress(unexplained, axis=0)
+        if table is None:
+            table = pts.compress(np.abs(residuals[0]) < tol, axis=0)
+        wall = _wall(rest, len(pts), table, normals, settings, draws[len(normals)])
+        if wall is None:
             break
-        if not found:
-            break
+        normals.append(wall[0])
+        offsets.append(wall[1])
+        residuals.append(pts @ wall[0] + wall[1])
 
-    order = np.argsort([-abs(n[2]) for n in normals], kind="stable")  # the floor first
-    normals, offsets = [normals[k] for k in order], [offsets[k] for k in order]
-    planes = []
-    for normal_k, offset_k in zip(normals, offsets, strict=True):
-        support = float(np.mean(np.abs(pts @ normal_k + offset_k) < tol))
-        normal = (float(normal_k[0]), float(normal_k[1]), float(normal_k[2]))
-        planes.append(Plane(normal, float(offset_k), support))
-    if settings.plane_bowl:
-        planes[0] = replace(planes[0], bowl=_fit_bowl(xy, pts @ normals[0] + offsets[0], tol))
+    order = sorted(range(len(normals)), key=lambda k: -abs(normals[k][2]))  # the floor first
+    planes: list[Plane] = []
+    for k in order:
+        support = np.count_nonzero(np.abs(residuals[k]) < tol) / len(pts)
+        normal = (float(normals[k][0]), float(normals[k][1]), float(normals[k][2]))
+        bowl = _fit_bowl(basis, residuals[k], tol) if settings.plane_bowl and not planes else ()
+        planes.append(Plane(normal, float(offsets[k]), support, bowl))
     return tuple(planes)
