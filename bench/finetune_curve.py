@@ -4,7 +4,9 @@ Evaluation scenes are ``covillm.finetune.dataset.test_example(i)`` (seeds ``TEST
 disjoint from every training seed; 4 parts, solvable requests by default). Each model runs as
 :class:`~covillm.planning.llm_planner.LLMPlanner` over
 :class:`~covillm.finetune.ft_backend.TransformersBackend` (same greedy, grammar-constrained
-decoding, same validator guard, same retries). Per request:
+decoding, same validator guard, same retries); ``--embedded`` runs the base model through
+llama.cpp instead (planner ``local``: the GGUF itself, under the same reply grammar, ~10× faster
+on the CPU). Per request:
 
 - ``first right``: the model's first reply, before any check, is exactly the expected plan;
 - ``plan right``: the planner's final answer (after guard + retries) is the expected plan;
@@ -12,6 +14,7 @@ decoding, same validator guard, same retries). Per request:
 - latency: wall time of the whole request (retries included).
 
     python bench/finetune_curve.py --label base --n 100 --json out/base.json
+    python bench/finetune_curve.py --embedded --label base-gguf --n 100 --json out/gguf.json
     python bench/finetune_curve.py --adapter adapters/smollm2-lora --label ft100 --json out/ft.json
     python bench/finetune_curve.py --summarize out/*.json --plot docs/img/finetune_accuracy.png
 """
@@ -31,6 +34,8 @@ from covillm.catalog import load_catalog
 from covillm.errors import CovillmError
 from covillm.finetune.dataset import test_example
 from covillm.finetune.ft_backend import TransformersBackend
+from covillm.planning.llm.base import LLMBackend
+from covillm.planning.llm.embedded import EmbeddedBackend
 from covillm.planning.llm_planner import LLMPlanner
 from covillm.planning.plan import Plan
 from covillm.planning.validate import parse_reply
@@ -48,8 +53,12 @@ def first_right(raw: str, expected: list[tuple[str, int]] | None) -> bool:
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     catalog = load_catalog()
-    backend = TransformersBackend(args.adapter, timeout_s=args.timeout,
-                                  constrained=not args.unconstrained)
+    backend: LLMBackend
+    if args.embedded:
+        backend = EmbeddedBackend(timeout_s=args.timeout, n_threads=args.threads)
+    else:
+        backend = TransformersBackend(args.adapter, timeout_s=args.timeout,
+                                      constrained=not args.unconstrained, threads=args.threads)
     planner = LLMPlanner(backend, catalog, retries=args.retries, name=args.label)
     rows: list[dict[str, Any]] = []
     out = {"label": args.label, "adapter": args.adapter, "n_train": args.n_train, "rows": rows,
@@ -145,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--retries", type=int, default=2)
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--budget-s", type=float, default=0.0, help="stop after this many seconds")
+    ap.add_argument("--embedded", action="store_true",
+                    help="base model via llama.cpp (planner `local`), not transformers")
+    ap.add_argument("--threads", type=int, default=1, help="CPU threads of the model")
     ap.add_argument("--unconstrained", action="store_true", help="plain greedy decoding")
     ap.add_argument("--json", default=None, help="write per-request results here")
     ap.add_argument("--summarize", nargs="*", default=None, help="result JSON files to tabulate")
