@@ -11,7 +11,9 @@ on the CPU). Per request:
 - ``first right``: the model's first reply, before any check, is exactly the expected plan;
 - ``plan right``: the planner's final answer (after guard + retries) is the expected plan;
 - ``asked``: the planner ended with a question; ``wrong ok``: an ok plan that is not expected;
-- latency: wall time of the whole request (retries included).
+- latency: wall time of the whole request (retries included);
+- from the first reply, recomputed when summarizing: ``parts+order`` (the components named, in the
+  instructed order, ignoring ids) and ``ids`` (parts given their right detection id).
 
     python bench/finetune_curve.py --label base --n 100 --json out/base.json
     python bench/finetune_curve.py --embedded --label base-gguf --n 100 --json out/gguf.json
@@ -62,7 +64,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     planner = LLMPlanner(backend, catalog, retries=args.retries, name=args.label)
     rows: list[dict[str, Any]] = []
     out = {"label": args.label, "adapter": args.adapter, "n_train": args.n_train, "rows": rows,
-           "parts": args.parts, "retries": args.retries}
+           "parts": args.parts, "retries": args.retries, "impossible": args.impossible}
     t_start = time.perf_counter()
     for i in range(args.start, args.start + args.n):
         ex = test_example(i, catalog, n_parts=args.parts, impossible_rate=args.impossible)
@@ -87,11 +89,30 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
+def parts_and_ids(raw: str, expected: list[tuple[str, int]] | None) -> tuple[bool, int, int]:
+    """``(components right and in order, ids right, parts expected)`` of one first reply."""
+    if expected is None:
+        return False, 0, 0
+    try:
+        steps = [(s.component, s.detection_id) for s in parse_reply(raw).steps]
+    except ValueError:
+        return False, 0, len(expected)
+    got = dict(steps)
+    return ([c for c, _ in steps] == [c for c, _ in expected],
+            sum(got.get(c) == i for c, i in expected), len(expected))
+
+
 def summary(result: dict[str, Any]) -> dict[str, Any]:
     rows = result["rows"]
     n = len(rows)
     lat = [r["latency_s"] for r in rows]
+    catalog = load_catalog()
+    split = [parts_and_ids(r["first"], test_example(r["i"], catalog, n_parts=result.get("parts", 4),
+                                                    impossible_rate=0.0).expected)
+             for r in rows] if result.get("impossible", 0.0) == 0.0 else []
     return {
+        "parts_right": sum(p for p, _, _ in split),
+        "ids_right": sum(i for _, i, _ in split), "ids_total": sum(t for _, _, t in split),
         "label": result["label"], "n": n,
         "first_right": sum(r["first_right"] for r in rows),
         "plan_right": sum(r["plan_right"] for r in rows),
@@ -104,12 +125,13 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
 
 def print_table(sums: list[dict[str, Any]]) -> None:
     print(f"{'model':<10} {'n':>4} {'first right':>12} {'plan right':>12} {'asked':>6} "
-          f"{'wrong ok':>9} {'lat mean':>9} {'lat p50':>8}")
+          f"{'wrong ok':>9} {'lat mean':>9} {'lat p50':>8} {'parts+order':>12} {'ids':>10}")
     for s in sums:
         n = max(1, s["n"])
         print(f"{s['label']:<10} {s['n']:>4} {s['first_right']:>5} ({s['first_right'] / n:5.1%})"
               f" {s['plan_right']:>4} ({s['plan_right'] / n:5.1%}) {s['asked']:>6} "
-              f"{s['wrong_ok']:>9} {s['latency_mean_s']:>8.2f}s {s['latency_p50_s']:>7.2f}s")
+              f"{s['wrong_ok']:>9} {s['latency_mean_s']:>8.2f}s {s['latency_p50_s']:>7.2f}s"
+              f" {s['parts_right']:>12} {s['ids_right']:>4}/{s['ids_total']:<5}")
     base = next((s for s in sums if s["label"] == "base"), None)
     if base and base["plan_right"]:
         for s in sums:
@@ -127,12 +149,17 @@ def plot(sums: list[dict[str, Any]], path: Path) -> None:
     pts = sorted(((s["n_train"] or 0), s) for s in sums)
     xs = [p[0] for p in pts]
     fig, ax = plt.subplots(figsize=(5.6, 3.6), dpi=120)
-    for key, lab in (("plan_right", "plan right (after guard)"),
-                     ("first_right", "first reply right")):
+    for key, lab in (("plan_right", "whole plan right (after the guard)"),
+                     ("parts_right", "parts and order right")):
         ax.plot(xs, [100 * s[key] / max(1, s["n"]) for _, s in pts], "o-", label=lab)
+    ax.plot(xs, [100 * s["ids_right"] / max(1, s["ids_total"]) for _, s in pts], "o-",
+            label="each part's id right")
+    ax.axhline(25, ls=":", c="grey", lw=1, label="an id guessed (1 in 4)")
     ax.set_xlabel("training examples (0 = base model)")
-    ax.set_ylabel("% of held-out 4-part requests")
-    ax.set_title(f"SmolLM2-135M LoRA, n = {min(s['n'] for s in sums)} test requests per point")
+    ax.set_ylabel("% of 4-part requests (ids: of parts)")
+    ns = sorted(s["n"] for s in sums)
+    n_txt = f"{ns[0]}" if ns[0] == ns[-1] else f"{ns[0]}-{ns[-1]}"
+    ax.set_title(f"SmolLM2-135M LoRA, {n_txt} held-out requests per point")
     ax.set_ylim(0, 100)
     ax.grid(alpha=0.3)
     ax.legend()
