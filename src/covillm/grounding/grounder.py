@@ -977,7 +977,8 @@ class Grounder:
                     "Which part is which?"))
                 continue
             for rank, (mm, p) in enumerate(zip(names, order, strict=True), start=1):
-                facts.append(Fact(mm, Locator(words=[f"{_nth(rank)} {m[1]}"], id=p.id), k))
+                words = [f"{spatial.ordinal(rank)} {m[1]}"]
+                facts.append(Fact(mm, Locator(words=words, id=p.id), k))
         return facts, issues, used
 
     def _mention_rank(self, name: str, facts: list[Fact]) -> tuple[int, int]:
@@ -1220,10 +1221,10 @@ def _words(loc: Locator) -> list[str]:
         out.append(f"part {loc.id}")
     if loc.line is not None:
         axis, sel = loc.line
-        out.append(f"the {_nth(sel) if isinstance(sel, int) else sel} {axis}")
+        out.append(f"the {spatial.ordinal(sel) if isinstance(sel, int) else sel} {axis}")
     if loc.ordinal is not None:
         k, side = loc.ordinal
-        out.append(f"{_nth(k)} from the {side}")
+        out.append(f"{spatial.ordinal(k)} from the {side}")
     if loc.h and loc.v:
         out.append("the middle" if loc.h == loc.v == "middle" else f"the {loc.v} {loc.h}")
     elif loc.h or loc.v:
@@ -1236,16 +1237,13 @@ def _words(loc: Locator) -> list[str]:
         out.append(f"{_REL_TEXT[loc.relation]} {' and '.join(refs)}")
     if loc.size is not None:
         largest, k = loc.size
-        out.append(("" if k == 1 else f"{_nth(k)} ") + ("biggest" if largest else "smallest"))
+        nth = "" if k == 1 else f"{spatial.ordinal(k)} "
+        out.append(nth + ("biggest" if largest else "smallest"))
     return out or loc.words
 
 
 def _parts(ids: Sequence[int]) -> str:
     return ("parts " if len(ids) > 1 else "part ") + _join(ids)
-
-
-def _nth(k: int) -> str:
-    return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
 
 
 def _join(ids: Sequence[int]) -> str:

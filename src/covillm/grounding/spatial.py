@@ -59,11 +59,12 @@ class DetectionFacts:
     size_rank: int
 
     def describe(self) -> str:
-        return (f"part {self.id}: {self.region}, {_nth(self.rank_from_left)} from the left, "
-                f"{_nth(self.rank_from_top)} from the top, {_nth(self.size_rank)} largest")
+        return (f"part {self.id}: {self.region}, {ordinal(self.rank_from_left)} from the left, "
+                f"{ordinal(self.rank_from_top)} from the top, {ordinal(self.size_rank)} largest")
 
 
-def _nth(k: int) -> str:
+def ordinal(k: int) -> str:
+    """``1st``, ``2nd``, ``3rd``, ``4th``, ... as the prompts and questions write ranks."""
     return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
 
 
@@ -206,10 +207,6 @@ def by_size(points: Sequence[Point], largest: bool, k: int = 1, tol: float = ARE
     return [p.id for p in order if abs(p.area - target) <= tol * max(target, 1.0)]
 
 
-def _ord(k: int) -> str:
-    return {2: "2nd", 3: "3rd"}.get(k, f"{k}th")
-
-
 def singled_out(points: Sequence[Point], tol: float = TOL_PX,
                 margin: float = MARGIN_PX) -> dict[int, list[str]]:
     """Every location phrase that picks out exactly one detection, by detection id.
@@ -235,7 +232,7 @@ def singled_out(points: Sequence[Point], tol: float = TOL_PX,
         add(extreme(points, side, tol), word)
     for side in ("left", "right", "top", "bottom"):
         for k in range(2, n):
-            add(ranked(points, side, k, tol), f"{_ord(k)} from {side}")
+            add(ranked(points, side, k, tol), f"{ordinal(k)} from {side}")
     if n >= 3:
         for v in ("top", "bottom"):
             for h in ("left", "right"):

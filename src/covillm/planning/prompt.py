@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from covillm.catalog import Catalog, Part
-from covillm.grounding.spatial import DetectionFacts, facts, points_of, singled_out
+from covillm.grounding.spatial import DetectionFacts, facts, ordinal, points_of, singled_out
 from covillm.perception.detections import Detection, DetectionsFile
 
 RULES = """\
@@ -78,10 +78,6 @@ def system_prompt(catalog: Catalog) -> str:
     )
 
 
-def _nth(k: int) -> str:
-    return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
-
-
 def detection_line(det: Detection, fact: DetectionFacts, detections: DetectionsFile,
                    where: Sequence[str] = ()) -> str:
     """One localization line: id, pixel, size rank, footprint, height, and where it lies.
@@ -97,7 +93,7 @@ def detection_line(det: Detection, fact: DetectionFacts, detections: DetectionsF
     top_mm = (detections.frame.surface_depth_m - z) * 1000
     line = (
         f"- id {det.id}: pixel ({det.pixel[0]:.0f}, {det.pixel[1]:.0f}), "
-        f"{_nth(fact.size_rank)} largest, {w_mm:.0f} x {h_mm:.0f} mm, {top_mm:.0f} mm tall"
+        f"{ordinal(fact.size_rank)} largest, {w_mm:.0f} x {h_mm:.0f} mm, {top_mm:.0f} mm tall"
     )
     return f"{line}; {', '.join(where)}" if where else line
 
