@@ -30,8 +30,15 @@ def test_examples_are_the_planners_prompt_plus_gold(examples: list[ds.Example]) 
             assert json.loads(gold)["status"] == "clarify"
             assert json.loads(gold)["question"]
         else:
-            assert gold == reply_text(steps=ex.expected)
+            reply = json.loads(gold)
+            parts = [(p["component"], p["where"], p["detection_id"]) for p in reply["parts"]]
+            said = [s["said"] for s in reply["steps"]]
+            assert gold == reply_text(steps=ex.expected, parts=parts, said=said)
+            assert sorted((c, i) for c, _, i in parts) == sorted(ex.expected)
             assert ex.expected == ex.scene.expected_steps()
+            bare = ds.example(ex.seed, cat, trace=False).messages
+            assert bare[:2] == ex.messages[:2]
+            assert bare[2]["content"] == reply_text(steps=ex.expected)
         assert 2 <= len(ex.scene.detections.detections) <= 4
 
 

@@ -11,10 +11,10 @@ import pytest
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.finetune import dataset as ds
-from covillm.finetune.ft_backend import reply_pattern
+from covillm.finetune.ft_backend import STEPS_OPEN, reply_pattern, steps_pattern
 from covillm.planning.llm.base import LLMUnavailableError
 from covillm.planning.planner import PlanningError, make_planner
-from covillm.planning.prompt import reply_schema, reply_text
+from covillm.planning.prompt import places_in, reply_schema, reply_text
 from covillm.planning.validate import parse_reply, validate
 
 regex = pytest.importorskip("regex")
@@ -31,8 +31,46 @@ def test_reply_pattern_is_the_gold_language() -> None:
     assert pat.fullmatch('{"status": "ok", "steps": [{"component": "sma', partial=True)
     for ex in ds.build_dataset(30):
         ids = [d.id for d in ex.scene.detections.detections]
-        pat = regex.compile(reply_pattern(reply_schema(ids, cat)))
+        pat = regex.compile(reply_pattern(reply_schema(ids, cat), places_in(ex.messages[1][
+            "content"])))
         assert pat.fullmatch(ex.messages[2]["content"]), ex.messages[2]["content"]
+
+
+def test_reply_pattern_ties_each_place_to_its_detection() -> None:
+    cat = load_catalog()
+    places = {1: ["id 1", "leftmost"], 2: ["id 2", "rightmost", "right of #1"]}
+    pat = regex.compile(reply_pattern(reply_schema([1, 2], cat), places))
+    steps = [("small gear", 2), ("big gear", 1)]
+    good = reply_text(steps=steps, parts=[("big gear", "leftmost", 1),
+                                          ("small gear", "right of #1", 2)])
+    assert pat.fullmatch(good)
+    assert pat.fullmatch(reply_text(steps=steps))  # parts are optional
+    assert not pat.fullmatch(reply_text(steps=steps, parts=[("big gear", "leftmost", 2),
+                                                            ("small gear", "id 1", 1)]))
+    assert not pat.fullmatch(reply_text(steps=steps, parts=[("big gear", "top-most", 1)]))
+    # once the phrase is written the id is the only continuation
+    head = '{"parts": [{"component": "big gear", "where": "right of #1'
+    assert pat.fullmatch(head + '", "detection_id": 2', partial=True)
+    assert not pat.fullmatch(head + '", "detection_id": 1', partial=True)
+
+
+def test_steps_are_held_to_the_parts_once_written() -> None:
+    parts = [("big gear", "leftmost", 1), ("small gear", "id 2", 2)]
+    good = reply_text(steps=[("small gear", 2), ("big gear", 1)], parts=parts)
+    head = good[: good.index(STEPS_OPEN) + len(STEPS_OPEN)]
+    steps = steps_pattern(head + '{"comp')
+    assert steps is not None
+    pat = regex.compile(steps)
+    assert pat.fullmatch(good)
+    assert pat.fullmatch(reply_text(steps=[("big gear", 1)], parts=parts))
+    said = reply_text(steps=[("small gear", 2), ("big gear", 1)], parts=parts,
+                      said=["little cog", "big gear"])
+    assert '"said": "little cog", "component": "small gear"' in said
+    assert pat.fullmatch(said)
+    assert not pat.fullmatch(reply_text(steps=[("small gear", 1), ("big gear", 2)], parts=parts))
+    assert not pat.fullmatch(reply_text(steps=[("medium gear", 1)], parts=parts))
+    assert steps_pattern(reply_text(steps=[("small gear", 2)])) is None  # no parts: no change
+    assert steps_pattern('{"parts": [{"comp, "status": "ok", "steps": [') is None  # garbage
 
 
 def test_local_ft_needs_an_adapter(tmp_path: Path) -> None:

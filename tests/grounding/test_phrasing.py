@@ -6,6 +6,7 @@ import random
 
 from covillm.grounding import phrasing
 from covillm.grounding.scenes import random_scene
+from covillm.grounding.spatial import points_of, singled_out
 from tests.grounding.grounding_helpers import CATALOG
 
 
@@ -36,3 +37,21 @@ def test_impossible_requests_expect_a_question() -> None:
         sc, req = phrasing.impossible(random_scene(rng, 3, CATALOG), rng, kind, CATALOG)
         assert req.expected is None and req.kind == kind and req.messages[0]
         assert set(sc.truth.values()) <= set(CATALOG.names())
+
+
+def test_each_request_says_where_each_part_is_in_the_lists_words() -> None:
+    """``Request.where`` names, per part, a phrase the localization list gives its detection."""
+    catalog = CATALOG
+    families = set()
+    for seed in range(300):
+        rng = random.Random(seed)
+        scene = random_scene(rng, rng.randint(2, 4), catalog)
+        req = phrasing.request(scene, rng)
+        assert req.expected is not None
+        assert sorted(c for c, _ in req.where) == sorted(c for c, _ in req.expected)
+        places = singled_out(points_of(scene.detections))
+        for comp, where in req.where:
+            i = scene.id_of(comp)
+            assert where == f"id {i}" or where in places[i], (seed, comp, where, places[i])
+            families.add("id" if where.startswith("id ") else where.split(" #")[0].split()[-1])
+    assert {"id", "leftmost", "corner", "row", "largest"} <= families

@@ -14,6 +14,7 @@ from covillm.planning.prompt import (
     build_messages,
     localization_text,
     operator_text,
+    places_in,
     reply_schema,
     reply_text,
     system_prompt,
@@ -66,6 +67,17 @@ def test_localization_lists_every_detection_with_spatial_facts() -> None:
     assert "leftmost" not in one + three and "largest, " not in two.split("; ")[1]
 
 
+def test_places_read_back_from_the_localization_list() -> None:
+    text = localization_text(scene())
+    places = places_in(text)
+    assert sorted(places) == [1, 2, 3]
+    for line, i in zip(text.splitlines()[1:], (1, 2, 3), strict=True):
+        phrases = line.split("; ", 1)[1].split(", ") if "; " in line else []
+        assert places[i] == [f"id {i}", *phrases]
+    assert "rightmost" in places[1]
+    assert places_in("Operator: the small gear") == {}
+
+
 def test_operator_text_keeps_message_order() -> None:
     assert operator_text(["take the gear"]) == "Operator: take the gear"
     text = operator_text(["take the gear", "  ", "no, the left one"])
@@ -106,10 +118,12 @@ def test_reply_schema_without_detections_only_allows_asking() -> None:
 
 
 def test_reply_schema_matches_planner_reply_model() -> None:
-    """The schema's field set is the pydantic model's, so a schema-valid reply parses."""
+    """The schema's field set is the pydantic model's required set (``parts`` is optional and
+    left out of the strict schema), so a schema-valid reply parses."""
     schema = reply_schema([1, 2], CATALOG)
     model = PlannerReply.model_json_schema()
-    assert set(schema["properties"]) == set(model["properties"])
+    assert set(schema["properties"]) == set(model["required"])
+    assert set(model["properties"]) - set(model["required"]) == {"parts"}
     good = reply_text([("small gear", 2), ("big gear", 1)])
     assert PlannerReply.model_validate_json(good).steps[1].detection_id == 1
     asks = PlannerReply.model_validate_json(reply_text(question="Which one is the gear?"))

@@ -10,7 +10,9 @@ from hypothesis import strategies as st
 from covillm.catalog import load_catalog
 from covillm.grounding import ground
 from covillm.grounding.scenes import build_scene
+from covillm.grounding.spatial import points_of, singled_out
 from covillm.planning.plan import PlannerReply, ReplyStep
+from covillm.planning.prompt import reply_text
 from covillm.planning.validate import validate
 
 CATALOG = load_catalog()
@@ -68,6 +70,25 @@ def test_each_rule_has_its_finding() -> None:
     assert codes(reply([GOOD[1], GOOD[0], GOOD[2]])) == {"wrong_order"}
     assert "cue_mismatch" in codes(reply([("small gear", 3), ("small rectangular pin", 1),
                                           ("big circular pin", 2)]))
+
+
+def test_parts_hold_the_steps_to_places_of_the_localization_list() -> None:
+    places = singled_out(points_of(SCENE.detections))
+    assert "leftmost" in places[1] and "below #1" in places[3]
+    parts = [("small gear", "leftmost", 1), ("big circular pin", "id 2", 2),
+             ("small rectangular pin", "below #1", 3)]
+    assert codes(reply_text(steps=GOOD, parts=parts)) == set()
+    # a place that names another detection
+    wrong = [("small gear", "leftmost", 1), ("big circular pin", "below #1", 2), parts[2]]
+    v = validate(reply_text(steps=GOOD, parts=wrong), SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert {f.code for f in v.findings} == {"unsupported_place"}
+    assert "that is detection 3" in v.feedback()
+    # steps that disagree with the parts, or leave one out
+    swapped = [("small gear", 1), ("small rectangular pin", 2), ("big circular pin", 3)]
+    assert "trace_mismatch" in codes(reply_text(steps=swapped, parts=parts))
+    assert "trace_mismatch" in codes(reply_text(steps=GOOD, parts=parts[:2]))
+    assert codes(reply_text(steps=GOOD, parts=[*parts[:2], ("small rectangular pin", "id 3",
+                                                             3)])) == set()
 
 
 def test_findings_read_as_feedback_for_a_retry() -> None:

@@ -30,6 +30,11 @@ def dataset_command(
     split: Annotated[float, typer.Option(help="validation share, to <out>.val.jsonl")] = 0.1,
     seed: Annotated[int, typer.Option(help="first seed (training seeds < 1,000,000)")] = 0,
     check: Annotated[Path | None, typer.Option(help="check this JSONL instead of writing")] = None,
+    trace: Annotated[bool, typer.Option(
+        "--trace/--no-trace",
+        help="ok replies list their parts (component, place, id) first; the local model "
+             "learns grounding as a look-up this way; --no-trace for OpenAI's strict schema",
+    )] = True,
 ) -> None:
     """Write (or --check) OpenAI-format chat examples built from synthetic scenes."""
     from covillm.finetune import dataset as ds
@@ -51,12 +56,12 @@ def dataset_command(
     if not 0.0 <= split < 1.0:
         raise FinetuneError(f"--split must be in [0, 1), got {split}")
     n_val = round(n * split)
-    train = ds.build_dataset(n, seed)
+    train = ds.build_dataset(n, seed, trace=trace)
     ds.write_jsonl(out, train)
     console.print(f"wrote {out}: {n} examples, {sum(e.kind != 'plan' for e in train)} clarify "
                   f"(seeds {seed}..{seed + n - 1})")
     if n_val:
-        val = ds.build_dataset(n_val, seed + n)
+        val = ds.build_dataset(n_val, seed + n, trace=trace)
         ds.write_jsonl(ds.val_path(out), val)
         console.print(f"wrote {ds.val_path(out)}: {n_val} examples "
                       f"(seeds {seed + n}..{seed + n + n_val - 1})")

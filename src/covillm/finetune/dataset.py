@@ -7,7 +7,14 @@ One example is one line ``{"messages": [system, user, assistant]}``:
 - ``assistant`` is the gold :class:`~covillm.planning.plan.PlannerReply` JSON
   (:func:`covillm.planning.prompt.reply_text`): the scene's ground-truth steps in the instructed
   order, or, for a request that cannot be executed, ``clarify`` with the grounder's specific
-  question.
+  question. With ``trace`` (the default) an ok reply first lists its ``parts``: per part, in the
+  order the words describe them, the component, the phrase of the localization list that names
+  the place the operator gave (``"leftmost"``, ``"above #2"``, ``"id 3"``) and the id, and each
+  step starts with ``said``, the instruction's own name for it. A small model then never maps
+  words to an id in one jump: it restates the place in the list's words, and the id is the line
+  that carries them; it copies the instruction's names one after the other, and each step's
+  component and id come from the parts. Without
+  ``trace`` the reply fits the strict schema that OpenAI models are held to.
 
 Example ``k`` of a set is drawn from its own generator ``random.Random(seed)``: a scene of 2-4
 parts (:func:`covillm.grounding.scenes.random_scene`), then with probability ``impossible_rate``
@@ -88,8 +95,10 @@ def example(
     catalog: Catalog | None = None,
     n_parts: int | None = None,
     impossible_rate: float = IMPOSSIBLE_RATE,
+    trace: bool = True,
 ) -> Example:
-    """The example of ``seed`` (``n_parts`` fixed, or 2-4 at random)."""
+    """The example of ``seed`` (``n_parts`` fixed, or 2-4 at random); with ``trace`` the gold reply
+    lists its ``parts`` (component, place, id) before the steps."""
     catalog = catalog or load_catalog()
     rng = random.Random(seed)
     for _ in range(MAX_REDRAWS):
@@ -109,7 +118,10 @@ def example(
             kind = "plan"
             req = request(scene, rng)
             assert req.expected is not None
-            gold = reply_text(steps=req.expected)
+            ids = dict(req.expected)
+            parts = [(c, w, ids[c]) for c, w in req.where] if trace else []
+            gold = reply_text(steps=req.expected, parts=parts,
+                              said=req.said if trace else ())
             expected = list(req.expected)
         if not validate(gold, scene.detections, req.messages, catalog).ok:
             continue
@@ -127,7 +139,7 @@ def test_example(i: int, catalog: Catalog | None = None, n_parts: int | None = 4
 
 def build_dataset(n: int, seed: int = 0, catalog: Catalog | None = None,
                   n_parts: int | None = None,
-                  impossible_rate: float = IMPOSSIBLE_RATE) -> list[Example]:
+                  impossible_rate: float = IMPOSSIBLE_RATE, trace: bool = True) -> list[Example]:
     """``n`` training examples from seeds ``seed .. seed + n - 1`` (all below the test range)."""
     if n < 1:
         raise FinetuneError(f"--n must be >= 1, got {n}")
@@ -137,7 +149,7 @@ def build_dataset(n: int, seed: int = 0, catalog: Catalog | None = None,
             "seeds from there on are reserved for evaluation scenes"
         )
     catalog = catalog or load_catalog()
-    return [example(seed + k, catalog, n_parts, impossible_rate) for k in range(n)]
+    return [example(seed + k, catalog, n_parts, impossible_rate, trace) for k in range(n)]
 
 
 def write_jsonl(path: Path, examples: Iterable[Example | dict[str, Any]]) -> int:

@@ -10,8 +10,9 @@ order, every token whose first character the language allows next). The language
 the exact serialization :func:`covillm.planning.prompt.reply_text` writes, with the schema's
 enums (catalog names, detected ids)::
 
-    ok:      {"status": "ok", "steps": [S(, S)*], "question": ""}
-    S:       {"component": "<name>", "detection_id": <id>}
+    ok:      {("parts": [P(, P)*], )?"status": "ok", "steps": [S(, S)*], "question": ""}
+    P:       {"component": "<name>", "where": "<phrase of line i>", "detection_id": <i>}
+    S:       {("said": "<1-60 characters>", )?"component": "<name>", "detection_id": <id>}
     clarify: {"status": "clarify", "steps": [], "question": "<1-300 characters, no quotes>"}
 
 checked by partial matching with the ``regex`` package. Text the language fixes (the JSON
@@ -20,13 +21,20 @@ token by token, so a 4-step reply costs ~15 forward passes instead of ~90. Decod
 complete reply or after ``max_new_tokens`` (an unfinished reply is rejected by the planner's
 parser and retried). The system prompt's keys/values come from the base weights
 (:class:`covillm.finetune.lora.PrefixCache`), exactly as in training.
+
+A part's ``where`` is one of the phrases the localization list gives detection ``i`` (or
+``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
+of them and its id the part's (:func:`steps_pattern`). The grammar only admits replies whose
+trace the validator can check: the model chooses phrases, components and order, and the ids
+follow from the list.
 """
 
 from __future__ import annotations
 
+import json
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -36,6 +44,7 @@ from covillm.config import PlannerSettings
 from covillm.finetune import FinetuneError
 from covillm.finetune.lora import PrefixCache, _require, load_base, prompt_text, set_threads
 from covillm.planning.llm.base import LLMBackend, LLMCall, LLMTimeoutError, LLMUnavailableError
+from covillm.planning.prompt import places_in
 
 DEFAULT_ADAPTER = "adapters/smollm2-lora"
 _CHARS = [chr(c) for c in range(32, 127)]
@@ -51,15 +60,50 @@ def _common(a: Sequence[int], b: Sequence[int]) -> int:
     return n
 
 
-def reply_pattern(schema: dict[str, Any]) -> str:
-    """The regular expression of every reply :func:`reply_text` can write under ``schema``."""
+def reply_pattern(schema: dict[str, Any], places: Mapping[int, Sequence[str]] | None = None) -> str:
+    """The regular expression of every reply :func:`reply_text` can write under ``schema``.
+
+    With ``places`` (per id, the phrases of its localization line,
+    :func:`covillm.planning.prompt.places_in`) an ok reply may open with its ``parts``; a part's
+    ``where`` is one of those phrases and its ``detection_id`` the id whose line has it, so the
+    model's choice is the phrase and the id follows from the list.
+    """
     step = schema["properties"]["steps"]["items"]["properties"]
     names = "|".join(re.escape(n) for n in step["component"]["enum"])
     ids = "|".join(str(i) for i in step["detection_id"].get("enum", [])) or r"\d+"
-    item = r'\{"component": "(?:' + names + r')", "detection_id": (?:' + ids + r')\}'
-    ok = r'\{"status": "ok", "steps": \[' + item + r'(?:, ' + item + r')*\], "question": ""\}'
+    item = (r'\{(?:"said": "[^"\\\n]{1,60}", )?"component": "(?:' + names
+            + r')", "detection_id": (?:' + ids + r')\}')
+    steps = r'"status": "ok", "steps": \[' + item + r'(?:, ' + item + r')*\], "question": ""\}'
+    ok = r'\{' + steps
+    pairs = [f'{re.escape(w)}", "detection_id": {i}' for i, ws in (places or {}).items()
+             for w in ws]
+    if pairs:
+        part = (r'\{"component": "(?:' + names + r')", "where": "(?:' + "|".join(pairs)
+                + r')\}')
+        ok = r'\{(?:"parts": \[' + part + r'(?:, ' + part + r')*\], )?' + steps
     clarify = r'\{"status": "clarify", "steps": \[\], "question": "[^"\\\n]{1,300}"\}'
     return f"(?:{ok}|{clarify})"
+
+
+STEPS_OPEN = '"status": "ok", "steps": ['
+
+
+def steps_pattern(text: str) -> str | None:
+    """Once a reply's ``parts`` are written (``text`` reaches the steps), the language of its
+    rest: steps drawn from those (component, id) associations only, in any order, each with an
+    optional ``said``; the id follows from the component. ``None`` for a reply without parts."""
+    head, sep, _ = text.partition(STEPS_OPEN)
+    if not sep or not head.startswith('{"parts": ['):
+        return None
+    try:
+        parts = json.loads(head.rstrip().rstrip(",") + "}")["parts"]
+        pairs = [(str(p["component"]), int(p["detection_id"])) for p in parts]
+    except (ValueError, KeyError, TypeError):
+        return None
+    item = (r'\{(?:"said": "[^"\\\n]{1,60}", )?"component": "(?:'
+            + "|".join(re.escape(c) + '", "detection_id": ' + str(i) for c, i in pairs)
+            + r")\}")
+    return (re.escape(head + sep) + item + r"(?:, " + item + r")*" + r'\], "question": ""\}')
 
 
 @lru_cache(maxsize=2)
@@ -82,7 +126,7 @@ class TransformersBackend(LLMBackend):
         self,
         adapter: str | Path | None = None,
         timeout_s: float = 60.0,
-        max_new_tokens: int = 160,
+        max_new_tokens: int = 320,
         constrained: bool = True,
         top_k: int = 20,
         threads: int | None = 1,
@@ -136,7 +180,10 @@ class TransformersBackend(LLMBackend):
         past, rest = (None, ids)
         if msgs and msgs[0].get("role") == "system":
             past, rest = self._prefix(msgs[0]["content"]).split(ids)
-        pattern = regex.compile(reply_pattern(schema)) if self.constrained else None
+        user = next((m["content"] for m in msgs if m.get("role") == "user"), "")
+        pattern = regex.compile(reply_pattern(schema, places_in(user))) if self.constrained \
+            else None
+        narrowed = False  # steps held to the parts written so far
         cached = ids[: len(ids) - len(rest)]  # tokens the cache holds (the system prompt)
         want = list(ids)  # tokens the cache should hold: prompt, then the reply so far
         start = len(ids)
@@ -156,6 +203,10 @@ class TransformersBackend(LLMBackend):
                                  use_cache=True, logits_to_keep=1)
                 past, cached = out.past_key_values, list(want)
                 text = self.tok.decode(want[start:])
+                if pattern is not None and not narrowed and STEPS_OPEN in text:
+                    narrowed = True
+                    steps = steps_pattern(text)
+                    pattern = regex.compile(steps) if steps else pattern
                 if len(want) - start >= self.max_new_tokens or (
                     pattern is not None and pattern.fullmatch(text)
                 ):

@@ -38,6 +38,12 @@ class Request:
     messages: list[str]
     expected: list[tuple[str, int]] | None
     kind: str = "plan"
+    # (component, canonical location phrase) in the order the words describe the parts; the
+    # phrase is one that :func:`covillm.grounding.spatial.singled_out` lists for the part's
+    # detection, or ``"id N"`` where the words name the id
+    where: tuple[tuple[str, str], ...] = ()
+    # per instructed part, in order, the name (or id) the instruction uses for it, before typos
+    said: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,7 @@ class Cue:
     family: str
     relational: bool = False
     refs: tuple[str, ...] = ()  # the parts a relational cue names
+    canon: str = ""  # the same place in the localization list's words ("leftmost", "above #2")
 
 
 _SIZE = {"small": ["small", "small", "little", "tiny"], "medium": ["medium", "medium",
@@ -100,7 +107,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
     i = target
     out.append(Cue(rng.choice([f"part {i}", f"#{i}", f"number {i}", f"the part labelled {i}",
                                f"object {i}", f"detection {i}"]),
-                   rng.choice([f"part {i}", f"number {i}", f"#{i}"]), "id"))
+                   rng.choice([f"part {i}", f"number {i}", f"#{i}"]), "id", canon=f"id {i}"))
     sides = {
         "left": (["the leftmost part", "the one on the far left", "the part furthest to the left",
                   "the left-most one", "the piece on the left"],
@@ -115,7 +122,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
     }
     for side, (nps, preds) in sides.items():
         if spatial.extreme(pts, side, STRICT_PX) == [target]:
-            out.append(Cue(rng.choice(nps), rng.choice(preds), "extreme"))
+            out.append(Cue(rng.choice(nps), rng.choice(preds), "extreme", canon=_EXTREME[side]))
     u_mid = (min(p.u for p in pts) + max(p.u for p in pts)) / 2
     v_mid = (min(p.v for p in pts) + max(p.v for p in pts)) / 2
     for v in ("top", "bottom"):
@@ -131,7 +138,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
                 rng.choice([f"the one at the {vv} {h}", f"the {vv}-{h} part",
                             f"the part in the {vv} {h} corner", f"the {vv} {h} one"]),
                 rng.choice([f"at the {vv} {h}", f"in the {vv}-{h} corner", f"in the {vv} {h}"]),
-                "corner"))
+                "corner", canon=f"{v}-{h} corner"))
     for side in ("left", "right", "top", "bottom"):
         for k in range(2, n):
             if spatial.ranked(pts, side, k, STRICT_PX) == [target]:
@@ -140,7 +147,8 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
                 out.append(Cue(rng.choice([f"the {nth} from the {side}",
                                            f"the {nth} part from the {side}",
                                            f"the {nth} one from the {side}"]),
-                               f"{nth} from the {side}", "ordinal"))
+                               f"{nth} from the {side}", "ordinal",
+                               canon=f"{spatial.ordinal(k)} from {side}"))
     if n >= 3 and spatial.anchored(pts, None, None, STRICT_PX) == [target]:
         # the middle only when it is clearly between the others on one axis
         us = sorted(p.u for p in pts)
@@ -151,7 +159,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
             out.append(Cue(rng.choice(["the one in the middle", "the middle part",
                                        "the part in the centre", "the one in the center"]),
                            rng.choice(["in the middle", "in the centre", "in the center"]),
-                           "middle"))
+                           "middle", canon="middle"))
     rows = spatial.lines(pts, "row", STRICT_PX)
     if 2 <= len(rows) <= 3 and all(
         min(p.v for p in b) - max(p.v for p in a) > 2 * STRICT_PX
@@ -164,7 +172,8 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
             for h in ("left", "right"):
                 if spatial.extreme(row, h, STRICT_PX) == [target]:
                     out.append(Cue(f"the {h} one in the {rname} row",
-                                   f"in the {rname} row on the {h}", "row"))
+                                   f"in the {rname} row on the {h}", "row",
+                                   canon=f"{h} in {rname} row"))
     for ref_id, ref_name in placed.items():
         ref = by_id[ref_id]
         ref_text = "the " + short_name(rng, ref_name, named)
@@ -179,26 +188,42 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
         ):
             if spatial.relation(pts, ref, rel, STRICT_PX, STRICT_PX) == [target] and \
                     _clearly_dominant(t, ref, rel):
+                word = {"right": "right of", "left": "left of"}.get(rel, rel)
                 out.append(Cue(rng.choice(nps).format(r=ref_text),
                                rng.choice(preds).format(r=ref_text), "relation", True,
-                               (ref_name,)))
+                               (ref_name,), canon=f"{word} #{ref_id}"))
         if spatial.nearest(pts, ref, 2 * STRICT_PX) == [target]:
             out.append(Cue(rng.choice(["the one next to {r}", "the part closest to {r}",
                                        "the piece beside {r}"]).format(r=ref_text),
                            rng.choice(["next to {r}", "beside {r}", "closest to {r}"]).format(
-                               r=ref_text), "near", True, (ref_name,)))
+                               r=ref_text), "near", True, (ref_name,),
+                           canon=f"next to #{ref_id}"))
     if len(placed) >= 2:
         (a_id, a_name), (b_id, b_name) = list(placed.items())[:2]
         if spatial.between(pts, by_id[a_id], by_id[b_id], STRICT_PX) == [target]:
             a = "the " + short_name(rng, a_name, named)
             b = "the " + short_name(rng, b_name, named)
+            lo, hi = sorted((a_id, b_id))
             out.append(Cue(f"the one between {a} and {b}", f"between {a} and {b}", "between",
-                           True, (a_name, b_name)))
+                           True, (a_name, b_name), canon=f"between #{lo} and #{hi}"))
     for largest, words in ((True, ["the biggest part", "the largest one"]),
                            (False, ["the smallest part", "the tiniest piece"])):
         if n >= 2 and spatial.by_size(pts, largest, 1, 0.3) == [target]:
-            out.append(Cue(rng.choice(words), rng.choice(words), "size"))
+            out.append(Cue(rng.choice(words), rng.choice(words), "size",
+                           canon="largest" if largest else "smallest"))
     return out
+
+
+_EXTREME = {"left": "leftmost", "right": "rightmost", "top": "top-most", "bottom": "bottom-most"}
+
+
+def _ranked_canon(side: str, k: int, n: int) -> str:
+    """The place of the ``k``-th of ``n`` parts counted from ``side`` ("left" or "top")."""
+    if k == 1:
+        return _EXTREME[side]
+    if k == n:
+        return _EXTREME["right" if side == "left" else "bottom"]
+    return f"{spatial.ordinal(k)} from {side}"
 
 
 def _clearly_dominant(t: spatial.Point, ref: spatial.Point, rel: str) -> bool:
@@ -300,9 +325,12 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
     listing = _listing(rng, scene, instructed)
     if listing is not None and style < 0.1:
         # "From left to right: the small gear, the big pin, ..."
+        text_, side, order = listing
         short = [short_name(rng, c, named) for c in instructed]
-        text = listing + " " + _instruction(rng, short) + "."
-        return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed])
+        text = text_ + " " + _instruction(rng, short) + "."
+        where = tuple((c, _ranked_canon(side, k, len(order))) for k, c in enumerate(order, 1))
+        return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed],
+                       where=where, said=tuple(short))
     if style > 0.88 and len(instructed) >= 2:
         # a dialogue: the first message leaves one part unplaced, the answer places it
         referenced = {r for _, q in described for r in q.refs}
@@ -318,25 +346,34 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
             first = (cls + ". " if cls else "") + _instruction(rng, short) + "."
             answer = (_cap(held_cue.np) if rng.random() < 0.4 and not held_cue.relational
                       else _classification(rng, name_variant(rng, held_comp), held_cue)) + "."
+            where = tuple((c, q.canon) for c, q in [*rest, (held_comp, held_cue)])
             return Request([_noise(rng, first, typo_rate), answer],
-                           [(c, scene.id_of(c)) for c in instructed])
+                           [(c, scene.id_of(c)) for c in instructed], where=where,
+                           said=tuple(short))
     if style < 0.2 and not any(c.relational for _, c in described):
         # mixed: "Pick the small gear on the left first, then ..."
         by_comp = dict(described)
-        parts = [f"the {name_variant(rng, c)} {by_comp[c].pred}"
-                 if by_comp[c].pred.split()[0] in _PREPOSITIONS and rng.random() < 0.7
-                 else f"the {name_variant(rng, c)} ({by_comp[c].pred})" for c in instructed]
+        parts, said = [], []
+        for c in instructed:
+            bare = by_comp[c].pred.split()[0] in _PREPOSITIONS and rng.random() < 0.7
+            said.append(name_variant(rng, c))
+            parts.append(f"the {said[-1]} {by_comp[c].pred}" if bare
+                         else f"the {said[-1]} ({by_comp[c].pred})")
         verb = rng.choice(["Pick", "Assemble", "Take", "Install"])
         text = f"{verb} {parts[0]} first" + "".join(f", then {p}" for p in parts[1:]) + "."
         sentences.append(text)
+        where = tuple((c, by_comp[c].canon) for c in instructed)
     else:
+        where = tuple((c, q.canon) for c, q in described)
         for comp, cue in described:
             sentences.append(_classification(rng, name_variant(rng, comp), cue))
         short = [short_name(rng, c, named) if rng.random() < 0.5 else name_variant(rng, c)
                  for c in instructed]
         instr = _instruction(rng, short)
+        said = list(short)
         if all(c.family == "id" for _, c in described) and rng.random() < 0.4:
             ids = [str(scene.id_of(c)) for c in instructed]
+            said = ids
             instr = rng.choice([f"Assemble {', then '.join(ids)}",
                                 f"Assemble {', '.join(ids)} in that order",
                                 f"Go {', '.join(ids)}"])
@@ -346,7 +383,8 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         if "\n" in instr:
             sentences = [cls, instr]
     text = " ".join(sentences)
-    return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed])
+    return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed],
+                   where=where, said=tuple(said))
 
 
 def _noise(rng: random.Random, text: str, typo_rate: float) -> str:
@@ -357,7 +395,8 @@ def _noise(rng: random.Random, text: str, typo_rate: float) -> str:
     return text
 
 
-def _listing(rng: random.Random, scene: Scene, instructed: list[str]) -> str | None:
+def _listing(rng: random.Random, scene: Scene, instructed: list[str]
+             ) -> tuple[str, str, list[str]] | None:
     """ "From left to right: A, B, C." when every part is clearly apart along that axis."""
     if len(instructed) != len(scene.detections.detections) or len(instructed) < 2:
         return None
@@ -368,7 +407,7 @@ def _listing(rng: random.Random, scene: Scene, instructed: list[str]) -> str | N
         return None
     words = ("From left to right" if side == "left" else "From top to bottom")
     names = [f"the {name_variant(rng, c)}" for c in order]
-    return f"{words}: {', '.join(names[:-1])} and {names[-1]}."
+    return f"{words}: {', '.join(names[:-1])} and {names[-1]}.", side, order
 
 
 def impossible(scene: Scene, rng: random.Random, kind: str, catalog: Catalog

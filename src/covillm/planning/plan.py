@@ -12,11 +12,24 @@ from pydantic import BaseModel, ConfigDict, Field
 
 
 class ReplyStep(BaseModel):
-    """One step as a planner proposes it: which detection is which component."""
+    """One step as a planner proposes it: which detection is which component (``said``,
+    optional: the name the operator's instruction uses for it at this point of the order)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    said: str = ""
+    component: str
+    detection_id: int
+
+
+class ReplyPart(BaseModel):
+    """One association with its evidence: ``where`` is a location phrase of the localization
+    list for that detection (or ``"id N"``), so the checker can verify it."""
 
     model_config = ConfigDict(extra="forbid")
 
     component: str
+    where: str
     detection_id: int
 
 
@@ -25,10 +38,15 @@ class PlannerReply(BaseModel):
 
     ``status="ok"``: ``steps`` in assembly order, ``question`` empty.
     ``status="clarify"``: ``steps`` empty, ``question`` asks the operator something specific.
+    ``parts`` (optional, written first): which detection is which component and why, in the
+    order the operator describes them; the fine-tuned local model writes it so that each id is a
+    look-up of a phrase it just wrote, and the checker holds the steps to it. Its steps then
+    also carry ``said``, copied in turn from the instruction, so the order is a copy too.
     """
 
     model_config = ConfigDict(extra="forbid")
 
+    parts: list[ReplyPart] = []
     status: Literal["ok", "clarify"]
     steps: list[ReplyStep]
     question: str

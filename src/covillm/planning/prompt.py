@@ -21,6 +21,7 @@ its top above the table is ``d_s − z`` (``d_s`` the surface depth of the frame
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -167,11 +168,36 @@ def reply_schema(allowed_ids: Sequence[int], catalog: Catalog) -> dict[str, Any]
     }
 
 
-def reply_text(steps: Sequence[tuple[str, int]] = (), question: str = "") -> str:
-    """A reply as the model should write it (for fine-tuning targets and tests)."""
-    body = {
+def places_in(user: str) -> dict[int, list[str]]:
+    """Per detection id, the places a reply's ``parts[].where`` may name, read back from a
+    localization list as :func:`localization_text` writes it: ``"id N"`` and every location
+    phrase of that line."""
+    out: dict[int, list[str]] = {}
+    for line in user.splitlines():
+        m = _LINE.match(line)
+        if m:
+            i = int(m.group(1))
+            phrases = m.group(2).split(", ") if m.group(2) else []
+            out[i] = [f"id {i}", *phrases]
+    return out
+
+
+_LINE = re.compile(r"- id (\d+): pixel \([^)]*\), [^;]*?mm tall(?:; (.*))?$")
+
+
+def reply_text(steps: Sequence[tuple[str, int]] = (), question: str = "",
+               parts: Sequence[tuple[str, str, int]] = (), said: Sequence[str] = ()) -> str:
+    """A reply as the model should write it (for fine-tuning targets and tests); ``parts`` are
+    ``(component, where, detection_id)`` associations written before the steps, ``said`` the
+    instruction's name for each step."""
+    body: dict[str, Any] = {}
+    if parts:
+        body["parts"] = [{"component": c, "where": w, "detection_id": d} for c, w, d in parts]
+    names = list(said) if said else [None] * len(steps)
+    body |= {
         "status": "clarify" if question else "ok",
-        "steps": [{"component": c, "detection_id": d} for c, d in steps],
+        "steps": [({"said": n} if n is not None else {}) | {"component": c, "detection_id": d}
+                  for n, (c, d) in zip(names, steps, strict=True)],
         "question": question,
     }
     return json.dumps(body)

@@ -12,6 +12,9 @@ Rules (each broken rule is one :class:`Finding` with a stable ``code``):
 - ``missing_component`` / ``not_instructed``: the steps are exactly the instructed components;
 - ``wrong_order``: the steps follow the instructed order when the words give one;
 - ``cue_mismatch``: the reply's associations agree with every cue the grounder resolved;
+- ``unsupported_place`` / ``trace_mismatch``: when the reply lists its ``parts`` (association
+  and evidence), every ``where`` is a phrase the localization list gives that detection (or
+  ``"id N"``), and the steps use exactly those associations;
 - ``request_blocked``: the words themselves are impossible (unknown part, contradiction, ambiguity,
   a cue pointing at nothing, no instruction): only a clarify reply is acceptable.
 
@@ -31,6 +34,7 @@ from pydantic import ValidationError
 
 from covillm.catalog import Catalog
 from covillm.grounding.cues import Cues
+from covillm.grounding.spatial import points_of, singled_out
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlannerReply, PlanStep
 
@@ -205,6 +209,7 @@ def validate(
             f"the operator asked to assemble every part: use all {len(known_ids)} detections",
         ))
 
+    findings += trace_findings(parsed, detections)
     if findings:
         return ValidationResult(findings, reply=parsed)
     steps = []
@@ -216,3 +221,38 @@ def validate(
             target=catalog.slot_of(name).name, pick_base_m=det.base_m,
         ))
     return ValidationResult(reply=parsed, plan=Plan(steps=steps))
+
+
+def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Finding]:
+    """Hold an ok reply's steps to its own ``parts``, and each part to the localization list."""
+    if not reply.parts:
+        return []
+    found: list[Finding] = []
+    places = singled_out(points_of(detections))
+    bound: dict[str, int] = {}
+    for part in reply.parts:
+        name = " ".join(part.component.lower().split())
+        ok = part.where == f"id {part.detection_id}" or part.where in places.get(
+            part.detection_id, ())
+        if not ok:
+            where = [i for i, ps in places.items() if part.where in ps]
+            at = f"; that is detection {where[0]}" if where else ""
+            found.append(Finding(
+                "unsupported_place",
+                f"{part.where!r} does not single out detection {part.detection_id}{at}",
+            ))
+        bound[name] = part.detection_id
+    for step in reply.steps:
+        name = " ".join(step.component.lower().split())
+        if bound.get(name) != step.detection_id:
+            said = "is not among your parts" if name not in bound else \
+                f"is detection {bound[name]} in your parts"
+            found.append(Finding(
+                "trace_mismatch",
+                f"step {step.component!r} at detection {step.detection_id}: the {name} {said}",
+            ))
+    if len(bound) != len(reply.steps):
+        found.append(Finding(
+            "trace_mismatch", "your parts and your steps must list the same components"
+        ))
+    return found
