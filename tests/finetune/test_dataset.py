@@ -33,7 +33,9 @@ def test_examples_are_the_planners_prompt_plus_gold(examples: list[ds.Example]) 
             reply = json.loads(gold)
             parts = [(p["component"], p["where"], p["detection_id"]) for p in reply["parts"]]
             said = [s["said"] for s in reply["steps"]]
-            assert gold == reply_text(steps=ex.expected, parts=parts, said=said)
+            quotes = [p["said"] for p in reply["parts"]]
+            assert all(q for q in quotes)
+            assert gold == reply_text(steps=ex.expected, parts=parts, said=said, quotes=quotes)
             assert sorted((c, i) for c, _, i in parts) == sorted(ex.expected)
             assert ex.expected == ex.scene.expected_steps()
             bare = ds.example(ex.seed, cat, trace=False).messages

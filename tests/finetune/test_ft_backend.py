@@ -11,7 +11,7 @@ import pytest
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.finetune import dataset as ds
-from covillm.finetune.ft_backend import STEPS_OPEN, reply_pattern, steps_pattern
+from covillm.finetune.ft_backend import PARTS_OPEN, STEPS_OPEN, reply_pattern, rest_pattern
 from covillm.planning.llm.base import LLMUnavailableError
 from covillm.planning.planner import PlanningError, make_planner
 from covillm.planning.prompt import places_in, reply_schema, reply_text
@@ -54,23 +54,32 @@ def test_reply_pattern_ties_each_place_to_its_detection() -> None:
     assert not pat.fullmatch(head + '", "detection_id": 1', partial=True)
 
 
-def test_steps_are_held_to_the_parts_once_written() -> None:
+def test_rest_of_a_reply_takes_nothing_twice_and_steps_follow_the_parts() -> None:
+    names = load_catalog().names()
+    places = {1: ["id 1", "leftmost"], 2: ["id 2", "rightmost"], 3: ["id 3"]}
     parts = [("big gear", "leftmost", 1), ("small gear", "id 2", 2)]
-    good = reply_text(steps=[("small gear", 2), ("big gear", 1)], parts=parts)
+    good = reply_text(steps=[("small gear", 2), ("big gear", 1)], parts=parts,
+                      said=["little cog", "big gear"], quotes=["the left one is the big gear",
+                                                               "#2 = small cog"])
+    # at every point of the gold reply, the rebuilt language still admits all of it
+    for k in range(len(PARTS_OPEN), len(good) + 1):
+        rest = rest_pattern(good[:k], names, places)
+        assert rest is not None and regex.fullmatch(rest, good), good[:k]
+    one = good[: good.index("}, ") + 3]  # the first part written
+    rest = regex.compile(rest_pattern(one, names, places) or "")
+    assert not rest.fullmatch(one + '{"component": "big gear"', partial=True)  # component twice
+    assert not rest.fullmatch(one + '{"component": "small gear", "where": "leftmost',
+                              partial=True)  # detection 1 twice
+    assert rest.fullmatch(one + '{"component": "small gear", "where": "id 3', partial=True)
     head = good[: good.index(STEPS_OPEN) + len(STEPS_OPEN)]
-    steps = steps_pattern(head + '{"comp')
-    assert steps is not None
-    pat = regex.compile(steps)
-    assert pat.fullmatch(good)
-    assert pat.fullmatch(reply_text(steps=[("big gear", 1)], parts=parts))
-    said = reply_text(steps=[("small gear", 2), ("big gear", 1)], parts=parts,
-                      said=["little cog", "big gear"])
-    assert '"said": "little cog", "component": "small gear"' in said
-    assert pat.fullmatch(said)
-    assert not pat.fullmatch(reply_text(steps=[("small gear", 1), ("big gear", 2)], parts=parts))
-    assert not pat.fullmatch(reply_text(steps=[("medium gear", 1)], parts=parts))
-    assert steps_pattern(reply_text(steps=[("small gear", 2)])) is None  # no parts: no change
-    assert steps_pattern('{"parts": [{"comp, "status": "ok", "steps": [') is None  # garbage
+    steps = regex.compile(rest_pattern(head, names, places) or "")
+    assert steps.fullmatch(good)
+    assert not steps.fullmatch(head + '{"component": "medium gear"', partial=True)  # no part
+    assert not steps.fullmatch(head + '{"component": "big gear", "detection_id": 2', partial=True)
+    first = good[: good.index("}", len(head)) + 1]
+    again = regex.compile(rest_pattern(first, names, places) or "")
+    assert not again.fullmatch(first + ', {"said": "x", "component": "small gear"', partial=True)
+    assert rest_pattern(reply_text(steps=[("small gear", 2)]), names, places) is None
 
 
 def test_local_ft_needs_an_adapter(tmp_path: Path) -> None:

@@ -49,6 +49,9 @@ def test_each_request_says_where_each_part_is_in_the_lists_words() -> None:
         req = phrasing.request(scene, rng)
         assert req.expected is not None
         assert sorted(c for c, _ in req.where) == sorted(c for c, _ in req.expected)
+        assert len(req.quotes) == len(req.where) and len(req.said) == len(req.expected)
+        text = " ".join(req.messages).lower()
+        assert all(x.split()[-1].lower()[:3] in text for x in req.said)
         places = singled_out(points_of(scene.detections))
         for comp, where in req.where:
             i = scene.id_of(comp)

@@ -8,8 +8,9 @@ One example is one line ``{"messages": [system, user, assistant]}``:
   (:func:`covillm.planning.prompt.reply_text`): the scene's ground-truth steps in the instructed
   order, or, for a request that cannot be executed, ``clarify`` with the grounder's specific
   question. With ``trace`` (the default) an ok reply first lists its ``parts``: per part, in the
-  order the words describe them, the component, the phrase of the localization list that names
-  the place the operator gave (``"leftmost"``, ``"above #2"``, ``"id 3"``) and the id, and each
+  order the words describe them, the operator's words about it (``said``), the component, the
+  phrase of the localization list that names
+  the place they give (``"leftmost"``, ``"above #2"``, ``"id 3"``) and the id, and each
   step starts with ``said``, the instruction's own name for it. A small model then never maps
   words to an id in one jump: it restates the place in the list's words, and the id is the line
   that carries them; it copies the instruction's names one after the other, and each step's
@@ -120,8 +121,8 @@ def example(
             assert req.expected is not None
             ids = dict(req.expected)
             parts = [(c, w, ids[c]) for c, w in req.where] if trace else []
-            gold = reply_text(steps=req.expected, parts=parts,
-                              said=req.said if trace else ())
+            gold = reply_text(steps=req.expected, parts=parts, said=req.said if trace else (),
+                              quotes=req.quotes if trace else ())
             expected = list(req.expected)
         if not validate(gold, scene.detections, req.messages, catalog).ok:
             continue

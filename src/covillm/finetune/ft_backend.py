@@ -11,7 +11,8 @@ the exact serialization :func:`covillm.planning.prompt.reply_text` writes, with 
 enums (catalog names, detected ids)::
 
     ok:      {("parts": [P(, P)*], )?"status": "ok", "steps": [S(, S)*], "question": ""}
-    P:       {"component": "<name>", "where": "<phrase of line i>", "detection_id": <i>}
+    P:       {("said": "<1-160 characters>", )?"component": "<name>", "where": "<phrase of line i>",
+              "detection_id": <i>}
     S:       {("said": "<1-60 characters>", )?"component": "<name>", "detection_id": <id>}
     clarify: {"status": "clarify", "steps": [], "question": "<1-300 characters, no quotes>"}
 
@@ -24,14 +25,14 @@ parser and retried). The system prompt's keys/values come from the base weights
 
 A part's ``where`` is one of the phrases the localization list gives detection ``i`` (or
 ``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
-of them and its id the part's (:func:`steps_pattern`). The grammar only admits replies whose
+of them and its id the part's, and no component or detection is taken twice
+(:func:`rest_pattern`). The grammar only admits replies whose
 trace the validator can check: the model chooses phrases, components and order, and the ids
 follow from the list.
 """
 
 from __future__ import annotations
 
-import json
 import re
 import time
 from collections.abc import Mapping, Sequence
@@ -78,32 +79,71 @@ def reply_pattern(schema: dict[str, Any], places: Mapping[int, Sequence[str]] | 
     pairs = [f'{re.escape(w)}", "detection_id": {i}' for i, ws in (places or {}).items()
              for w in ws]
     if pairs:
-        part = (r'\{"component": "(?:' + names + r')", "where": "(?:' + "|".join(pairs)
-                + r')\}')
+        part = (r'\{' + _QUOTE + r'"component": "(?:' + names + r')", "where": "(?:'
+                + "|".join(pairs) + r')\}')
         ok = r'\{(?:"parts": \[' + part + r'(?:, ' + part + r')*\], )?' + steps
     clarify = r'\{"status": "clarify", "steps": \[\], "question": "[^"\\\n]{1,300}"\}'
     return f"(?:{ok}|{clarify})"
 
 
+PARTS_OPEN = '{"parts": ['
 STEPS_OPEN = '"status": "ok", "steps": ['
+_SAID = r'(?:"said": "[^"\\\n]{1,60}", )?'
+_QUOTE = r'(?:"said": "[^"\\\n]{1,160}", )?'
+_DONE_PART = re.compile(r'\{(?:"said": "[^"]*", )?"component": "([^"]*)", "where": "([^"]*)", '
+                        r'"detection_id": (\d+)\}')
+_DONE_STEP = re.compile(r'\{(?:"said": "[^"]*", )?"component": "([^"]*)", "detection_id": (\d+)\}')
 
 
-def steps_pattern(text: str) -> str | None:
-    """Once a reply's ``parts`` are written (``text`` reaches the steps), the language of its
-    rest: steps drawn from those (component, id) associations only, in any order, each with an
-    optional ``said``; the id follows from the component. ``None`` for a reply without parts."""
+def _alt(options: Sequence[str]) -> str:
+    return "(?:" + "|".join(options) + ")"
+
+
+def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[str]]
+                 ) -> str | None:
+    """The language of the rest of a reply that opens with ``parts``, given ``text`` so far.
+
+    Every rule here is one the validator enforces, applied while decoding: a part takes a
+    component and a detection no earlier part took; once the parts are written, each step is one
+    of them (its id the part's) and no component is planned twice. The next entry is drawn from
+    what is left; the pattern is rebuilt each time an entry closes. ``None`` for a reply that does
+    not open with parts (the fixed language applies).
+    """
+    if not text.startswith(PARTS_OPEN):
+        return None
     head, sep, _ = text.partition(STEPS_OPEN)
-    if not sep or not head.startswith('{"parts": ['):
+    close = r'\], "question": ""\}'
+    if not sep:
+        done = list(_DONE_PART.finditer(text, len(PARTS_OPEN)))
+        used_c = {m.group(1) for m in done}
+        used_i = {int(m.group(3)) for m in done}
+        free = [f'{re.escape(w)}", "detection_id": {i}' for i, ws in places.items()
+                if i not in used_i for w in ws]
+        free_names = [re.escape(n) for n in names if n not in used_c]
+        any_step = r'\{' + _SAID + r'"component": "' + _alt([re.escape(n) for n in names]) + \
+            r'", "detection_id": \d+\}'
+        steps = re.escape(STEPS_OPEN) + any_step + r"(?:, " + any_step + r")*" + close
+        part = (r'\{' + _QUOTE + r'"component": "' + _alt(free_names) + r'", "where": "'
+                + _alt(free) + r"\}"
+                if free and free_names else None)
+        end = done[-1].end() if done else len(PARTS_OPEN)
+        if not done and part is None:
+            return None
+        more = "" if part is None else (r"(?:, " + part + r")*" if done else
+                                         part + r"(?:, " + part + r")*")
+        return re.escape(text[:end]) + more + r"\], " + steps
+    bound = [(m.group(1), int(m.group(3))) for m in _DONE_PART.finditer(head)]
+    done_steps = list(_DONE_STEP.finditer(text, len(head) + len(sep)))
+    used = {m.group(1) for m in done_steps}
+    free_pairs = [re.escape(c) + '", "detection_id": ' + str(i) for c, i in bound
+                  if c not in used]
+    item = (r'\{' + _SAID + r'"component": "' + _alt(free_pairs) + r"\}") if free_pairs else None
+    if done_steps:
+        more = "" if item is None else r"(?:, " + item + r")*"
+        return re.escape(text[: done_steps[-1].end()]) + more + close
+    if item is None:
         return None
-    try:
-        parts = json.loads(head.rstrip().rstrip(",") + "}")["parts"]
-        pairs = [(str(p["component"]), int(p["detection_id"])) for p in parts]
-    except (ValueError, KeyError, TypeError):
-        return None
-    item = (r'\{(?:"said": "[^"\\\n]{1,60}", )?"component": "(?:'
-            + "|".join(re.escape(c) + '", "detection_id": ' + str(i) for c, i in pairs)
-            + r")\}")
-    return (re.escape(head + sep) + item + r"(?:, " + item + r")*" + r'\], "question": ""\}')
+    return re.escape(head + sep) + item + r"(?:, " + item + r")*" + close
 
 
 @lru_cache(maxsize=2)
@@ -181,9 +221,10 @@ class TransformersBackend(LLMBackend):
         if msgs and msgs[0].get("role") == "system":
             past, rest = self._prefix(msgs[0]["content"]).split(ids)
         user = next((m["content"] for m in msgs if m.get("role") == "user"), "")
-        pattern = regex.compile(reply_pattern(schema, places_in(user))) if self.constrained \
-            else None
-        narrowed = False  # steps held to the parts written so far
+        places = places_in(user)
+        names = list(schema["properties"]["steps"]["items"]["properties"]["component"]["enum"])
+        pattern = regex.compile(reply_pattern(schema, places)) if self.constrained else None
+        narrowed: tuple[bool, int] | None = None  # entries closed when `pattern` was built
         cached = ids[: len(ids) - len(rest)]  # tokens the cache holds (the system prompt)
         want = list(ids)  # tokens the cache should hold: prompt, then the reply so far
         start = len(ids)
@@ -203,10 +244,12 @@ class TransformersBackend(LLMBackend):
                                  use_cache=True, logits_to_keep=1)
                 past, cached = out.past_key_values, list(want)
                 text = self.tok.decode(want[start:])
-                if pattern is not None and not narrowed and STEPS_OPEN in text:
-                    narrowed = True
-                    steps = steps_pattern(text)
-                    pattern = regex.compile(steps) if steps else pattern
+                if pattern is not None and places:
+                    key = (STEPS_OPEN in text, text.count("}"))
+                    if key != narrowed:
+                        narrowed = key
+                        narrow = rest_pattern(text, names, places)
+                        pattern = regex.compile(narrow) if narrow else pattern
                 if len(want) - start >= self.max_new_tokens or (
                     pattern is not None and pattern.fullmatch(text)
                 ):

@@ -44,6 +44,8 @@ class Request:
     where: tuple[tuple[str, str], ...] = ()
     # per instructed part, in order, the name (or id) the instruction uses for it, before typos
     said: tuple[str, ...] = ()
+    # per entry of ``where``, the words that describe that part (a clause, before typos)
+    quotes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -325,12 +327,12 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
     listing = _listing(rng, scene, instructed)
     if listing is not None and style < 0.1:
         # "From left to right: the small gear, the big pin, ..."
-        text_, side, order = listing
+        text_, side, order, quotes = listing
         short = [short_name(rng, c, named) for c in instructed]
         text = text_ + " " + _instruction(rng, short) + "."
         where = tuple((c, _ranked_canon(side, k, len(order))) for k, c in enumerate(order, 1))
         return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed],
-                       where=where, said=tuple(short))
+                       where=where, said=tuple(short), quotes=tuple(quotes))
     if style > 0.88 and len(instructed) >= 2:
         # a dialogue: the first message leaves one part unplaced, the answer places it
         referenced = {r for _, q in described for r in q.refs}
@@ -338,18 +340,20 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         if free:
             held_comp, held_cue = rng.choice(free)
             rest = [(c, q) for c, q in described if c != held_comp]
-            cls = ". ".join(_classification(rng, name_variant(rng, c), q) for c, q in rest)
+            sents = [_classification(rng, name_variant(rng, c), q) for c, q in rest]
+            cls = ". ".join(sents)
             # the held part is named in full: its short name would have nothing to stand for
             short = [name_variant(rng, c) if c == held_comp or rng.random() < 0.5
                      else short_name(rng, c, named)
                      for c in instructed]
             first = (cls + ". " if cls else "") + _instruction(rng, short) + "."
-            answer = (_cap(held_cue.np) if rng.random() < 0.4 and not held_cue.relational
-                      else _classification(rng, name_variant(rng, held_comp), held_cue)) + "."
+            held = (_cap(held_cue.np) if rng.random() < 0.4 and not held_cue.relational
+                    else _classification(rng, name_variant(rng, held_comp), held_cue))
+            answer = held + "."
             where = tuple((c, q.canon) for c, q in [*rest, (held_comp, held_cue)])
             return Request([_noise(rng, first, typo_rate), answer],
                            [(c, scene.id_of(c)) for c in instructed], where=where,
-                           said=tuple(short))
+                           said=tuple(short), quotes=(*sents, held))
     if style < 0.2 and not any(c.relational for _, c in described):
         # mixed: "Pick the small gear on the left first, then ..."
         by_comp = dict(described)
@@ -363,10 +367,12 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         text = f"{verb} {parts[0]} first" + "".join(f", then {p}" for p in parts[1:]) + "."
         sentences.append(text)
         where = tuple((c, by_comp[c].canon) for c in instructed)
+        quotes = list(parts)
     else:
         where = tuple((c, q.canon) for c, q in described)
         for comp, cue in described:
             sentences.append(_classification(rng, name_variant(rng, comp), cue))
+        quotes = list(sentences)
         short = [short_name(rng, c, named) if rng.random() < 0.5 else name_variant(rng, c)
                  for c in instructed]
         instr = _instruction(rng, short)
@@ -384,7 +390,7 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
             sentences = [cls, instr]
     text = " ".join(sentences)
     return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed],
-                   where=where, said=tuple(said))
+                   where=where, said=tuple(said), quotes=tuple(quotes))
 
 
 def _noise(rng: random.Random, text: str, typo_rate: float) -> str:
@@ -396,7 +402,7 @@ def _noise(rng: random.Random, text: str, typo_rate: float) -> str:
 
 
 def _listing(rng: random.Random, scene: Scene, instructed: list[str]
-             ) -> tuple[str, str, list[str]] | None:
+             ) -> tuple[str, str, list[str], list[str]] | None:
     """ "From left to right: A, B, C." when every part is clearly apart along that axis."""
     if len(instructed) != len(scene.detections.detections) or len(instructed) < 2:
         return None
@@ -407,7 +413,7 @@ def _listing(rng: random.Random, scene: Scene, instructed: list[str]
         return None
     words = ("From left to right" if side == "left" else "From top to bottom")
     names = [f"the {name_variant(rng, c)}" for c in order]
-    return f"{words}: {', '.join(names[:-1])} and {names[-1]}.", side, order
+    return f"{words}: {', '.join(names[:-1])} and {names[-1]}.", side, order, names
 
 
 def impossible(scene: Scene, rng: random.Random, kind: str, catalog: Catalog

@@ -23,11 +23,13 @@ class ReplyStep(BaseModel):
 
 
 class ReplyPart(BaseModel):
-    """One association with its evidence: ``where`` is a location phrase of the localization
-    list for that detection (or ``"id N"``), so the checker can verify it."""
+    """One association with its evidence: ``said`` quotes the operator's words about the part,
+    ``where`` is a location phrase of the localization list for that detection (or ``"id N"``),
+    so the checker can verify it."""
 
     model_config = ConfigDict(extra="forbid")
 
+    said: str = ""
     component: str
     where: str
     detection_id: int

@@ -186,13 +186,17 @@ _LINE = re.compile(r"- id (\d+): pixel \([^)]*\), [^;]*?mm tall(?:; (.*))?$")
 
 
 def reply_text(steps: Sequence[tuple[str, int]] = (), question: str = "",
-               parts: Sequence[tuple[str, str, int]] = (), said: Sequence[str] = ()) -> str:
+               parts: Sequence[tuple[str, str, int]] = (), said: Sequence[str] = (),
+               quotes: Sequence[str] = ()) -> str:
     """A reply as the model should write it (for fine-tuning targets and tests); ``parts`` are
-    ``(component, where, detection_id)`` associations written before the steps, ``said`` the
-    instruction's name for each step."""
+    ``(component, where, detection_id)`` associations written before the steps (``quotes``: the
+    operator's words about each), ``said`` the instruction's name for each step."""
     body: dict[str, Any] = {}
     if parts:
-        body["parts"] = [{"component": c, "where": w, "detection_id": d} for c, w, d in parts]
+        qs = list(quotes) if quotes else [None] * len(parts)
+        body["parts"] = [({"said": q} if q is not None else {})
+                         | {"component": c, "where": w, "detection_id": d}
+                         for q, (c, w, d) in zip(qs, parts, strict=True)]
     names = list(said) if said else [None] * len(steps)
     body |= {
         "status": "clarify" if question else "ok",
