@@ -93,8 +93,14 @@ class RecordingCamera(Camera):
         self._pipeline, self._playback, self._count = pipeline, playback, 0
 
     def stop(self) -> None:
-        pipeline, self._pipeline, self._playback = self._pipeline, None, None
+        pipeline, playback = self._pipeline, self._playback
+        self._pipeline, self._playback = None, None
         if pipeline is not None:
+            # pause first: stopping while the playback thread still dispatches a frame can abort
+            # the process (librealsense playback_sensor race, issue #9446)
+            with contextlib.suppress(RuntimeError):
+                if playback is not None:
+                    playback.pause()
             with contextlib.suppress(RuntimeError):
                 pipeline.stop()
 
