@@ -59,7 +59,7 @@ def test_grammar_output_always_parses_with_allowed_ids(
     reply = PlannerReply.model_validate_json(call.text)  # raises if the grammar let garbage out
     assert all(s.detection_id in ids for s in reply.steps)
     assert all(s.component in CATALOG.names() for s in reply.steps)
-    assert call.parsed == reply.model_dump()
+    assert PlannerReply.model_validate(call.parsed) == reply
     assert call.prompt_tokens > 300 and call.completion_tokens > 0 and call.latency_s > 0
     assert call.mode == "grammar"
 

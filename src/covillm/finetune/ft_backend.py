@@ -249,7 +249,10 @@ class TransformersBackend(LLMBackend):
                     if key != narrowed:
                         narrowed = key
                         narrow = rest_pattern(text, names, places)
-                        pattern = regex.compile(narrow) if narrow else pattern
+                        tighter = regex.compile(narrow) if narrow else None
+                        # never narrow into a dead end: the text so far must still fit
+                        if tighter is not None and tighter.fullmatch(text, partial=True):
+                            pattern = tighter
                 if len(want) - start >= self.max_new_tokens or (
                     pattern is not None and pattern.fullmatch(text)
                 ):
