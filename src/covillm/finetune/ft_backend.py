@@ -61,6 +61,27 @@ def _common(a: Sequence[int], b: Sequence[int]) -> int:
     return n
 
 
+PARTS_OPEN = '{"parts": ['
+STEPS_OPEN = '"status": "ok", "steps": ['
+_SAID = r'(?:"said": "[^"\\\n]{1,60}", )?'
+_QUOTE = r'(?:"said": "[^"\\\n]{1,160}", )?'
+
+
+def _alt(options: Sequence[str]) -> str:
+    return "(?:" + "|".join(options) + ")"
+
+
+def _series(item: str) -> str:
+    """One or more ``item`` separated by ``", "``."""
+    return item + r"(?:, " + item + r")*"
+
+
+def _part(names: Sequence[str], places: Sequence[str]) -> str:
+    """A ``parts`` entry; ``places`` are ``'<phrase>", "detection_id": <id>'`` alternatives."""
+    return (r'\{' + _QUOTE + r'"component": "' + _alt(names) + r'", "where": "' + _alt(places)
+            + r"\}")
+
+
 def reply_pattern(schema: dict[str, Any], places: Mapping[int, Sequence[str]] | None = None) -> str:
     """The regular expression of every reply :func:`reply_text` can write under ``schema``.
 
@@ -70,33 +91,23 @@ def reply_pattern(schema: dict[str, Any], places: Mapping[int, Sequence[str]] | 
     model's choice is the phrase and the id follows from the list.
     """
     step = schema["properties"]["steps"]["items"]["properties"]
-    names = "|".join(re.escape(n) for n in step["component"]["enum"])
+    names = [re.escape(n) for n in step["component"]["enum"]]
     ids = "|".join(str(i) for i in step["detection_id"].get("enum", [])) or r"\d+"
-    item = (r'\{(?:"said": "[^"\\\n]{1,60}", )?"component": "(?:' + names
-            + r')", "detection_id": (?:' + ids + r')\}')
-    steps = r'"status": "ok", "steps": \[' + item + r'(?:, ' + item + r')*\], "question": ""\}'
+    item = (r'\{' + _SAID + r'"component": "' + _alt(names) + r'", "detection_id": (?:' + ids
+            + r')\}')
+    steps = re.escape(STEPS_OPEN) + _series(item) + r'\], "question": ""\}'
     ok = r'\{' + steps
     pairs = [f'{re.escape(w)}", "detection_id": {i}' for i, ws in (places or {}).items()
              for w in ws]
     if pairs:
-        part = (r'\{' + _QUOTE + r'"component": "(?:' + names + r')", "where": "(?:'
-                + "|".join(pairs) + r')\}')
-        ok = r'\{(?:"parts": \[' + part + r'(?:, ' + part + r')*\], )?' + steps
+        ok = r'\{(?:' + re.escape(PARTS_OPEN[1:]) + _series(_part(names, pairs)) + r'\], )?' + steps
     clarify = r'\{"status": "clarify", "steps": \[\], "question": "[^"\\\n]{1,300}"\}'
     return f"(?:{ok}|{clarify})"
 
 
-PARTS_OPEN = '{"parts": ['
-STEPS_OPEN = '"status": "ok", "steps": ['
-_SAID = r'(?:"said": "[^"\\\n]{1,60}", )?'
-_QUOTE = r'(?:"said": "[^"\\\n]{1,160}", )?'
 _DONE_PART = re.compile(r'\{(?:"said": "[^"]*", )?"component": "([^"]*)", "where": "([^"]*)", '
                         r'"detection_id": (\d+)\}')
 _DONE_STEP = re.compile(r'\{(?:"said": "[^"]*", )?"component": "([^"]*)", "detection_id": (\d+)\}')
-
-
-def _alt(options: Sequence[str]) -> str:
-    return "(?:" + "|".join(options) + ")"
 
 
 def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[str]]
@@ -122,15 +133,12 @@ def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[
         free_names = [re.escape(n) for n in names if n not in used_c]
         any_step = r'\{' + _SAID + r'"component": "' + _alt([re.escape(n) for n in names]) + \
             r'", "detection_id": \d+\}'
-        steps = re.escape(STEPS_OPEN) + any_step + r"(?:, " + any_step + r")*" + close
-        part = (r'\{' + _QUOTE + r'"component": "' + _alt(free_names) + r'", "where": "'
-                + _alt(free) + r"\}"
-                if free and free_names else None)
+        steps = re.escape(STEPS_OPEN) + _series(any_step) + close
+        part = _part(free_names, free) if free and free_names else None
         end = done[-1].end() if done else len(PARTS_OPEN)
         if not done and part is None:
             return None
-        more = "" if part is None else (r"(?:, " + part + r")*" if done else
-                                         part + r"(?:, " + part + r")*")
+        more = "" if part is None else (r"(?:, " + part + r")*" if done else _series(part))
         return re.escape(text[:end]) + more + r"\], " + steps
     bound = [(m.group(1), int(m.group(3))) for m in _DONE_PART.finditer(head)]
     done_steps = list(_DONE_STEP.finditer(text, len(head) + len(sep)))
@@ -143,7 +151,7 @@ def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[
         return re.escape(text[: done_steps[-1].end()]) + more + close
     if item is None:
         return None
-    return re.escape(head + sep) + item + r"(?:, " + item + r")*" + close
+    return re.escape(head + sep) + _series(item) + close
 
 
 @lru_cache(maxsize=2)
