@@ -34,7 +34,7 @@ from typing import Any
 
 from covillm.catalog import load_catalog
 from covillm.errors import CovillmError
-from covillm.finetune.dataset import test_example
+from covillm.finetune.dataset import test_example, tune_example
 from covillm.finetune.ft_backend import TransformersBackend
 from covillm.planning.llm.base import LLMBackend
 from covillm.planning.llm.embedded import EmbeddedBackend
@@ -60,14 +60,17 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         backend = EmbeddedBackend(timeout_s=args.timeout, n_threads=args.threads)
     else:
         backend = TransformersBackend(args.adapter, timeout_s=args.timeout,
-                                      constrained=not args.unconstrained, threads=args.threads)
+                                      constrained=not args.unconstrained, threads=args.threads,
+                                      clarify_margin=args.clarify_margin)
     planner = LLMPlanner(backend, catalog, retries=args.retries, name=args.label)
     rows: list[dict[str, Any]] = []
     out = {"label": args.label, "adapter": args.adapter, "n_train": args.n_train, "rows": rows,
-           "parts": args.parts, "retries": args.retries, "impossible": args.impossible}
+           "parts": args.parts, "retries": args.retries, "impossible": args.impossible,
+           "clarify_margin": args.clarify_margin, "scenes": "tune" if args.tune else "test"}
+    draw = tune_example if args.tune else test_example
     t_start = time.perf_counter()
     for i in range(args.start, args.start + args.n):
-        ex = test_example(i, catalog, n_parts=args.parts, impossible_rate=args.impossible)
+        ex = draw(i, catalog, n_parts=args.parts, impossible_rate=args.impossible)
         outcome = planner.plan(ex.scene.detections, ex.words)
         got = ([(s.component, s.detection_id) for s in outcome.result.steps]
                if isinstance(outcome.result, Plan) else None)
@@ -77,6 +80,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             "plan_right": got == ex.expected if ex.expected is not None else not outcome.ok,
             "asked": not outcome.ok, "wrong_ok": outcome.ok and got != ex.expected,
             "latency_s": outcome.latency_s, "attempts": outcome.attempts, "first": first,
+            "expected_ask": ex.expected is None,
+            "openings": dict(getattr(backend, "openings", {})),
         }
         rows.append(row)
         if args.verbose:
@@ -107,8 +112,9 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
     n = len(rows)
     lat = [r["latency_s"] for r in rows]
     catalog = load_catalog()
-    split = [parts_and_ids(r["first"], test_example(r["i"], catalog, n_parts=result.get("parts", 4),
-                                                    impossible_rate=0.0).expected)
+    draw = tune_example if result.get("scenes") == "tune" else test_example
+    split = [parts_and_ids(r["first"], draw(r["i"], catalog, n_parts=result.get("parts", 4),
+                                            impossible_rate=0.0).expected)
              for r in rows] if result.get("impossible", 0.0) == 0.0 else []
     return {
         "parts_right": sum(p for p, _, _ in split),
@@ -121,6 +127,25 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
         "latency_p50_s": statistics.median(lat) if lat else float("nan"),
         "n_train": result.get("n_train"),
     }
+
+
+def margin_sweep(rows: list[dict[str, Any]], margins: tuple[float, ...] = (0, 1, 2, 3, 4, 6, 8)
+                 ) -> None:
+    """How the opening decision would fall at other clarify margins (from each row's ``ℓ(o)``):
+    solvable requests that would open by asking, impossible ones that would open with a plan."""
+    scored = [r for r in rows if len(r.get("openings", {})) >= 2 and "ask" in r["openings"]]
+    if not scored:
+        return
+    n_ask = sum(r["expected_ask"] for r in scored)
+    print(f"opening decision over {len(scored)} requests ({n_ask} need a question):")
+    for m in margins:
+        def asks(r: dict[str, Any], m: float = m) -> bool:
+            o = r["openings"]
+            return bool(o["ask"] - m > max(v for k, v in o.items() if k != "ask"))
+        wrong_ask = sum(asks(r) for r in scored if not r["expected_ask"])
+        wrong_plan = sum(not asks(r) for r in scored if r["expected_ask"])
+        print(f"  margin {m:>4g} nats: {wrong_ask} solvable would ask, "
+              f"{wrong_plan} impossible would plan")
 
 
 def print_table(sums: list[dict[str, Any]]) -> None:
@@ -185,14 +210,21 @@ def main(argv: list[str] | None = None) -> int:
                     help="base model via llama.cpp (planner `local`), not transformers")
     ap.add_argument("--threads", type=int, default=1, help="CPU threads of the model")
     ap.add_argument("--unconstrained", action="store_true", help="plain greedy decoding")
+    ap.add_argument("--clarify-margin", type=float, default=0.0,
+                    help="nats by which asking must beat planning at the opening")
+    ap.add_argument("--tune", action="store_true",
+                    help="tuning scenes (seeds TUNE_SEED_BASE + i) instead of test scenes")
     ap.add_argument("--json", default=None, help="write per-request results here")
     ap.add_argument("--summarize", nargs="*", default=None, help="result JSON files to tabulate")
     ap.add_argument("--plot", default=None, help="accuracy vs training examples PNG")
     ap.add_argument("-v", "--verbose", action="store_true")
     args = ap.parse_args(argv)
     if args.summarize is not None:
-        sums = [summary(json.loads(Path(p).read_text())) for p in args.summarize]
+        results = [json.loads(Path(p).read_text()) for p in args.summarize]
+        sums = [summary(r) for r in results]
         print_table(sums)
+        for r in results:
+            margin_sweep(r["rows"])
         if args.plot:
             plot(sums, Path(args.plot))
         return 0

@@ -11,10 +11,16 @@ import pytest
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.finetune import dataset as ds
-from covillm.finetune.ft_backend import PARTS_OPEN, STEPS_OPEN, reply_pattern, rest_pattern
+from covillm.finetune.ft_backend import (
+    PARTS_OPEN,
+    STEPS_OPEN,
+    quote_fits,
+    reply_pattern,
+    rest_pattern,
+)
 from covillm.planning.llm.base import LLMUnavailableError
 from covillm.planning.planner import PlanningError, make_planner
-from covillm.planning.prompt import places_in, reply_schema, reply_text
+from covillm.planning.prompt import places_in, reply_schema, reply_text, words_in
 from covillm.planning.validate import parse_reply, validate
 
 regex = pytest.importorskip("regex")
@@ -28,6 +34,8 @@ def test_reply_pattern_is_the_gold_language() -> None:
     assert not pat.fullmatch(reply_text(steps=[("small gear", 4)]))  # id not detected
     assert not pat.fullmatch(reply_text(steps=[("hex bolt", 1)]))  # not a catalog name
     assert not pat.fullmatch(reply_text())  # ok without steps
+    assert not pat.fullmatch(reply_text(steps=[("small gear", 2), ("big gear", 1),
+                                               ("medium gear", 3), ("big gear", 1)]))  # > 3
     assert pat.fullmatch('{"status": "ok", "steps": [{"component": "sma', partial=True)
     for ex in ds.build_dataset(30):
         ids = [d.id for d in ex.scene.detections.detections]
@@ -82,6 +90,28 @@ def test_rest_of_a_reply_takes_nothing_twice_and_steps_follow_the_parts() -> Non
     assert rest_pattern(reply_text(steps=[("small gear", 2)]), names, places) is None
 
 
+def test_quotes_are_copied_from_the_operator() -> None:
+    words = "Operator: The leftmost one is the big gear. #2 = small cgo. Put in the cog, then gear."
+    head = PARTS_OPEN + '{"said": "'
+    assert quote_fits(head + "The leftmost one", words)
+    assert quote_fits(head + "#2 = small cgo", words)  # typos and all
+    assert not quote_fits(head + "#2 = small cog", words)  # corrected: not what was said
+    one = head + 'The leftmost one is the big gear", "component": "big gear", "where": "id 1", ' \
+        '"detection_id": 1}, {"said": "'
+    assert not quote_fits(one + 'The leftmost one is the big gear"', words)  # quoted twice
+    assert quote_fits(one + 'The leftmost one is the big gear', words)  # may still go on
+    assert quote_fits(one + '#2 = small cgo"', words)
+    steps = one + '#2 = small cgo", "component": "small gear", "where": "id 2", ' \
+        '"detection_id": 2}], ' + STEPS_OPEN + '{"said": "'
+    done = 'cog", "component": "small gear", "detection_id": 2}, '
+    assert quote_fits(steps + done + '{"said": "gear"', words)
+    assert not quote_fits(steps + "little cog", words)
+    # every gold reply of the dataset copies its request's words
+    for ex in ds.build_dataset(30):
+        gold, words = ex.messages[2]["content"], words_in(ex.messages[1]["content"])
+        assert all(quote_fits(gold[:k], words) for k in range(len(gold) + 1)), gold
+
+
 def test_local_ft_needs_an_adapter(tmp_path: Path) -> None:
     settings = PlannerSettings(planner="local-ft", finetuned_adapter=str(tmp_path / "none"))
     with pytest.raises(LLMUnavailableError, match="no LoRA adapter"):
@@ -106,3 +136,19 @@ def test_plan_with_the_adapter_through_the_validator(tiny_adapter: tuple[Path, A
     assert all(s.detection_id in ids for s in reply.steps)
     if outcome.ok:
         assert validate(outcome.raw or "", ex.scene.detections, ex.words, load_catalog()).ok
+
+
+@pytest.mark.slow
+def test_the_opening_weighs_asking_against_planning(tiny_adapter: tuple[Path, Any]) -> None:
+    from covillm.finetune.ft_backend import OPENINGS, TransformersBackend
+
+    out, _ = tiny_adapter
+    ex = ds.test_example(1, n_parts=2)
+    ids = [d.id for d in ex.scene.detections.detections]
+    schema = reply_schema(ids, load_catalog())
+    plans = TransformersBackend(out, timeout_s=120, max_new_tokens=24, clarify_margin=50.0)
+    text = plans.complete(ex.messages[:2], schema, ids).text
+    assert set(plans.openings) == set(OPENINGS) and not text.startswith(OPENINGS["ask"])
+    asks = TransformersBackend(out, timeout_s=120, max_new_tokens=24, clarify_margin=-50.0)
+    assert asks.complete(ex.messages[:2], schema, ids).text.startswith(OPENINGS["ask"])
+    assert asks.openings == pytest.approx(plans.openings, abs=1e-3)

@@ -91,6 +91,24 @@ def test_parts_hold_the_steps_to_places_of_the_localization_list() -> None:
                                                              3)])) == set()
 
 
+def test_the_trace_quotes_the_operator_verbatim() -> None:
+    parts = [("small gear", "leftmost", 1), ("big circular pin", "id 2", 2),
+             ("small rectangular pin", "below #1", 3)]
+    quotes = ["The leftmost one is the small gear", "the one at the top right is a big round pin",
+              "the part"]
+    said = ["gear", "square pin", "round pin"]
+    ok = reply_text(steps=GOOD, parts=parts, quotes=quotes)
+    assert codes(ok) == set()
+    assert codes(reply_text(steps=GOOD, parts=parts, quotes=[q.upper() for q in quotes])) == set()
+    made_up = reply_text(steps=GOOD, parts=parts, quotes=[*quotes[:2], "the tiny square peg"])
+    assert codes(made_up) == {"misquote"}
+    twice = reply_text(steps=GOOD, parts=parts, quotes=[*quotes[:2], quotes[0]])
+    v = validate(twice, SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert {f.code for f in v.findings} == {"misquote"} and "two of your parts" in v.feedback()
+    assert codes(reply_text(steps=GOOD, said=["small gear", "pin", "hex bolt"])) == {"misquote"}
+    assert codes(reply_text(steps=GOOD, said=said)) == set()
+
+
 def test_findings_read_as_feedback_for_a_retry() -> None:
     v = validate(reply([GOOD[1], GOOD[0], GOOD[2]]), SCENE.detections, TEXT, CATALOG, cues=CUES)
     text = v.feedback()

@@ -63,6 +63,7 @@ from covillm.planning.prompt import build_messages, reply_text
 from covillm.planning.validate import parse_reply, validate
 
 TEST_SEED_BASE = 1_000_000
+TUNE_SEED_BASE = 2_000_000  # scenes for choosing decoding settings: neither trained nor tested on
 IMPOSSIBLE_RATE = 0.15
 OPENAI_EXAMPLE_TOKEN_LIMIT = 65_536
 TEMPLATE_TOKENS_PER_MESSAGE = 5  # "<|im_start|>role\n" ... "<|im_end|>\n"
@@ -130,6 +131,12 @@ def example(
         chat.append({"role": "assistant", "content": gold})
         return Example(chat, seed, kind, scene, list(req.messages), expected)
     raise FinetuneError(f"seed {seed}: no valid example in {MAX_REDRAWS} draws")
+
+
+def tune_example(i: int, catalog: Catalog | None = None, n_parts: int | None = 4,
+                 impossible_rate: float = 0.0) -> Example:
+    """Example ``i`` for tuning decoding (seed ``TUNE_SEED_BASE + i``), never a test scene."""
+    return example(TUNE_SEED_BASE + i, catalog, n_parts=n_parts, impossible_rate=impossible_rate)
 
 
 def test_example(i: int, catalog: Catalog | None = None, n_parts: int | None = 4,

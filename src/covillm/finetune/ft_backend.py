@@ -16,9 +16,16 @@ enums (catalog names, detected ids)::
     S:       {("said": "<1-60 characters>", )?"component": "<name>", "detection_id": <id>}
     clarify: {"status": "clarify", "steps": [], "question": "<1-300 characters, no quotes>"}
 
-checked by partial matching with the ``regex`` package. Text the language fixes (the JSON
-skeleton between two choices) is tokenized and fed in one forward pass instead of being decoded
-token by token, so a 4-step reply costs ~15 forward passes instead of ~90. Decoding stops at a
+checked by partial matching with the ``regex`` package. The first choice, plan or ask, is taken
+on whole openings rather than token by token: with ``ℓ(o) = Σ_t log p(o_t | prompt, o_<t)`` over
+the tokens of each opening the language admits (``{"parts": [{"said": "`` for a traced plan,
+``{"status": "ok", ...`` for a bare one, ``{"status": "clarify", ...`` for a question), the reply
+opens with ``argmax_o ℓ(o) − m·[o asks]``: asking must be ``e^m`` times likelier than planning
+(``clarify_margin`` ``m``, nats; chosen on tuning scenes, never on the test).
+
+Text the language fixes (the JSON skeleton between two choices) is tokenized and fed in one
+forward pass instead of being decoded token by token, so a 4-step reply costs ~15 forward passes
+instead of ~90. Decoding stops at a
 complete reply or after ``max_new_tokens`` (an unfinished reply is rejected by the planner's
 parser and retried). The system prompt's keys/values come from the base weights
 (:class:`covillm.finetune.lora.PrefixCache`), exactly as in training.
@@ -26,9 +33,10 @@ parser and retried). The system prompt's keys/values come from the base weights
 A part's ``where`` is one of the phrases the localization list gives detection ``i`` (or
 ``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
 of them and its id the part's, and no component or detection is taken twice
-(:func:`rest_pattern`). The grammar only admits replies whose
-trace the validator can check: the model chooses phrases, components and order, and the ids
-follow from the list.
+(:func:`rest_pattern`). Every ``said`` is copied from the operator's words: the value being
+written stays a substring of them, and no two parts quote the same words (:func:`quote_fits`).
+The grammar only admits replies whose trace the validator can check: the model chooses quotes,
+phrases, components and order, and the ids follow from the list.
 """
 
 from __future__ import annotations
@@ -45,10 +53,18 @@ from covillm.config import PlannerSettings
 from covillm.finetune import FinetuneError
 from covillm.finetune.lora import PrefixCache, _require, load_base, prompt_text, set_threads
 from covillm.planning.llm.base import LLMBackend, LLMCall, LLMTimeoutError, LLMUnavailableError
-from covillm.planning.prompt import places_in
+from covillm.planning.prompt import places_in, words_in
 
 DEFAULT_ADAPTER = "adapters/smollm2-lora"
 _CHARS = [chr(c) for c in range(32, 127)]
+
+
+OPENINGS = {
+    "plan": '{"parts": [{"said": "',
+    "bare": '{"status": "ok", "steps": [{"',
+    "ask": '{"status": "clarify", "steps": [], "question": "',
+}
+CLARIFY_MARGIN = 0.0
 
 
 def _common(a: Sequence[int], b: Sequence[int]) -> int:
@@ -71,9 +87,10 @@ def _alt(options: Sequence[str]) -> str:
     return "(?:" + "|".join(options) + ")"
 
 
-def _series(item: str) -> str:
-    """One or more ``item`` separated by ``", "``."""
-    return item + r"(?:, " + item + r")*"
+def _series(item: str, most: int | None = None) -> str:
+    """One or more ``item`` separated by ``", "`` (at most ``most``)."""
+    more = "*" if most is None else f"{{0,{max(0, most - 1)}}}"
+    return item + r"(?:, " + item + r")" + more
 
 
 def _part(names: Sequence[str], places: Sequence[str]) -> str:
@@ -95,7 +112,8 @@ def reply_pattern(schema: dict[str, Any], places: Mapping[int, Sequence[str]] | 
     ids = "|".join(str(i) for i in step["detection_id"].get("enum", [])) or r"\d+"
     item = (r'\{' + _SAID + r'"component": "' + _alt(names) + r'", "detection_id": (?:' + ids
             + r')\}')
-    steps = re.escape(STEPS_OPEN) + _series(item) + r'\], "question": ""\}'
+    most = schema["properties"]["steps"].get("maxItems")
+    steps = re.escape(STEPS_OPEN) + _series(item, most) + r'\], "question": ""\}'
     ok = r'\{' + steps
     pairs = [f'{re.escape(w)}", "detection_id": {i}' for i, ws in (places or {}).items()
              for w in ws]
@@ -154,6 +172,25 @@ def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[
     return re.escape(head + sep) + _series(item) + close
 
 
+_SAID_OPEN = '"said": "'
+_SAID_DONE = re.compile(r'"said": "([^"]*)"')
+
+
+def quote_fits(text: str, words: str) -> bool:
+    """Whether the last ``said`` of the reply so far copies ``words``: while it is written, it is a
+    substring of them; a part's finished quote also differs from every earlier part's."""
+    i = text.rfind(_SAID_OPEN)
+    if i < 0:
+        return True
+    value, closed, _ = text[i + len(_SAID_OPEN):].partition('"')
+    if value not in words:
+        return False
+    head = text[:i]
+    if closed and STEPS_OPEN not in head:
+        return value not in _SAID_DONE.findall(head)
+    return True
+
+
 @lru_cache(maxsize=2)
 def _load(adapter: str | None) -> tuple[Any, Any, dict[str, PrefixCache]]:
     model, tok = load_base()
@@ -178,6 +215,7 @@ class TransformersBackend(LLMBackend):
         constrained: bool = True,
         top_k: int = 20,
         threads: int | None = 1,
+        clarify_margin: float = CLARIFY_MARGIN,
     ) -> None:
         if adapter is not None and not (Path(adapter) / "adapter_config.json").is_file():
             raise LLMUnavailableError(
@@ -198,10 +236,13 @@ class TransformersBackend(LLMBackend):
         self.max_new_tokens = max_new_tokens
         self.constrained = constrained
         self.top_k = top_k
+        self.clarify_margin = clarify_margin
+        self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
         self.eos_id = int(self.tok.convert_tokens_to_ids("<|im_end|>"))
         self._pieces: dict[int, str] = {}
         self._all: list[str] = []
         self._by_first: dict[str, list[int]] | None = None
+        self._words: str | None = None  # the operator's words of the request being decoded
 
     def _prefix(self, system: str) -> PrefixCache:
         if system not in self._prefixes:
@@ -230,6 +271,7 @@ class TransformersBackend(LLMBackend):
             past, rest = self._prefix(msgs[0]["content"]).split(ids)
         user = next((m["content"] for m in msgs if m.get("role") == "user"), "")
         places = places_in(user)
+        self._words = words_in(user) if self.constrained else None
         names = list(schema["properties"]["steps"]["items"]["properties"]["component"]["enum"])
         pattern = regex.compile(reply_pattern(schema, places)) if self.constrained else None
         narrowed: tuple[bool, int] | None = None  # entries closed when `pattern` was built
@@ -265,6 +307,11 @@ class TransformersBackend(LLMBackend):
                     pattern is not None and pattern.fullmatch(text)
                 ):
                     break
+                if pattern is not None and len(want) == start:
+                    opening = self._open(out.logits[0, -1], past, want, pattern)
+                    if opening:
+                        want = want + opening
+                        continue
                 token = self._choose(out.logits[0, -1], text, pattern)
                 if token is None or token == self.eos_id:
                     break
@@ -287,6 +334,32 @@ class TransformersBackend(LLMBackend):
             completion_tokens=n_new, model=self.model_id,
             mode="grammar" if self.constrained else "greedy",
         )
+
+    def _open(self, logits: Any, past: Any, want: list[int], pattern: Any) -> list[int]:
+        """The tokens of the opening to write (the last held back: it may merge with what
+        follows), scored as the module docstring says; ``past`` holds ``want`` and is left so."""
+        import torch
+
+        scored: dict[str, float] = {}
+        toks: dict[str, list[int]] = {}
+        first = torch.log_softmax(logits.float(), dim=-1)
+        for name, text in OPENINGS.items():
+            if not pattern.fullmatch(text, partial=True):
+                continue
+            ids = list(self.tok(text, add_special_tokens=False)["input_ids"])[:-1]
+            lp = float(first[ids[0]])
+            if len(ids) > 1:
+                out = self.model(input_ids=torch.tensor([ids[:-1]]), past_key_values=past,
+                                 use_cache=True)
+                logp = torch.log_softmax(out.logits[0].float(), dim=-1)
+                lp += float(sum(logp[k, t] for k, t in enumerate(ids[1:])))
+                past.crop(-(len(ids) - 1))  # back to the prompt (negative: tokens to drop)
+            scored[name], toks[name] = lp, ids
+        self.openings = scored
+        if len(scored) < 2:
+            return []
+        best = max(scored, key=lambda k: scored[k] - (self.clarify_margin if k == "ask" else 0.0))
+        return toks[best]
 
     def _forced(self, text: str, pattern: Any) -> str:
         """The characters the language allows as the only continuation of ``text``."""
@@ -313,11 +386,16 @@ class TransformersBackend(LLMBackend):
             self._by_first = groups
         return self._all, self._by_first
 
+    def _fits(self, text: str, pattern: Any) -> bool:
+        """Whether ``text`` is a prefix of the language and its quotes copy the operator."""
+        return bool(pattern.fullmatch(text, partial=True)) and (
+            self._words is None or quote_fits(text, self._words))
+
     def _choose(self, logits: Any, text: str, pattern: Any) -> int | None:
         if pattern is None:
             return int(logits.argmax())
         for token in logits.topk(self.top_k).indices.tolist():
-            if token != self.eos_id and pattern.fullmatch(text + self._piece(token), partial=True):
+            if token != self.eos_id and self._fits(text + self._piece(token), pattern):
                 return int(token)
         # none of the best fits: among the tokens whose first character may come next, the
         # best-scoring one that fits
@@ -331,7 +409,7 @@ class TransformersBackend(LLMBackend):
         idx = torch.tensor(cands)
         for j in logits[idx].argsort(descending=True).tolist():
             token = cands[j]
-            if pattern.fullmatch(text + pieces[token], partial=True):
+            if self._fits(text + pieces[token], pattern):
                 return int(token)
         return None
 
@@ -341,5 +419,6 @@ def make_ft_planner(settings: PlannerSettings, catalog: Catalog) -> Any:
     from covillm.planning.llm_planner import LLMPlanner
 
     adapter = settings.finetuned_adapter or DEFAULT_ADAPTER
-    backend = TransformersBackend(adapter, timeout_s=settings.timeout_s)
+    backend = TransformersBackend(adapter, timeout_s=settings.timeout_s,
+                                  clarify_margin=settings.clarify_margin)
     return LLMPlanner(backend, catalog, retries=settings.retries, name="local-ft")

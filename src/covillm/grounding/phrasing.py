@@ -42,9 +42,10 @@ class Request:
     # phrase is one that :func:`covillm.grounding.spatial.singled_out` lists for the part's
     # detection, or ``"id N"`` where the words name the id
     where: tuple[tuple[str, str], ...] = ()
-    # per instructed part, in order, the name (or id) the instruction uses for it, before typos
+    # per instructed part, in order, the name (or id) the instruction uses for it, verbatim
+    # (typos and case as in ``messages``)
     said: tuple[str, ...] = ()
-    # per entry of ``where``, the words that describe that part (a clause, before typos)
+    # per entry of ``where``, the words that describe that part (a clause), verbatim
     quotes: tuple[str, ...] = ()
 
 
@@ -331,8 +332,10 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         short = [short_name(rng, c, named) for c in instructed]
         text = text_ + " " + _instruction(rng, short) + "."
         where = tuple((c, _ranked_canon(side, k, len(order))) for k, c in enumerate(order, 1))
-        return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed],
-                       where=where, said=tuple(short), quotes=tuple(quotes))
+        noisy = _noise(rng, text, typo_rate)
+        return Request([noisy], [(c, scene.id_of(c)) for c in instructed], where=where,
+                       said=_verbatim(text, noisy, _names_at(text, short, len(text_))),
+                       quotes=_verbatim(text, noisy, _quotes_at(text, quotes)))
     if style > 0.88 and len(instructed) >= 2:
         # a dialogue: the first message leaves one part unplaced, the answer places it
         referenced = {r for _, q in described for r in q.refs}
@@ -351,9 +354,11 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
                     else _classification(rng, name_variant(rng, held_comp), held_cue))
             answer = held + "."
             where = tuple((c, q.canon) for c, q in [*rest, (held_comp, held_cue)])
-            return Request([_noise(rng, first, typo_rate), answer],
-                           [(c, scene.id_of(c)) for c in instructed], where=where,
-                           said=tuple(short), quotes=(*sents, held))
+            noisy = _noise(rng, first, typo_rate)
+            return Request([noisy, answer], [(c, scene.id_of(c)) for c in instructed],
+                           where=where,
+                           said=_verbatim(first, noisy, _names_at(first, short, len(cls))),
+                           quotes=(*_verbatim(first, noisy, _quotes_at(first, sents)), held))
     if style < 0.2 and not any(c.relational for _, c in described):
         # mixed: "Pick the small gear on the left first, then ..."
         by_comp = dict(described)
@@ -368,6 +373,7 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         sentences.append(text)
         where = tuple((c, by_comp[c].canon) for c in instructed)
         quotes = list(parts)
+        instr = ""  # the names are in the one sentence
     else:
         where = tuple((c, q.canon) for c, q in described)
         for comp, cue in described:
@@ -389,8 +395,47 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         if "\n" in instr:
             sentences = [cls, instr]
     text = " ".join(sentences)
-    return Request([_noise(rng, text, typo_rate)], [(c, scene.id_of(c)) for c in instructed],
-                   where=where, said=tuple(said), quotes=tuple(quotes))
+    noisy = _noise(rng, text, typo_rate)
+    begin = text.find(instr)
+    return Request([noisy], [(c, scene.id_of(c)) for c in instructed], where=where,
+                   said=_verbatim(text, noisy, _names_at(text, said, begin)),
+                   quotes=_verbatim(text, noisy, _quotes_at(text, quotes)))
+
+
+def _quotes_at(text: str, quotes: list[str]) -> list[tuple[int, int]]:
+    """Where each quote (a clause of ``text``) lies in ``text``."""
+    spans = []
+    for q in quotes:
+        a = text.find(q)
+        assert a >= 0, (q, text)
+        spans.append((a, a + len(q)))
+    return spans
+
+
+def _names_at(text: str, names: list[str] | tuple[str, ...], begin: int) -> list[tuple[int, int]]:
+    """Where the instruction (from ``begin``) names each part: in turn, else anywhere after."""
+    spans, at = [], begin
+    for name in names:
+        a = text.find(name, at)
+        if a < 0:  # "Assemble B after A" names them out of order
+            a = text.find(name, begin)
+        assert a >= 0, (name, text)
+        spans.append((a, a + len(name)))
+        at = a + len(name)
+    return spans
+
+
+def _verbatim(clean: str, noisy: str, spans: list[tuple[int, int]]) -> tuple[str, ...]:
+    """The text of ``clean``'s ``spans`` in ``noisy`` (what :func:`_noise` made of ``clean``: the
+    same length after a swap or a case change, one character shorter after a deletion)."""
+    p = next((k for k, (a, b) in enumerate(zip(clean.lower(), noisy.lower(), strict=False))
+              if a != b), len(noisy))
+    cut = len(clean) - len(noisy)  # 1 after a deletion at p
+
+    def at(x: int) -> int:
+        return x - cut if x > p else x
+
+    return tuple(noisy[at(a):at(b)] for a, b in spans)
 
 
 def _noise(rng: random.Random, text: str, typo_rate: float) -> str:

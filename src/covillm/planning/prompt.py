@@ -182,6 +182,13 @@ def places_in(user: str) -> dict[int, list[str]]:
     return out
 
 
+def words_in(user: str) -> str:
+    """The operator's words in a request as :func:`build_messages` writes it (what follows the
+    localization list), which a reply's ``said`` quotes."""
+    head, sep, rest = user.partition("\n\n")
+    return rest if sep else head
+
+
 _LINE = re.compile(r"- id (\d+): pixel \([^)]*\), [^;]*?mm tall(?:; (.*))?$")
 
 

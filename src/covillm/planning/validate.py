@@ -15,6 +15,8 @@ Rules (each broken rule is one :class:`Finding` with a stable ``code``):
 - ``unsupported_place`` / ``trace_mismatch``: when the reply lists its ``parts`` (association
   and evidence), every ``where`` is a phrase the localization list gives that detection (or
   ``"id N"``), and the steps use exactly those associations;
+- ``misquote``: a ``said`` in the trace (a part's clause, a step's name) is the operator's own
+  words (case and spacing aside), and no two parts quote the same words;
 - ``request_blocked``: the words themselves are impossible (unknown part, contradiction, ambiguity,
   a cue pointing at nothing, no instruction): only a clarify reply is acceptable.
 
@@ -210,6 +212,7 @@ def validate(
         ))
 
     findings += trace_findings(parsed, detections)
+    findings += quote_findings(parsed, _texts(texts))
     if findings:
         return ValidationResult(findings, reply=parsed)
     steps = []
@@ -255,4 +258,30 @@ def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Find
         found.append(Finding(
             "trace_mismatch", "your parts and your steps must list the same components"
         ))
+    return found
+
+
+def _plain(text: str) -> str:
+    return " ".join(text.lower().split())
+
+
+def quote_findings(reply: PlannerReply, texts: Sequence[str]) -> list[Finding]:
+    """Hold every ``said`` of the trace to the operator's words: a quote is copied, not made up."""
+    words = [_plain(t) for t in texts]
+    found: list[Finding] = []
+    seen: set[str] = set()
+    said = [("part", p.said) for p in reply.parts] + [("step", s.said) for s in reply.steps]
+    for kind, quote in said:
+        q = _plain(quote)
+        if not q:
+            continue
+        if not any(q in w for w in words):
+            found.append(Finding(
+                "misquote", f"your {kind} says the operator said {quote!r}, but those words are "
+                "not in the operator's message; quote the operator exactly"))
+        elif kind == "part":
+            if q in seen:
+                found.append(Finding(
+                    "misquote", f"two of your parts quote {quote!r}; quote each part's own words"))
+            seen.add(q)
     return found
