@@ -99,7 +99,10 @@ def test_quotes_are_copied_from_the_operator() -> None:
     one = head + 'The leftmost one is the big gear", "component": "big gear", "where": "id 1", ' \
         '"detection_id": 1}, {"said": "'
     assert not quote_fits(one + 'The leftmost one is the big gear"', words)  # quoted twice
-    assert quote_fits(one + 'The leftmost one is the big gear', words)  # may still go on
+    assert not quote_fits(one + 'The leftmost one is the big gear.', words)  # or a piece of it
+    assert not quote_fits(one + 'the big gear', words)
+    assert not quote_fits(one + 'The', words)  # its only "The" is taken
+    assert quote_fits(one + 'the cog', words)  # elsewhere in the words
     assert quote_fits(one + '#2 = small cgo"', words)
     steps = one + '#2 = small cgo", "component": "small gear", "where": "id 2", ' \
         '"detection_id": 2}], ' + STEPS_OPEN + '{"said": "'

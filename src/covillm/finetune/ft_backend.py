@@ -34,7 +34,7 @@ A part's ``where`` is one of the phrases the localization list gives detection `
 ``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
 of them and its id the part's, and no component or detection is taken twice
 (:func:`rest_pattern`). Every ``said`` is copied from the operator's words: the value being
-written stays a substring of them, and no two parts quote the same words (:func:`quote_fits`).
+written stays a substring of them, and no two parts quote overlapping words (:func:`quote_fits`).
 The grammar only admits replies whose trace the validator can check: the model chooses quotes,
 phrases, components and order, and the ids follow from the list.
 """
@@ -176,19 +176,33 @@ _SAID_OPEN = '"said": "'
 _SAID_DONE = re.compile(r'"said": "([^"]*)"')
 
 
+def _free_at(words: str, value: str, taken: list[tuple[int, int]]) -> int:
+    """Where ``value`` occurs in ``words`` without overlapping a ``taken`` span; ``-1``: nowhere."""
+    at = words.find(value)
+    while at >= 0:
+        if all(at + len(value) <= a or at >= b for a, b in taken):
+            return at
+        at = words.find(value, at + 1)
+    return -1
+
+
 def quote_fits(text: str, words: str) -> bool:
-    """Whether the last ``said`` of the reply so far copies ``words``: while it is written, it is a
-    substring of them; a part's finished quote also differs from every earlier part's."""
+    """Whether the ``said`` values of the reply so far copy ``words``: each, finished or being
+    written, is a piece of them, and the parts' quotes are disjoint pieces (as are the steps'
+    names): a clause quoted for one part cannot be quoted, whole or in part, for another."""
     i = text.rfind(_SAID_OPEN)
     if i < 0:
         return True
-    value, closed, _ = text[i + len(_SAID_OPEN):].partition('"')
-    if value not in words:
-        return False
+    value = text[i + len(_SAID_OPEN):].partition('"')[0]
     head = text[:i]
-    if closed and STEPS_OPEN not in head:
-        return value not in _SAID_DONE.findall(head)
-    return True
+    cut = head.find(STEPS_OPEN)
+    section = head if cut < 0 else head[cut:]
+    taken: list[tuple[int, int]] = []
+    for earlier in _SAID_DONE.findall(section):
+        at = _free_at(words, earlier, taken)
+        if at >= 0:
+            taken.append((at, at + len(earlier)))
+    return _free_at(words, value, taken) >= 0
 
 
 @lru_cache(maxsize=2)

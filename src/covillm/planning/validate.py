@@ -262,7 +262,7 @@ def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Find
 
 
 def _plain(text: str) -> str:
-    return " ".join(text.lower().split())
+    return " ".join(text.lower().split()).strip(" .,;:")
 
 
 def quote_findings(reply: PlannerReply, texts: Sequence[str]) -> list[Finding]:
