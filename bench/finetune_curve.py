@@ -126,6 +126,8 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
         "latency_mean_s": statistics.fmean(lat) if lat else float("nan"),
         "latency_p50_s": statistics.median(lat) if lat else float("nan"),
         "n_train": result.get("n_train"),
+        "format": "checked trace" if any(r["first"].startswith('{"parts"') for r in rows)
+        else "plan only",
     }
 
 
@@ -166,20 +168,30 @@ def print_table(sums: list[dict[str, Any]]) -> None:
 
 
 def plot(sums: list[dict[str, Any]], path: Path) -> None:
+    """Accuracy against training examples, one line pair per reply format (the base model,
+    0 examples, starts every line)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pts = sorted(((s["n_train"] or 0), s) for s in sums)
-    xs = [p[0] for p in pts]
-    fig, ax = plt.subplots(figsize=(5.6, 3.6), dpi=120)
-    for key, lab in (("plan_right", "whole plan right (after the guard)"),
-                     ("parts_right", "parts and order right")):
-        ax.plot(xs, [100 * s[key] / max(1, s["n"]) for _, s in pts], "o-", label=lab)
-    ax.plot(xs, [100 * s["ids_right"] / max(1, s["ids_total"]) for _, s in pts], "o-",
-            label="each part's id right")
+    base = [s for s in sums if not s["n_train"]]
+    formats = sorted({s["format"] for s in sums if s["n_train"]}) or ["plan only"]
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), dpi=120)
+    for k, fmt in enumerate(formats):
+        pts = sorted(((s["n_train"] or 0), s) for s in [*base, *(x for x in sums
+                     if x["n_train"] and x["format"] == fmt)])
+        xs = [p[0] for p in pts]
+        c = f"C{k}"
+        ax.plot(xs, [100 * s["plan_right"] / max(1, s["n"]) for _, s in pts], "o-", c=c,
+                label=f"{fmt}: whole plan right")
+        ax.plot(xs, [100 * s["ids_right"] / max(1, s["ids_total"]) for _, s in pts], "s--", c=c,
+                alpha=0.6, label=f"{fmt}: each part's id right")
     ax.axhline(25, ls=":", c="grey", lw=1, label="an id guessed (1 in 4)")
+    ax.set_xscale("symlog", linthresh=25)
+    ticks = sorted({s["n_train"] or 0 for s in sums})
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.minorticks_off()
     ax.set_xlabel("training examples (0 = base model)")
     ax.set_ylabel("% of 4-part requests (ids: of parts)")
     ns = sorted(s["n"] for s in sums)
@@ -187,7 +199,7 @@ def plot(sums: list[dict[str, Any]], path: Path) -> None:
     ax.set_title(f"SmolLM2-135M LoRA, {n_txt} held-out requests per point")
     ax.set_ylim(0, 100)
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=7)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)

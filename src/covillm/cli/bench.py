@@ -95,11 +95,12 @@ def bench(
         table.add_row(f"Case {c}", *[f"{t2[p][c][0]}/{t2[p][c][1]}" for p in t2])
     console.print(table)
     s = summary(results)
+    assembled = (f"assembly success {100 * float(s['assembly_success']):.1f}%"  # type: ignore[arg-type]
+                 if execute else "assembly not run (--no-execute)")
     console.print(
         f"detection recall {100 * float(s['detection_recall']):.1f}% · "  # type: ignore[arg-type]
         f"false detections {s['false_detections']} · "
-        f"max localization error {s['loc_error_mm_max']:.2f} mm · "
-        f"assembly success {100 * float(s['assembly_success']):.1f}%"  # type: ignore[arg-type]
+        f"max localization error {s['loc_error_mm_max']:.2f} mm · {assembled}"
     )
     paths = write_results(results, out)
     console.print(f"results: {', '.join(str(p) for p in paths.values())}")
