@@ -69,7 +69,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
            "clarify_margin": args.clarify_margin, "scenes": "tune" if args.tune else "test"}
     draw = tune_example if args.tune else test_example
     t_start = time.perf_counter()
-    for i in range(args.start, args.start + args.n):
+    todo = ([int(x) for x in args.indices.split(",")] if args.indices
+            else range(args.start, args.start + args.n))
+    for i in todo:
         ex = draw(i, catalog, n_parts=args.parts, impossible_rate=args.impossible)
         outcome = planner.plan(ex.scene.detections, ex.words)
         got = ([(s.component, s.detection_id) for s in outcome.result.steps]
@@ -148,6 +150,11 @@ def margin_sweep(rows: list[dict[str, Any]], margins: tuple[float, ...] = (0, 1,
         wrong_plan = sum(not asks(r) for r in scored if r["expected_ask"])
         print(f"  margin {m:>4g} nats: {wrong_ask} solvable would ask, "
               f"{wrong_plan} impossible would plan")
+    gaps = [r["openings"]["ask"] - max(v for k, v in r["openings"].items() if k != "ask")
+            for r in scored if not r["expected_ask"]]
+    if gaps:
+        print(f"  no solvable request opens by asking from margin {max(gaps):.2f} nats "
+              "(impossible ones that open with a plan are left to the guard)")
 
 
 def print_table(sums: list[dict[str, Any]]) -> None:
@@ -213,6 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n-train", type=int, default=None, help="examples the adapter saw")
     ap.add_argument("--n", type=int, default=100, help="test requests")
     ap.add_argument("--start", type=int, default=0, help="first test index")
+    ap.add_argument("--indices", default=None, help="these test indices instead (e.g. 3,8,14)")
     ap.add_argument("--parts", type=int, default=4)
     ap.add_argument("--impossible", type=float, default=0.0, help="share needing a question")
     ap.add_argument("--retries", type=int, default=2)

@@ -175,8 +175,9 @@ class PlannerSettings(_Section):
     timeout_s: float = Field(30.0, gt=0, le=600)
     retries: int = Field(2, ge=0, le=10)
     clarify_margin: float = Field(
-        0.0, ge=0, le=50,
-        description="local-ft: nats by which asking back must beat planning at the reply's opening",
+        2.5, ge=0, le=50,
+        description="local-ft: nats by which asking back must beat planning at the reply's "
+        "opening (2.5: no solvable tuning scene asked, for the README's adapter recipe)",
     )
 
 
