@@ -8,9 +8,9 @@ Decoding is greedy and, by default, constrained: at each step the highest-scorin
 the text a prefix of the reply language is taken (the ``top_k`` best are tried first, then, in score
 order, every token whose first character the language allows next). The language is
 the exact serialization :func:`covillm.planning.prompt.reply_text` writes, with the schema's
-enums (catalog names, detected ids)::
+enums (catalog names, the n detected ids)::
 
-    ok:      {("parts": [P(, P)*], )?"status": "ok", "steps": [S(, S)*], "question": ""}
+    ok:      {("parts": [P(, P)*], )?"status": "ok", "steps": [S(, S){0,n-1}], "question": ""}
     P:       {("said": "<1-160 characters>", )?"component": "<name>", "where": "<phrase of line i>",
               "detection_id": <i>}
     S:       {("said": "<1-60 characters>", )?"component": "<name>", "detection_id": <id>}
@@ -25,10 +25,9 @@ opens with ``argmax_o ℓ(o) − m·[o asks]``: asking must be ``e^m`` times lik
 
 Text the language fixes (the JSON skeleton between two choices) is tokenized and fed in one
 forward pass instead of being decoded token by token, so a 4-step reply costs ~15 forward passes
-instead of ~90. Decoding stops at a
-complete reply or after ``max_new_tokens`` (an unfinished reply is rejected by the planner's
-parser and retried). The system prompt's keys/values come from the base weights
-(:class:`covillm.finetune.lora.PrefixCache`), exactly as in training.
+instead of ~90. Decoding stops at a complete reply or after ``max_new_tokens`` (an unfinished
+reply is rejected by the planner's parser and retried). The system prompt's keys/values come
+from the base weights (:class:`covillm.finetune.lora.PrefixCache`), exactly as in training.
 
 A part's ``where`` is one of the phrases the localization list gives detection ``i`` (or
 ``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
