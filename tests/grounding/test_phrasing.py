@@ -50,8 +50,10 @@ def test_each_request_says_where_each_part_is_in_the_lists_words() -> None:
         assert req.expected is not None
         assert sorted(c for c, _ in req.where) == sorted(c for c, _ in req.expected)
         assert len(req.quotes) == len(req.where) and len(req.said) == len(req.expected)
-        text = " ".join(req.messages).lower()
-        assert all(x.split()[-1].lower()[:3] in text for x in req.said)
+        # quotes and names are the words as written, typos and case included
+        text = " ".join(req.messages)
+        assert all(q in text for q in req.quotes), (seed, req.quotes, text)
+        assert all(x in text for x in req.said), (seed, req.said, text)
         places = singled_out(points_of(scene.detections))
         for comp, where in req.where:
             i = scene.id_of(comp)
