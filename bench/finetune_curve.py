@@ -35,7 +35,7 @@ from typing import Any
 from covillm.catalog import load_catalog
 from covillm.errors import CovillmError
 from covillm.finetune.dataset import test_example, tune_example
-from covillm.finetune.ft_backend import TransformersBackend
+from covillm.finetune.ft_backend import CLARIFY_MARGIN, TransformersBackend
 from covillm.planning.llm.base import LLMBackend
 from covillm.planning.llm.embedded import EmbeddedBackend
 from covillm.planning.llm_planner import LLMPlanner
@@ -230,8 +230,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="base model via llama.cpp (planner `local`), not transformers")
     ap.add_argument("--threads", type=int, default=1, help="CPU threads of the model")
     ap.add_argument("--unconstrained", action="store_true", help="plain greedy decoding")
-    ap.add_argument("--clarify-margin", type=float, default=0.0,
-                    help="nats by which asking must beat planning at the opening")
+    ap.add_argument("--clarify-margin", type=float, default=CLARIFY_MARGIN,
+                    help="nats by which asking must beat planning at the opening "
+                    "(default: planner.clarify_margin's)")
     ap.add_argument("--tune", action="store_true",
                     help="tuning scenes (seeds TUNE_SEED_BASE + i) instead of test scenes")
     ap.add_argument("--json", default=None, help="write per-request results here")

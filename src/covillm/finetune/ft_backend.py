@@ -63,7 +63,7 @@ OPENINGS = {
     "bare": '{"status": "ok", "steps": [{"',
     "ask": '{"status": "clarify", "steps": [], "question": "',
 }
-CLARIFY_MARGIN = 0.0
+CLARIFY_MARGIN = PlannerSettings().clarify_margin  # one default: the config's
 
 
 def _common(a: Sequence[int], b: Sequence[int]) -> int:
