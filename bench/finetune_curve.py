@@ -133,6 +133,12 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _ask_lead(row: dict[str, Any]) -> float:
+    """How far asking led the best plan opening, in nats (``ℓ(ask) − max ℓ(plan openings)``)."""
+    o = row["openings"]
+    return float(o["ask"] - max(v for k, v in o.items() if k != "ask"))
+
+
 def margin_sweep(rows: list[dict[str, Any]], margins: tuple[float, ...] = (0, 1, 2, 3, 4, 6, 8)
                  ) -> None:
     """How the opening decision would fall at other clarify margins (from each row's ``ℓ(o)``):
@@ -143,15 +149,11 @@ def margin_sweep(rows: list[dict[str, Any]], margins: tuple[float, ...] = (0, 1,
     n_ask = sum(r["expected_ask"] for r in scored)
     print(f"opening decision over {len(scored)} requests ({n_ask} need a question):")
     for m in margins:
-        def asks(r: dict[str, Any], m: float = m) -> bool:
-            o = r["openings"]
-            return bool(o["ask"] - m > max(v for k, v in o.items() if k != "ask"))
-        wrong_ask = sum(asks(r) for r in scored if not r["expected_ask"])
-        wrong_plan = sum(not asks(r) for r in scored if r["expected_ask"])
+        wrong_ask = sum(_ask_lead(r) > m for r in scored if not r["expected_ask"])
+        wrong_plan = sum(_ask_lead(r) <= m for r in scored if r["expected_ask"])
         print(f"  margin {m:>4g} nats: {wrong_ask} solvable would ask, "
               f"{wrong_plan} impossible would plan")
-    gaps = [r["openings"]["ask"] - max(v for k, v in r["openings"].items() if k != "ask")
-            for r in scored if not r["expected_ask"]]
+    gaps = [_ask_lead(r) for r in scored if not r["expected_ask"]]
     if gaps:
         print(f"  no solvable request opens by asking from margin {max(gaps):.2f} nats "
               "(impossible ones that open with a plan are left to the guard)")

@@ -255,7 +255,6 @@ class TransformersBackend(LLMBackend):
         self._pieces: dict[int, str] = {}
         self._all: list[str] = []
         self._by_first: dict[str, list[int]] | None = None
-        self._words: str | None = None  # the operator's words of the request being decoded
 
     def _prefix(self, system: str) -> PrefixCache:
         if system not in self._prefixes:
@@ -284,7 +283,7 @@ class TransformersBackend(LLMBackend):
             past, rest = self._prefix(msgs[0]["content"]).split(ids)
         user = next((m["content"] for m in msgs if m.get("role") == "user"), "")
         places = places_in(user)
-        self._words = words_in(user) if self.constrained else None
+        words = words_in(user)  # what every `said` must copy
         names = list(schema["properties"]["steps"]["items"]["properties"]["component"]["enum"])
         pattern = regex.compile(reply_pattern(schema, places)) if self.constrained else None
         narrowed: tuple[bool, int] | None = None  # entries closed when `pattern` was built
@@ -325,7 +324,7 @@ class TransformersBackend(LLMBackend):
                     if opening:
                         want = want + opening
                         continue
-                token = self._choose(out.logits[0, -1], text, pattern)
+                token = self._choose(out.logits[0, -1], text, pattern, words)
                 if token is None or token == self.eos_id:
                     break
                 text += self._piece(token)
@@ -399,16 +398,16 @@ class TransformersBackend(LLMBackend):
             self._by_first = groups
         return self._all, self._by_first
 
-    def _fits(self, text: str, pattern: Any) -> bool:
-        """Whether ``text`` is a prefix of the language and its quotes copy the operator."""
-        return bool(pattern.fullmatch(text, partial=True)) and (
-            self._words is None or quote_fits(text, self._words))
+    @staticmethod
+    def _fits(text: str, pattern: Any, words: str) -> bool:
+        """Whether ``text`` is a prefix of the language and its quotes copy ``words``."""
+        return bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
 
-    def _choose(self, logits: Any, text: str, pattern: Any) -> int | None:
+    def _choose(self, logits: Any, text: str, pattern: Any, words: str) -> int | None:
         if pattern is None:
             return int(logits.argmax())
         for token in logits.topk(self.top_k).indices.tolist():
-            if token != self.eos_id and self._fits(text + self._piece(token), pattern):
+            if token != self.eos_id and self._fits(text + self._piece(token), pattern, words):
                 return int(token)
         # none of the best fits: among the tokens whose first character may come next, the
         # best-scoring one that fits
@@ -422,7 +421,7 @@ class TransformersBackend(LLMBackend):
         idx = torch.tensor(cands)
         for j in logits[idx].argsort(descending=True).tolist():
             token = cands[j]
-            if self._fits(text + pieces[token], pattern):
+            if self._fits(text + pieces[token], pattern, words):
                 return int(token)
         return None
 

@@ -125,11 +125,14 @@ def operator_text(messages: Sequence[str]) -> str:
     return "\n".join([head] + [f"{i}. {m}" for i, m in enumerate(msgs, start=1)])
 
 
+_BETWEEN = "\n\n"  # between the localization list and the operator's words
+
+
 def build_messages(
     detections: DetectionsFile, messages: Sequence[str], catalog: Catalog
 ) -> list[dict[str, str]]:
     """The chat request: ``[system, user]`` (a fine-tuning example appends the assistant reply)."""
-    user = f"{localization_text(detections)}\n\n{operator_text(messages)}"
+    user = localization_text(detections) + _BETWEEN + operator_text(messages)
     return [
         {"role": "system", "content": system_prompt(catalog)},
         {"role": "user", "content": user},
@@ -185,7 +188,7 @@ def places_in(user: str) -> dict[int, list[str]]:
 def words_in(user: str) -> str:
     """The operator's words in a request as :func:`build_messages` writes it (what follows the
     localization list), which a reply's ``said`` quotes."""
-    head, sep, rest = user.partition("\n\n")
+    head, sep, rest = user.partition(_BETWEEN)
     return rest if sep else head
 
 
