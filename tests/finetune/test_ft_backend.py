@@ -14,6 +14,9 @@ from covillm.finetune import dataset as ds
 from covillm.finetune.ft_backend import (
     PARTS_OPEN,
     STEPS_OPEN,
+    led_nowhere,
+    names_fit,
+    open_said,
     quote_fits,
     reply_pattern,
     rest_pattern,
@@ -113,6 +116,52 @@ def test_quotes_are_copied_from_the_operator() -> None:
     for ex in ds.build_dataset(30):
         gold, words = ex.messages[2]["content"], words_in(ex.messages[1]["content"])
         assert all(quote_fits(gold[:k], words) for k in range(len(gold) + 1)), gold
+
+
+def test_components_follow_their_quotes() -> None:
+    cat = load_catalog()
+    names = cat.names()
+    places = {1: ["id 1", "leftmost"], 2: ["id 2", "rightmost"], 3: ["id 3"]}
+    parts = [("big gear", "leftmost", 1), ("small circular pin", "id 2", 2)]
+    good = reply_text(steps=[("small circular pin", 2), ("big gear", 1)], parts=parts,
+                      said=["round peg", "cog"], quotes=["the left one is the big gear",
+                                                         "#2 = little round pin"])
+
+    def fits(text: str) -> bool:
+        return names_fit(text, regex.compile(rest_pattern(text, names, places) or ""), cat)
+
+    assert all(fits(good[:k]) for k in range(len(PARTS_OPEN), len(good) + 1))
+    part = PARTS_OPEN + '{"said": "the left one is the big gear", "component": "'
+    assert fits(part + "big g") and not fits(part + "small circular pin")
+    head = good[: good.index(STEPS_OPEN) + len(STEPS_OPEN)]
+    assert not fits(head + '{"said": "round peg", "component": "big gear')  # a pin, not a gear
+    assert fits(head + '{"said": "round peg", "component": "small')
+    assert fits(head + '{"said": "round pe')  # no name yet
+    assert not fits(head + '{"said": "big gear and the round peg')  # a step is one name
+    assert not fits(head + '{"said": "the", "component": "')  # ... and not none
+    assert fits(head + '{"said": "2", "component": "')  # but a detection's number will do
+    first = good[: good.index("}", len(head)) + 1] + ', {"said": "'
+    assert not fits(first + "little round pin")  # planned already: this quote leads nowhere
+    assert fits(first + "cog")
+    # the gold replies of the dataset fit wherever a quote or component ends
+    for ex in ds.build_dataset(12, seed=3):
+        gold, user = ex.messages[2]["content"], ex.messages[1]["content"]
+        if not gold.startswith(PARTS_OPEN):
+            continue
+        for k in [k for k in range(len(PARTS_OPEN), len(gold)) if gold[k] == '"']:
+            pat = rest_pattern(gold[:k], names, places_in(user))
+            assert pat is not None and names_fit(gold[:k], regex.compile(pat), cat), gold[:k]
+
+
+def test_a_quote_that_led_nowhere_is_not_written_again() -> None:
+    head = STEPS_OPEN + '{"said": "'
+    assert open_said(head + "big circ") == (len(head), "big circ")
+    assert open_said(head + 'big circular pin", "component": "') is None
+    dead = {head: {"big circular"}}
+    assert led_nowhere(head + "big circular pin", dead)
+    assert led_nowhere(head + 'big circular", "component', dead)
+    assert not led_nowhere(head + "big round pin", dead)
+    assert not led_nowhere("x" + head + "big circular pin", dead)  # elsewhere in the reply
 
 
 def test_local_ft_needs_an_adapter(tmp_path: Path) -> None:

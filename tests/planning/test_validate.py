@@ -104,9 +104,27 @@ def test_the_trace_quotes_the_operator_verbatim() -> None:
     assert codes(made_up) == {"misquote"}
     twice = reply_text(steps=GOOD, parts=parts, quotes=[*quotes[:2], quotes[0]])
     v = validate(twice, SCENE.detections, TEXT, CATALOG, cues=CUES)
-    assert {f.code for f in v.findings} == {"misquote"} and "two of your parts" in v.feedback()
+    assert "misquote" in {f.code for f in v.findings} and "two of your parts" in v.feedback()
     assert codes(reply_text(steps=GOOD, said=["small gear", "pin", "hex bolt"])) == {"misquote"}
     assert codes(reply_text(steps=GOOD, said=said)) == set()
+
+
+def test_each_quote_names_its_component() -> None:
+    parts = [("small gear", "leftmost", 1), ("big circular pin", "id 2", 2),
+             ("small rectangular pin", "below #1", 3)]
+    # the steps quote the order's names; the second and third swapped
+    swapped = reply_text(steps=GOOD, said=["gear", "round pin", "square pin"])
+    v = validate(swapped, SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert {f.code for f in v.findings} == {"misnamed"} and v.plan is None
+    assert "'round pin' for the small rectangular pin" in v.feedback()
+    quotes = ["The leftmost one is the small gear", "the one at the top right is a big round pin",
+              "the part below the gear is the small rectangular pin"]
+    said = ["gear", "square pin", "round pin"]
+    assert codes(reply_text(steps=GOOD, parts=parts, quotes=quotes, said=said)) == set()
+    # the third clause names the gear and the square pin, so it may be about either: the first
+    # two swapped are not
+    wrong = reply_text(steps=GOOD, parts=parts, quotes=[quotes[1], quotes[0], quotes[2]])
+    assert codes(wrong) == {"misnamed"}
 
 
 def test_findings_read_as_feedback_for_a_retry() -> None:

@@ -33,7 +33,12 @@ A part's ``where`` is one of the phrases the localization list gives detection `
 ``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
 of them and its id the part's, and no component or detection is taken twice
 (:func:`rest_pattern`). Every ``said`` is copied from the operator's words: the value being
-written stays a substring of them, and no two parts quote overlapping words (:func:`quote_fits`).
+written stays a substring of them, and no two parts quote overlapping words (:func:`quote_fits`);
+the component written after a ``said`` is one the quoted words name, and a ``said`` closes only
+if the language still admits such a component there (:func:`names_fit`). A quote that can go
+nowhere (no token fits after it) is given up: decoding returns to where it began and never
+writes it, or anything it begins, there again (:func:`led_nowhere`; at most ``max_backtracks``
+times a reply).
 The grammar only admits replies whose trace the validator can check: the model chooses quotes,
 phrases, components and order, and the ids follow from the list.
 """
@@ -47,10 +52,11 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from covillm.catalog import Catalog
+from covillm.catalog import Catalog, load_catalog
 from covillm.config import PlannerSettings
 from covillm.finetune import FinetuneError
 from covillm.finetune.lora import PrefixCache, _require, load_base, prompt_text, set_threads
+from covillm.grounding.naming import named
 from covillm.planning.llm.base import LLMBackend, LLMCall, LLMTimeoutError, LLMUnavailableError
 from covillm.planning.prompt import places_in, words_in
 
@@ -204,6 +210,79 @@ def quote_fits(text: str, words: str) -> bool:
     return _free_at(words, value, taken) >= 0
 
 
+_ENTRY_SAID = re.compile(r'\{"said": "([^"]*)"')
+_COMPONENT = ', "component": "'
+
+
+def _admits(head: str, names: Sequence[frozenset[str]], value: str, pattern: Any) -> bool:
+    """Whether some component the ``names`` denote begins with ``value`` and may follow
+    ``head`` (the entry up to its component's opening quote) in the language."""
+    return any(c.startswith(value) and pattern.fullmatch(head + c + '"', partial=True)
+               for c in sorted(set().union(*names)))
+
+
+def names_fit(text: str, pattern: Any, catalog: Catalog) -> bool:
+    """Whether the entry being written can still plan what it quotes.
+
+    With ``names`` the parts its ``said`` names (:func:`covillm.grounding.naming.named`; no rule
+    when it names none): once the ``said`` is closed, its component must be one of them, begin
+    with what is written of it, and be one the language admits there (``pattern``: a component
+    no earlier part took, for parts; a part not yet planned, for steps). A step's ``said`` is one
+    name (or a detection's number), so the rule applies while it is written too: it names at
+    most one part, and one the plan can still take.
+    """
+    at = text.rfind('{"said": "')
+    if at < 0:
+        return True
+    start = at + len('{"said": "')
+    m = _ENTRY_SAID.match(text, at)
+    step = STEPS_OPEN in text[:at]
+    if m is None:  # the quote is being written
+        if not step:
+            return True
+        names = named(text[start:], catalog)
+        return not names or (len(names) == 1
+                             and _admits(text + '"' + _COMPONENT, names, "", pattern))
+    names = named(m.group(1), catalog)
+    if step and len(names) != 1:
+        return not names and not any(ch.isalpha() for ch in m.group(1))  # "3": a detection
+    if not names:
+        return True
+    after = text[m.end():]
+    if len(after) <= len(_COMPONENT):
+        if not _COMPONENT.startswith(after):
+            return True
+        value = ""
+    else:
+        if not after.startswith(_COMPONENT):
+            return True
+        value = after[len(_COMPONENT):]
+        if '"' in value:
+            return any(value.partition('"')[0] in n for n in names)
+    return _admits(text[: m.end()] + _COMPONENT, names, value, pattern)
+
+
+def open_said(text: str) -> tuple[int, str] | None:
+    """Where the ``said`` being written starts in ``text``, and its value so far; ``None`` when
+    no quote is open."""
+    at = text.rfind('"said": "')
+    if at < 0:
+        return None
+    start = at + len('"said": "')
+    return None if '"' in text[start:] else (start, text[start:])
+
+
+def led_nowhere(text: str, dead: Mapping[str, set[str]]) -> bool:
+    """Whether the last ``said`` of ``text`` begins with a quote that was a dead end at the same
+    point of the reply before (``dead``: reply prefix → quotes the decoder gave up there)."""
+    at = text.rfind('"said": "')
+    if at < 0 or not dead:
+        return False
+    begin = at + len('"said": "')
+    value = text[begin:].partition('"')[0]
+    return any(value.startswith(d) for d in dead.get(text[:begin], ()))
+
+
 @lru_cache(maxsize=2)
 def _load(adapter: str | None) -> tuple[Any, Any, dict[str, PrefixCache]]:
     model, tok = load_base()
@@ -229,6 +308,8 @@ class TransformersBackend(LLMBackend):
         top_k: int = 20,
         threads: int | None = 1,
         clarify_margin: float = CLARIFY_MARGIN,
+        catalog: Catalog | None = None,
+        max_backtracks: int = 12,
     ) -> None:
         if adapter is not None and not (Path(adapter) / "adapter_config.json").is_file():
             raise LLMUnavailableError(
@@ -250,6 +331,9 @@ class TransformersBackend(LLMBackend):
         self.constrained = constrained
         self.top_k = top_k
         self.clarify_margin = clarify_margin
+        self.catalog = catalog or load_catalog()  # what a quoted name denotes (names_fit)
+        self.max_backtracks = max_backtracks
+        self._dead: dict[str, set[str]] = {}  # per reply prefix, quotes that lead nowhere
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
         self.eos_id = int(self.tok.convert_tokens_to_ids("<|im_end|>"))
         self._pieces: dict[int, str] = {}
@@ -290,6 +374,8 @@ class TransformersBackend(LLMBackend):
         cached = ids[: len(ids) - len(rest)]  # tokens the cache holds (the system prompt)
         want = list(ids)  # tokens the cache should hold: prompt, then the reply so far
         start = len(ids)
+        self._dead = {}
+        backtracks = 0
         with torch.no_grad():
             for _ in range(2 * self.max_new_tokens):
                 if time.perf_counter() - t0 > self.timeout_s:
@@ -325,6 +411,17 @@ class TransformersBackend(LLMBackend):
                         want = want + opening
                         continue
                 token = self._choose(out.logits[0, -1], text, pattern, words)
+                said = open_said(text) if token is None else None
+                if said is not None and backtracks < self.max_backtracks:
+                    # a quote that cannot go on: never write it (or anything it begins) here
+                    # again; go back to where it started and let the model quote otherwise
+                    begin, value = said
+                    self._dead.setdefault(text[:begin], set()).add(value)
+                    backtracks += 1
+                    keep = next(k for k in range(len(want) - start, -1, -1)
+                                if len(self.tok.decode(want[start:start + k])) <= begin)
+                    want = want[: start + keep]
+                    continue
                 if token is None or token == self.eos_id:
                     break
                 text += self._piece(token)
@@ -398,10 +495,11 @@ class TransformersBackend(LLMBackend):
             self._by_first = groups
         return self._all, self._by_first
 
-    @staticmethod
-    def _fits(text: str, pattern: Any, words: str) -> bool:
-        """Whether ``text`` is a prefix of the language and its quotes copy ``words``."""
-        return bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
+    def _fits(self, text: str, pattern: Any, words: str) -> bool:
+        """Whether ``text`` is a prefix of the language, its quotes copy ``words``, each
+        component is one its quote names, and no quote is one that led nowhere before."""
+        return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
+                and names_fit(text, pattern, self.catalog) and not led_nowhere(text, self._dead))
 
     def _choose(self, logits: Any, text: str, pattern: Any, words: str) -> int | None:
         if pattern is None:
@@ -432,5 +530,5 @@ def make_ft_planner(settings: PlannerSettings, catalog: Catalog) -> Any:
 
     adapter = settings.finetuned_adapter or DEFAULT_ADAPTER
     backend = TransformersBackend(adapter, timeout_s=settings.timeout_s,
-                                  clarify_margin=settings.clarify_margin)
+                                  clarify_margin=settings.clarify_margin, catalog=catalog)
     return LLMPlanner(backend, catalog, retries=settings.retries, name="local-ft")

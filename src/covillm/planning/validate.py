@@ -17,6 +17,8 @@ Rules (each broken rule is one :class:`Finding` with a stable ``code``):
   ``"id N"``), and the steps use exactly those associations;
 - ``misquote``: a ``said`` in the trace (a part's clause, a step's name) is the operator's own
   words (case and spacing aside), and no two parts quote the same words;
+- ``misnamed``: the component next to a ``said`` is one the quoted words can name
+  (:func:`covillm.grounding.naming.may_name`: a step quoted as "round peg" is a circular pin);
 - ``request_blocked``: the words themselves are impossible (unknown part, contradiction, ambiguity,
   a cue pointing at nothing, no instruction): only a clarify reply is acceptable.
 
@@ -36,6 +38,7 @@ from pydantic import ValidationError
 
 from covillm.catalog import Catalog
 from covillm.grounding.cues import Cues
+from covillm.grounding.naming import may_name
 from covillm.grounding.spatial import points_of, singled_out
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlannerReply, PlanStep
@@ -212,7 +215,7 @@ def validate(
         ))
 
     findings += trace_findings(parsed, detections)
-    findings += quote_findings(parsed, _texts(texts))
+    findings += quote_findings(parsed, _texts(texts), catalog)
     if findings:
         return ValidationResult(findings, reply=parsed)
     steps = []
@@ -265,13 +268,15 @@ def _plain(text: str) -> str:
     return " ".join(text.lower().split()).strip(" .,;:")
 
 
-def quote_findings(reply: PlannerReply, texts: Sequence[str]) -> list[Finding]:
-    """Hold every ``said`` of the trace to the operator's words: a quote is copied, not made up."""
+def quote_findings(reply: PlannerReply, texts: Sequence[str], catalog: Catalog) -> list[Finding]:
+    """Hold every ``said`` of the trace to the operator's words: a quote is copied, not made up,
+    and the component beside it is one the quoted words name."""
     words = [_plain(t) for t in texts]
     found: list[Finding] = []
     seen: set[str] = set()
-    said = [("part", p.said) for p in reply.parts] + [("step", s.said) for s in reply.steps]
-    for kind, quote in said:
+    said = [("part", p.said, p.component) for p in reply.parts] + \
+        [("step", s.said, s.component) for s in reply.steps]
+    for kind, quote, component in said:
         q = _plain(quote)
         if not q:
             continue
@@ -284,4 +289,9 @@ def quote_findings(reply: PlannerReply, texts: Sequence[str]) -> list[Finding]:
                 found.append(Finding(
                     "misquote", f"two of your parts quote {quote!r}; quote each part's own words"))
             seen.add(q)
+        name = " ".join(component.lower().split())
+        if not may_name(quote, name, catalog):
+            found.append(Finding(
+                "misnamed", f"your {kind} quotes {quote!r} for the {name}, but those words do "
+                "not name it; give each quote the component it names"))
     return found

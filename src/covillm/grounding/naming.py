@@ -1,0 +1,78 @@
+"""What a part's name in the operator's words can denote.
+
+A *name* is a noun of the catalog (``gear``, ``pin``; ``one`` after a size or shape word) with the
+size and shape words right before it, read from the vocabulary's canonical tokens (synonyms and
+typo repair included, :func:`covillm.grounding.vocabulary.tokenize`). It denotes every catalog
+part whose size, shape and noun agree with the words it has::
+
+    denotes(size?, shape?, noun) = {p ∈ catalog : noun(p) = noun ∧ (size = ∅ ∨ size(p) = size)
+                                                  ∧ (shape = ∅ ∨ shape(p) = shape)}
+
+so "little rund peg" denotes {small circular pin}, "cog" the three gears and "the big one" every
+big part. A shape word is ignored for gears, as the catalog's names are. This is how a planner's
+trace is held to its own quotes: a step quoted as "rectangular pin" cannot be a gear.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import lru_cache
+
+from covillm.catalog import Catalog
+from covillm.grounding.vocabulary import Vocabulary, tokenize, vocabulary_for
+
+
+def _denotes(catalog: Catalog, size: str | None, shape: str | None, noun: str | None
+             ) -> frozenset[str]:
+    out = set()
+    for part in catalog.parts:
+        kind = part.category.split()
+        if noun is not None and kind[-1] != noun:
+            continue
+        if size is not None and part.size != size:
+            continue
+        if shape is not None and kind[-1] != "gear" and shape not in kind[:-1]:
+            continue
+        out.add(part.name)
+    return frozenset(out)
+
+
+def names_in(tokens: Sequence[str], vocab: Vocabulary, catalog: Catalog) -> list[frozenset[str]]:
+    """Per name in canonical ``tokens``, the catalog parts it denotes (see module docstring)."""
+    found = []
+    for k, word in enumerate(tokens):
+        if word not in vocab.nouns and word != "one":
+            continue
+        size = shape = None
+        j = k - 1
+        while j >= 0 and (tokens[j] in vocab.sizes or tokens[j] in vocab.shapes):
+            if tokens[j] in vocab.sizes:
+                size = size or tokens[j]
+            else:
+                shape = shape or tokens[j]
+            j -= 1
+        if word == "one" and size is None and shape is None:
+            continue  # "the one at the top": a place, not a name
+        parts = _denotes(catalog, size, shape, None if word == "one" else word)
+        if parts:
+            found.append(parts)
+    return found
+
+
+@lru_cache(maxsize=4096)
+def _named(text: str, catalog: Catalog) -> tuple[frozenset[str], ...]:
+    vocab = vocabulary_for(catalog)
+    return tuple(names_in(tokenize(text, vocab), vocab, catalog))
+
+
+def named(text: str, catalog: Catalog) -> tuple[frozenset[str], ...]:
+    """The parts each name in ``text`` denotes, in order ("the gear left of the small pin" →
+    ({small, medium, big gear}, {small circular pin, small rectangular pin}))."""
+    return _named(text, catalog)
+
+
+def may_name(text: str, component: str, catalog: Catalog) -> bool:
+    """Whether ``component`` is a part ``text`` may be about: one of those its names denote, or
+    any part when it names none ("the piece on the left")."""
+    names = named(text, catalog)
+    return not names or any(component in n for n in names)
