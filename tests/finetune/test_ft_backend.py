@@ -17,6 +17,7 @@ from covillm.finetune.ft_backend import (
     led_nowhere,
     names_fit,
     open_said,
+    places_fit,
     quote_fits,
     reply_pattern,
     rest_pattern,
@@ -151,6 +152,32 @@ def test_components_follow_their_quotes() -> None:
         for k in [k for k in range(len(PARTS_OPEN), len(gold)) if gold[k] == '"']:
             pat = rest_pattern(gold[:k], names, places_in(user))
             assert pat is not None and names_fit(gold[:k], regex.compile(pat), cat), gold[:k]
+
+
+def test_places_follow_their_quotes() -> None:
+    cat = load_catalog()
+    names = cat.names()
+    places = {1: ["id 1", "top-most", "above #2"], 2: ["id 2", "2nd from top", "below #1"],
+              3: ["id 3", "bottom-most", "below #2"]}
+
+    def fits(text: str) -> bool:
+        return places_fit(text, regex.compile(rest_pattern(text, names, places) or ""), cat,
+                          places)
+
+    part = PARTS_OPEN + '{"said": "the second from the top is a gear", "component": "big gear"'
+    assert fits(part) and fits(part + ', "where": "2nd')
+    assert fits(part + ', "where": "2nd from top"')
+    assert not fits(part + ', "where": "top')  # the second is not the top-most
+    assert not fits(part + ', "where": "b')
+    nowhere = PARTS_OPEN + '{"said": "the second from the left is a gear"'
+    assert not fits(nowhere)  # no detection is 2nd from left: the quote cannot close
+    one = PARTS_OPEN + '{"said": "the top one is a pin", "component": "big circular pin", ' \
+        '"where": "top-most", "detection_id": 1}, {"said": "the part below the gear", ' \
+        '"component": "small gear", "where": "'
+    assert not fits(one + "below #1")  # #1 is a pin, not a gear
+    assert not fits(one + "bottom")  # the clause says below something, not lowest
+    below_pin = one.replace("below the gear", "below the pin")
+    assert fits(below_pin + "below #1")
 
 
 def test_a_quote_that_led_nowhere_is_not_written_again() -> None:

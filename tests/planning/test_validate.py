@@ -92,7 +92,7 @@ def test_parts_hold_the_steps_to_places_of_the_localization_list() -> None:
 
 
 def test_the_trace_quotes_the_operator_verbatim() -> None:
-    parts = [("small gear", "leftmost", 1), ("big circular pin", "id 2", 2),
+    parts = [("small gear", "leftmost", 1), ("big circular pin", "top-right corner", 2),
              ("small rectangular pin", "below #1", 3)]
     quotes = ["The leftmost one is the small gear", "the one at the top right is a big round pin",
               "the part"]
@@ -110,7 +110,7 @@ def test_the_trace_quotes_the_operator_verbatim() -> None:
 
 
 def test_each_quote_names_its_component() -> None:
-    parts = [("small gear", "leftmost", 1), ("big circular pin", "id 2", 2),
+    parts = [("small gear", "leftmost", 1), ("big circular pin", "top-right corner", 2),
              ("small rectangular pin", "below #1", 3)]
     # the steps quote the order's names; the second and third swapped
     swapped = reply_text(steps=GOOD, said=["gear", "round pin", "square pin"])
@@ -124,7 +124,23 @@ def test_each_quote_names_its_component() -> None:
     # the third clause names the gear and the square pin, so it may be about either: the first
     # two swapped are not
     wrong = reply_text(steps=GOOD, parts=parts, quotes=[quotes[1], quotes[0], quotes[2]])
-    assert codes(wrong) == {"misnamed"}
+    assert "misnamed" in codes(wrong)
+
+
+def test_each_place_is_what_its_quote_says() -> None:
+    quotes = ["The leftmost one is the small gear", "the one at the top right is a big round pin",
+              "the part below the gear is the small rectangular pin"]
+
+    def parts(first: str, third: str) -> str:
+        return reply_text(steps=GOOD, quotes=quotes, parts=[
+            ("small gear", first, 1), ("big circular pin", "top-right corner", 2),
+            ("small rectangular pin", third, 3)])
+
+    assert codes(parts("leftmost", "below #1")) == set()
+    v = validate(parts("top-left corner", "below #1"), SCENE.detections, TEXT, CATALOG, cues=CUES)
+    assert {f.code for f in v.findings} == {"misplaced"} and "'top-left corner'" in v.feedback()
+    assert codes(parts("leftmost", "below #2")) == {"misplaced"}  # #2 is no gear
+    assert codes(parts("leftmost", "bottom-most")) == {"misplaced"}  # below the gear, not lowest
 
 
 def test_findings_read_as_feedback_for_a_retry() -> None:

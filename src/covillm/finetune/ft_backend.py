@@ -35,7 +35,10 @@ of them and its id the part's, and no component or detection is taken twice
 (:func:`rest_pattern`). Every ``said`` is copied from the operator's words: the value being
 written stays a substring of them, and no two parts quote overlapping words (:func:`quote_fits`);
 the component written after a ``said`` is one the quoted words name, and a ``said`` closes only
-if the language still admits such a component there (:func:`names_fit`). A quote that can go
+if the language still admits such a component there (:func:`names_fit`); likewise a part's
+``where`` says what its quote says (:func:`places_fit`: "the second from the top" is the
+``2nd from top``, not the ``top-most``; "right of the gear" is ``right of #r`` with a gear at
+``r``). A quote that can go
 nowhere (no token fits after it) is given up: decoding returns to where it began and never
 writes it, or anything it begins, there again (:func:`led_nowhere`; at most ``max_backtracks``
 times a reply).
@@ -57,6 +60,7 @@ from covillm.config import PlannerSettings
 from covillm.finetune import FinetuneError
 from covillm.finetune.lora import PrefixCache, _require, load_base, prompt_text, set_threads
 from covillm.grounding.naming import named
+from covillm.grounding.placing import may_place
 from covillm.planning.llm.base import LLMBackend, LLMCall, LLMTimeoutError, LLMUnavailableError
 from covillm.planning.prompt import places_in, words_in
 
@@ -262,6 +266,37 @@ def names_fit(text: str, pattern: Any, catalog: Catalog) -> bool:
     return _admits(text[: m.end()] + _COMPONENT, names, value, pattern)
 
 
+_WHERE = '"where": "'
+
+
+def places_fit(text: str, pattern: Any, catalog: Catalog,
+               places: Mapping[int, Sequence[str]]) -> bool:
+    """Whether the part being written can still be placed as its quote says: once its ``said``
+    is closed, some phrase of a detection no earlier part took must say what the quote says
+    (:func:`covillm.grounding.placing.may_place`, anchors checked against the parts written so
+    far), and, once the ``where`` is begun, begin with what is written and be one the language
+    admits there."""
+    at = text.rfind('{"said": "')
+    if at < 0 or STEPS_OPEN in text[:at]:
+        return True
+    m = _ENTRY_SAID.match(text, at)
+    if m is None:
+        return True
+    said = m.group(1)
+    bound = {int(d.group(3)): d.group(1) for d in _DONE_PART.finditer(text[:at])}
+    free = [w for i, ws in places.items() if i not in bound for w in ws]
+    rest = text[m.end():]
+    k = rest.find(_WHERE)
+    if k < 0:
+        return any(may_place(said, w, catalog, bound) for w in free)
+    value = rest[k + len(_WHERE):]
+    if '"' in value:
+        return may_place(said, value.partition('"')[0], catalog, bound)
+    head = text[: m.end() + k + len(_WHERE)]
+    return any(w.startswith(value) and may_place(said, w, catalog, bound)
+               and pattern.fullmatch(head + w + '"', partial=True) for w in free)
+
+
 def open_said(text: str) -> tuple[int, str] | None:
     """Where the ``said`` being written starts in ``text``, and its value so far; ``None`` when
     no quote is open."""
@@ -334,6 +369,7 @@ class TransformersBackend(LLMBackend):
         self.catalog = catalog or load_catalog()  # what a quoted name denotes (names_fit)
         self.max_backtracks = max_backtracks
         self._dead: dict[str, set[str]] = {}  # per reply prefix, quotes that lead nowhere
+        self._places: Mapping[int, Sequence[str]] = {}  # the request's localization phrases
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
         self.eos_id = int(self.tok.convert_tokens_to_ids("<|im_end|>"))
         self._pieces: dict[int, str] = {}
@@ -374,7 +410,7 @@ class TransformersBackend(LLMBackend):
         cached = ids[: len(ids) - len(rest)]  # tokens the cache holds (the system prompt)
         want = list(ids)  # tokens the cache should hold: prompt, then the reply so far
         start = len(ids)
-        self._dead = {}
+        self._dead, self._places = {}, places
         backtracks = 0
         with torch.no_grad():
             for _ in range(2 * self.max_new_tokens):
@@ -497,9 +533,12 @@ class TransformersBackend(LLMBackend):
 
     def _fits(self, text: str, pattern: Any, words: str) -> bool:
         """Whether ``text`` is a prefix of the language, its quotes copy ``words``, each
-        component is one its quote names, and no quote is one that led nowhere before."""
+        component is one its quote names, each place says what its quote says, and no quote
+        is one that led nowhere before."""
         return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
-                and names_fit(text, pattern, self.catalog) and not led_nowhere(text, self._dead))
+                and names_fit(text, pattern, self.catalog)
+                and places_fit(text, pattern, self.catalog, self._places)
+                and not led_nowhere(text, self._dead))
 
     def _choose(self, logits: Any, text: str, pattern: Any, words: str) -> int | None:
         if pattern is None:

@@ -19,6 +19,8 @@ Rules (each broken rule is one :class:`Finding` with a stable ``code``):
   words (case and spacing aside), and no two parts quote the same words;
 - ``misnamed``: the component next to a ``said`` is one the quoted words can name
   (:func:`covillm.grounding.naming.may_name`: a step quoted as "round peg" is a circular pin);
+- ``misplaced``: a part's ``where`` says what its quote says
+  (:func:`covillm.grounding.placing.may_place`: "the second from the top" is not ``top-most``);
 - ``request_blocked``: the words themselves are impossible (unknown part, contradiction, ambiguity,
   a cue pointing at nothing, no instruction): only a clarify reply is acceptable.
 
@@ -39,6 +41,7 @@ from pydantic import ValidationError
 from covillm.catalog import Catalog
 from covillm.grounding.cues import Cues
 from covillm.grounding.naming import may_name
+from covillm.grounding.placing import may_place
 from covillm.grounding.spatial import points_of, singled_out
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlannerReply, PlanStep
@@ -294,4 +297,10 @@ def quote_findings(reply: PlannerReply, texts: Sequence[str], catalog: Catalog) 
             found.append(Finding(
                 "misnamed", f"your {kind} quotes {quote!r} for the {name}, but those words do "
                 "not name it; give each quote the component it names"))
+    bound = {p.detection_id: " ".join(p.component.lower().split()) for p in reply.parts}
+    for part in reply.parts:
+        if part.said.strip() and not may_place(part.said, part.where, catalog, bound):
+            found.append(Finding(
+                "misplaced", f"your part quotes {part.said!r} but places it by {part.where!r}, "
+                "which is not what those words say; give the place they name"))
     return found

@@ -1,0 +1,63 @@
+"""Whether a localization phrase says what a quoted clause says."""
+
+from __future__ import annotations
+
+import json
+
+from covillm.catalog import load_catalog
+from covillm.finetune import dataset as ds
+from covillm.grounding.placing import anchors, may_place
+
+CAT = load_catalog()
+
+
+def test_a_place_must_be_what_the_clause_says() -> None:
+    said = "The second part from the top is the big round pin"
+    assert may_place(said, "2nd from top", CAT)
+    assert not may_place(said, "top-most", CAT)  # an ordinal is not the extreme
+    assert not may_place(said, "2nd from bottom", CAT)
+    assert may_place("The thrd from the left: big circular pin", "3rd from left", CAT)  # typo
+    assert not may_place("the third part from the right is the large square pin",
+                         "3rd from left", CAT)
+    assert may_place("The part furthest to the right is the tiny cog", "rightmost", CAT)
+    assert may_place("the one at the lower left is a gear", "bottom-left corner", CAT)
+    assert not may_place("the one at the lower left is a gear", "top-left corner", CAT)
+    assert may_place("The left one in the top row: big gear", "left in top row", CAT)
+    assert not may_place("The small cog is in the top row on the left", "left in bottom row", CAT)
+    assert may_place("the large cog is the biggest part", "largest", CAT)
+    assert not may_place("The mid-size round pin is the smallest part", "id 4", CAT)
+    assert may_place("Object 2 is the small rectangular pin", "id 2", CAT)
+    assert may_place("The one in the centre: gear", "middle", CAT)
+
+
+def test_relations_name_their_anchor() -> None:
+    said = "The part to the right of the gear = middle-sized circular pin"
+    assert may_place(said, "right of #4", CAT, {4: "medium gear"})
+    assert not may_place(said, "right of #1", CAT, {1: "medium rectangular pin"})  # no gear
+    assert may_place(said, "right of #1", CAT)  # anchor not placed yet: not checked
+    assert not may_place(said, "left of #4", CAT, {4: "medium gear"})
+    assert not may_place("The big gear is at the bottom", "next to #3", CAT)
+    between = "The one between the small square peg and the middle-sized rectangle pin = gear"
+    both = {1: "small rectangular pin", 4: "medium rectangular pin", 3: "big circular pin"}
+    assert may_place(between, "between #1 and #4", CAT, both)
+    assert not may_place(between, "between #1 and #3", CAT, both)
+    assert may_place("the part left of #3 is the cog", "left of #3", CAT, {3: "big gear"})
+    assert anchors("between #1 and #4") == (1, 4) and anchors("above #2") == (2,)
+    assert anchors("leftmost") == ()
+
+
+def test_a_clause_without_a_place_fits_any() -> None:
+    # a name in "From left to right: A, B, C" carries its place in the list, not in its words
+    assert may_place("the big square peg", "top-most", CAT)
+    assert may_place("the big square peg", "2nd from left", CAT)
+
+
+def test_every_gold_place_is_what_its_clause_says() -> None:
+    checked = 0
+    for ex in ds.build_dataset(80, seed=11) + [ds.test_example(i, CAT) for i in range(20)]:
+        parts = json.loads(ex.messages[2]["content"]).get("parts", [])
+        bound = {p["detection_id"]: p["component"] for p in parts}
+        for p in parts:
+            checked += 1
+            assert may_place(p["said"], p["where"], CAT, bound), p
+    assert checked > 200
