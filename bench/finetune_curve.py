@@ -128,8 +128,9 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
         "latency_mean_s": statistics.fmean(lat) if lat else float("nan"),
         "latency_p50_s": statistics.median(lat) if lat else float("nan"),
         "n_train": result.get("n_train"),
-        "format": "checked trace" if any(r["first"].startswith('{"parts"') for r in rows)
-        else "plan only",
+        # the reply format, or what a result file says of it (e.g. which decoding checks ran)
+        "format": result.get("format") or ("checked trace" if any(
+            r["first"].startswith('{"parts"') for r in rows) else "plan only"),
     }
 
 
