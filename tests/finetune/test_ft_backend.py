@@ -14,6 +14,7 @@ from covillm.finetune import dataset as ds
 from covillm.finetune.ft_backend import (
     PARTS_OPEN,
     STEPS_OPEN,
+    closes_fit,
     led_nowhere,
     names_fit,
     open_said,
@@ -152,6 +153,32 @@ def test_components_follow_their_quotes() -> None:
         for k in [k for k in range(len(PARTS_OPEN), len(gold)) if gold[k] == '"']:
             pat = rest_pattern(gold[:k], names, places_in(user))
             assert pat is not None and names_fit(gold[:k], regex.compile(pat), cat), gold[:k]
+
+
+def test_a_clause_that_names_no_part_is_about_one_the_operator_named() -> None:
+    cat = load_catalog()
+    names = cat.names()
+    places = {1: ["id 1", "leftmost"], 2: ["id 2", "rightmost"]}
+    words = "The leftmost one is the big gear. Assemble the gear, then the small round pin."
+    head = PARTS_OPEN + '{"said": "Detection 2", "component": "'
+    pat = regex.compile(rest_pattern(head, names, places) or "")
+    assert names_fit(head + "small circular pin", pat, cat, words)
+    assert names_fit(head + "medium g", pat, cat, words)  # "the gear" may be any gear
+    assert not names_fit(head + "big rectangular pin", pat, cat, words)  # never named
+    assert names_fit(head + "big rectangular pin", pat, cat)  # no words given: no rule
+
+
+def test_an_entry_closes_only_into_what_is_left() -> None:
+    names = load_catalog().names()
+    places = {1: ["id 1"], 2: ["id 2"]}
+    reply = reply_text(steps=[("small gear", 2), ("big gear", 1)],
+                       parts=[("big gear", "id 1", 1), ("small gear", "id 2", 2)])
+    last = reply.rindex("}]")  # the second step's close
+    assert closes_fit(reply[: last + 1], names, places)
+    assert closes_fit(reply[: last + 2], names, places)
+    assert not closes_fit(reply[: last + 1] + ", {", names, places)  # a third step of two parts
+    one = reply.index("}", reply.index(STEPS_OPEN))
+    assert closes_fit(reply[: one + 1] + ", {", names, places)  # one step left: fine
 
 
 def test_places_follow_their_quotes() -> None:

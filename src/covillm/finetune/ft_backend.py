@@ -181,6 +181,19 @@ def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[
     return re.escape(head + sep) + _series(item) + close
 
 
+def closes_fit(text: str, names: Sequence[str], places: Mapping[int, Sequence[str]]) -> bool:
+    """Where ``text`` has just closed an entry (and perhaps begun the next), whether it fits the
+    language rebuilt for what is left (:func:`rest_pattern`). The decoding loop narrows the
+    language only after a token is taken, so a token that closes an entry and goes on ("}, ")
+    must already meet the narrower one, or a fifth step could follow four."""
+    if "}" not in text[-8:] or not names:
+        return True
+    import regex
+
+    narrow = rest_pattern(text, names, places)
+    return narrow is None or bool(regex.fullmatch(narrow, text, partial=True))
+
+
 _SAID_OPEN = '"said": "'
 _SAID_DONE = re.compile(r'"said": "([^"]*)"')
 
@@ -225,15 +238,17 @@ def _admits(head: str, names: Sequence[frozenset[str]], value: str, pattern: Any
                for c in sorted(set().union(*names)))
 
 
-def names_fit(text: str, pattern: Any, catalog: Catalog) -> bool:
+def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> bool:
     """Whether the entry being written can still plan what it quotes.
 
-    With ``names`` the parts its ``said`` names (:func:`covillm.grounding.naming.named`; no rule
-    when it names none): once the ``said`` is closed, its component must be one of them, begin
-    with what is written of it, and be one the language admits there (``pattern``: a component
-    no earlier part took, for parts; a part not yet planned, for steps). A step's ``said`` is one
-    name (or a detection's number), so the rule applies while it is written too: it names at
-    most one part, and one the plan can still take.
+    With ``names`` the parts its ``said`` names (:func:`covillm.grounding.naming.named`; for a
+    part whose clause names none, "Detection 4", the parts the operator's ``words`` name
+    anywhere, since no part is planned that the operator did not name): once the ``said`` is
+    closed, its component must be one of them, begin with what is written of it, and be one the
+    language admits there (``pattern``: a component no earlier part took, for parts; a part not
+    yet planned, for steps). A step's ``said`` is one name (or a detection's number), so the
+    rule applies while it is written too: it names at most one part, and one the plan can still
+    take.
     """
     at = text.rfind('{"said": "')
     if at < 0:
@@ -250,6 +265,8 @@ def names_fit(text: str, pattern: Any, catalog: Catalog) -> bool:
     names = named(m.group(1), catalog)
     if step and len(names) != 1:
         return not names and not any(ch.isalpha() for ch in m.group(1))  # "3": a detection
+    if not names and not step:
+        names = named(words, catalog)
     if not names:
         return True
     after = text[m.end():]
@@ -370,6 +387,7 @@ class TransformersBackend(LLMBackend):
         self.max_backtracks = max_backtracks
         self._dead: dict[str, set[str]] = {}  # per reply prefix, quotes that lead nowhere
         self._places: Mapping[int, Sequence[str]] = {}  # the request's localization phrases
+        self._names: list[str] = []  # the request's component names
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
         self.eos_id = int(self.tok.convert_tokens_to_ids("<|im_end|>"))
         self._pieces: dict[int, str] = {}
@@ -410,7 +428,7 @@ class TransformersBackend(LLMBackend):
         cached = ids[: len(ids) - len(rest)]  # tokens the cache holds (the system prompt)
         want = list(ids)  # tokens the cache should hold: prompt, then the reply so far
         start = len(ids)
-        self._dead, self._places = {}, places
+        self._dead, self._places, self._names = {}, places, names
         backtracks = 0
         with torch.no_grad():
             for _ in range(2 * self.max_new_tokens):
@@ -536,9 +554,12 @@ class TransformersBackend(LLMBackend):
         component is one its quote names, each place says what its quote says, and no quote
         is one that led nowhere before."""
         return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
-                and names_fit(text, pattern, self.catalog)
+                and closes_fit(text, self._names, self._places)
+                and names_fit(text, pattern, self.catalog, words)
                 and places_fit(text, pattern, self.catalog, self._places)
                 and not led_nowhere(text, self._dead))
+
+
 
     def _choose(self, logits: Any, text: str, pattern: Any, words: str) -> int | None:
         if pattern is None:
