@@ -6,7 +6,8 @@ import json
 
 from covillm.catalog import load_catalog
 from covillm.finetune import dataset as ds
-from covillm.grounding.placing import anchors, may_place
+from covillm.grounding.placing import anchors, listed_rank, may_place, rank_phrases
+from covillm.planning.prompt import words_in
 
 CAT = load_catalog()
 
@@ -47,9 +48,24 @@ def test_relations_name_their_anchor() -> None:
 
 
 def test_a_clause_without_a_place_fits_any() -> None:
-    # a name in "From left to right: A, B, C" carries its place in the list, not in its words
     assert may_place("the big square peg", "top-most", CAT)
     assert may_place("the big square peg", "2nd from left", CAT)
+
+
+def test_a_listed_name_takes_its_rank() -> None:
+    words = ("From top to bottom: the large circular peg, the small rectangular peg, the big "
+             "rectangular peg and the tiny gear. Order: gear, small square pin.")
+    assert listed_rank("the small rectangular peg", words) == ("top", 2, 4)
+    assert listed_rank("the tiny gear", words) == ("top", 4, 4)
+    assert listed_rank("gear", words) is None  # the order, not the listing
+    assert rank_phrases("top", 2, 4) == {"2nd from top", "3rd from bottom"}
+    assert "bottom-most" in rank_phrases("top", 4, 4)
+    said = "the small rectangular peg"
+    assert may_place(said, "2nd from top", CAT, words=words)
+    assert may_place(said, "3rd from bottom", CAT, words=words)
+    assert not may_place(said, "bottom-most", CAT, words=words)
+    assert may_place(said, "bottom-most", CAT)  # without the words: no place to check
+    assert not may_place("the tiny gear", "bottom-left corner", CAT, words=words)
 
 
 def test_every_gold_place_is_what_its_clause_says() -> None:
@@ -57,7 +73,8 @@ def test_every_gold_place_is_what_its_clause_says() -> None:
     for ex in ds.build_dataset(80, seed=11) + [ds.test_example(i, CAT) for i in range(20)]:
         parts = json.loads(ex.messages[2]["content"]).get("parts", [])
         bound = {p["detection_id"]: p["component"] for p in parts}
+        words = words_in(ex.messages[1]["content"])
         for p in parts:
             checked += 1
-            assert may_place(p["said"], p["where"], CAT, bound), p
+            assert may_place(p["said"], p["where"], CAT, bound, words), p
     assert checked > 200

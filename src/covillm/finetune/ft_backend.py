@@ -287,12 +287,12 @@ _WHERE = '"where": "'
 
 
 def places_fit(text: str, pattern: Any, catalog: Catalog,
-               places: Mapping[int, Sequence[str]]) -> bool:
+               places: Mapping[int, Sequence[str]], words: str = "") -> bool:
     """Whether the part being written can still be placed as its quote says: once its ``said``
     is closed, some phrase of a detection no earlier part took must say what the quote says
-    (:func:`covillm.grounding.placing.may_place`, anchors checked against the parts written so
-    far), and, once the ``where`` is begun, begin with what is written and be one the language
-    admits there."""
+    (:func:`covillm.grounding.placing.may_place`: anchors checked against the parts written so
+    far, a listed name by its rank in the operator's ``words``), and, once the ``where`` is
+    begun, begin with what is written and be one the language admits there."""
     at = text.rfind('{"said": "')
     if at < 0 or STEPS_OPEN in text[:at]:
         return True
@@ -305,12 +305,12 @@ def places_fit(text: str, pattern: Any, catalog: Catalog,
     rest = text[m.end():]
     k = rest.find(_WHERE)
     if k < 0:
-        return any(may_place(said, w, catalog, bound) for w in free)
+        return any(may_place(said, w, catalog, bound, words) for w in free)
     value = rest[k + len(_WHERE):]
     if '"' in value:
-        return may_place(said, value.partition('"')[0], catalog, bound)
+        return may_place(said, value.partition('"')[0], catalog, bound, words)
     head = text[: m.end() + k + len(_WHERE)]
-    return any(w.startswith(value) and may_place(said, w, catalog, bound)
+    return any(w.startswith(value) and may_place(said, w, catalog, bound, words)
                and pattern.fullmatch(head + w + '"', partial=True) for w in free)
 
 
@@ -556,7 +556,7 @@ class TransformersBackend(LLMBackend):
         return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
                 and closes_fit(text, self._names, self._places)
                 and names_fit(text, pattern, self.catalog, words)
-                and places_fit(text, pattern, self.catalog, self._places)
+                and places_fit(text, pattern, self.catalog, self._places, words)
                 and not led_nowhere(text, self._dead))
 
 

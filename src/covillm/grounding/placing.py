@@ -22,8 +22,11 @@ phrase                 the clause has
                        ``between``), and it names the part at ``#r`` (or says ``idr``)
 =====================  ================================================================
 
-A clause that says nothing of a place (a name in "From left to right: A, B, C") fits any
-phrase. The check only rules out; it never says which detection a clause means.
+A name listed in "From left to right: A, B, C" (or right to left, top to bottom, bottom to top)
+takes its place from the list: the *k*-th of *n* is the ``kth from <side>`` (the extreme for the
+first and the last), counted from either end (:func:`listed_rank`). Any other clause that says
+nothing of a place fits any phrase. The check only rules out; it never says which detection a
+clause means.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from functools import lru_cache
 
 from covillm.catalog import Catalog
 from covillm.grounding.naming import names_in
+from covillm.grounding.spatial import ordinal
 from covillm.grounding.vocabulary import ORDINALS, tokenize, vocabulary_for
 
 _RANKED = re.compile(r"(\d+)(?:st|nd|rd|th) from (left|right|top|bottom)")
@@ -45,6 +49,39 @@ _RELATION = re.compile(r"(right of|left of|above|below|next to) #(\d+)")
 _BETWEEN = re.compile(r"between #(\d+) and #(\d+)")
 _REL_TOKEN = {"right of": "rightof", "left of": "leftof", "above": "above", "below": "below",
               "next to": "near"}
+
+
+_LISTING = re.compile(r"from (left to right|right to left|top to bottom|bottom to top)\s*:\s*"
+                      r"([^.;:\n]+)", re.IGNORECASE)
+_OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
+_MOST = {"left": "leftmost", "right": "rightmost", "top": "top-most", "bottom": "bottom-most"}
+
+
+def _plain(text: str) -> str:
+    return " ".join(text.lower().split()).strip(" .,;:")
+
+
+def listed_rank(said: str, words: str) -> tuple[str, int, int] | None:
+    """``(side, k, n)`` when ``said`` is the ``k``-th of ``n`` names listed in ``words`` as
+    "From <side> to <other side>: A, B and C"; ``None`` when it is not such a name."""
+    q = _plain(said)
+    for m in _LISTING.finditer(words):
+        items = [_plain(x) for x in re.split(r",\s*(?:and\s+)?|\s+and\s+", m.group(2))]
+        items = [x for x in items if x]
+        if q in items and len(items) >= 2:
+            return m.group(1).split()[0].lower(), items.index(q) + 1, len(items)
+    return None
+
+
+def rank_phrases(side: str, k: int, n: int) -> set[str]:
+    """The localization phrases of the ``k``-th of ``n`` parts counted from ``side``."""
+    other, j = _OPPOSITE[side], n + 1 - k
+    out = {f"{ordinal(k)} from {side}", f"{ordinal(j)} from {other}"}
+    if k == 1:
+        out.add(_MOST[side])
+    if j == 1:
+        out.add(_MOST[other])
+    return out
 
 
 _PLACE_WORDS = {"left", "right", "top", "bottom", "middle", "biggest", "smallest", "rightof",
@@ -66,10 +103,15 @@ def anchors(where: str) -> tuple[int, ...]:
 
 
 def may_place(said: str, where: str, catalog: Catalog,
-              bound: Mapping[int, str] | None = None) -> bool:
+              bound: Mapping[int, str] | None = None, words: str = "") -> bool:
     """Whether ``where`` says what the clause ``said`` says (table above). ``bound``: the
     components the trace has given detections so far; an anchor ``#r`` in it must be a part
-    the clause names (an anchor not yet bound is not checked)."""
+    the clause names (an anchor not yet bound is not checked). ``words``: all the operator
+    said, for a name in a listing."""
+    if words:
+        rank = listed_rank(said, words)
+        if rank is not None:
+            return where in rank_phrases(*rank)
     vocab = vocabulary_for(catalog)
     toks = _tokens(said, catalog)
     if not any(t in _PLACE_WORDS or t in ORDINALS or re.fullmatch(r"id\d+", t) for t in toks):

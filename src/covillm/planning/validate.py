@@ -299,7 +299,8 @@ def quote_findings(reply: PlannerReply, texts: Sequence[str], catalog: Catalog) 
                 "not name it; give each quote the component it names"))
     bound = {p.detection_id: " ".join(p.component.lower().split()) for p in reply.parts}
     for part in reply.parts:
-        if part.said.strip() and not may_place(part.said, part.where, catalog, bound):
+        if part.said.strip() and not may_place(part.said, part.where, catalog, bound,
+                                               "\n".join(texts)):
             found.append(Finding(
                 "misplaced", f"your part quotes {part.said!r} but places it by {part.where!r}, "
                 "which is not what those words say; give the place they name"))
