@@ -559,8 +559,6 @@ class TransformersBackend(LLMBackend):
                 and places_fit(text, pattern, self.catalog, self._places, words)
                 and not led_nowhere(text, self._dead))
 
-
-
     def _choose(self, logits: Any, text: str, pattern: Any, words: str) -> int | None:
         if pattern is None:
             return int(logits.argmax())

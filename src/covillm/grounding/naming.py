@@ -60,15 +60,11 @@ def names_in(tokens: Sequence[str], vocab: Vocabulary, catalog: Catalog) -> list
 
 
 @lru_cache(maxsize=4096)
-def _named(text: str, catalog: Catalog) -> tuple[frozenset[str], ...]:
-    vocab = vocabulary_for(catalog)
-    return tuple(names_in(tokenize(text, vocab), vocab, catalog))
-
-
 def named(text: str, catalog: Catalog) -> tuple[frozenset[str], ...]:
     """The parts each name in ``text`` denotes, in order ("the gear left of the small pin" →
     ({small, medium, big gear}, {small circular pin, small rectangular pin}))."""
-    return _named(text, catalog)
+    vocab = vocabulary_for(catalog)
+    return tuple(names_in(tokenize(text, vocab), vocab, catalog))
 
 
 def may_name(text: str, component: str, catalog: Catalog) -> bool:

@@ -49,12 +49,10 @@ _RELATION = re.compile(r"(right of|left of|above|below|next to) #(\d+)")
 _BETWEEN = re.compile(r"between #(\d+) and #(\d+)")
 _REL_TOKEN = {"right of": "rightof", "left of": "leftof", "above": "above", "below": "below",
               "next to": "near"}
-
-
 _LISTING = re.compile(r"from (left to right|right to left|top to bottom|bottom to top)\s*:\s*"
                       r"([^.;:\n]+)", re.IGNORECASE)
 _OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
-_MOST = {"left": "leftmost", "right": "rightmost", "top": "top-most", "bottom": "bottom-most"}
+_MOST = {side: word for word, side in _EXTREME.items()}  # "left" → "leftmost"
 
 
 def _plain(text: str) -> str:
