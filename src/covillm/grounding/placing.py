@@ -55,16 +55,17 @@ _OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
 _MOST = {side: word for word, side in _EXTREME.items()}  # "left" → "leftmost"
 
 
-def _plain(text: str) -> str:
+def plain(text: str) -> str:
+    """``text`` compared as quoted: lower case, single spaces, no end punctuation."""
     return " ".join(text.lower().split()).strip(" .,;:")
 
 
 def listed_rank(said: str, words: str) -> tuple[str, int, int] | None:
     """``(side, k, n)`` when ``said`` is the ``k``-th of ``n`` names listed in ``words`` as
     "From <side> to <other side>: A, B and C"; ``None`` when it is not such a name."""
-    q = _plain(said)
+    q = plain(said)
     for m in _LISTING.finditer(words):
-        items = [_plain(x) for x in re.split(r",\s*(?:and\s+)?|\s+and\s+", m.group(2))]
+        items = [plain(x) for x in re.split(r",\s*(?:and\s+)?|\s+and\s+", m.group(2))]
         items = [x for x in items if x]
         if q in items and len(items) >= 2:
             return m.group(1).split()[0].lower(), items.index(q) + 1, len(items)

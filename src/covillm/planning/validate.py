@@ -41,7 +41,7 @@ from pydantic import ValidationError
 from covillm.catalog import Catalog
 from covillm.grounding.cues import Cues
 from covillm.grounding.naming import may_name
-from covillm.grounding.placing import may_place
+from covillm.grounding.placing import may_place, plain
 from covillm.grounding.spatial import points_of, singled_out
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlannerReply, PlanStep
@@ -267,20 +267,16 @@ def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Find
     return found
 
 
-def _plain(text: str) -> str:
-    return " ".join(text.lower().split()).strip(" .,;:")
-
-
 def quote_findings(reply: PlannerReply, texts: Sequence[str], catalog: Catalog) -> list[Finding]:
     """Hold every ``said`` of the trace to the operator's words: a quote is copied, not made up,
     and the component beside it is one the quoted words name."""
-    words = [_plain(t) for t in texts]
+    words = [plain(t) for t in texts]
     found: list[Finding] = []
     seen: set[str] = set()
     said = [("part", p.said, p.component) for p in reply.parts] + \
         [("step", s.said, s.component) for s in reply.steps]
     for kind, quote, component in said:
-        q = _plain(quote)
+        q = plain(quote)
         if not q:
             continue
         if not any(q in w for w in words):
