@@ -51,6 +51,7 @@ from __future__ import annotations
 import re
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -195,6 +196,18 @@ def closes_fit(text: str, names: Sequence[str], places: Mapping[int, Sequence[st
 
 
 _SAID_OPEN = '"said": "'
+_ENTRY_OPEN = "{" + _SAID_OPEN  # an entry that quotes
+
+
+def _last_said(text: str, opener: str = _SAID_OPEN) -> tuple[int, str, int | None] | None:
+    """The ``said`` written last in ``text``: where its value begins, the value (so far), and
+    where its closing quote ends (``None`` while it is being written); ``None``: no quote."""
+    at = text.rfind(opener)
+    if at < 0:
+        return None
+    begin = at + len(opener)
+    close = text.find('"', begin)
+    return (begin, text[begin:], None) if close < 0 else (begin, text[begin:close], close + 1)
 _SAID_DONE = re.compile(r'"said": "([^"]*)"')
 
 
@@ -212,11 +225,11 @@ def quote_fits(text: str, words: str) -> bool:
     """Whether the ``said`` values of the reply so far copy ``words``: each, finished or being
     written, is a piece of them, and the parts' quotes are disjoint pieces (as are the steps'
     names): a clause quoted for one part cannot be quoted, whole or in part, for another."""
-    i = text.rfind(_SAID_OPEN)
-    if i < 0:
+    last = _last_said(text)
+    if last is None:
         return True
-    value = text[i + len(_SAID_OPEN):].partition('"')[0]
-    head = text[:i]
+    begin, value, _ = last
+    head = text[: begin - len(_SAID_OPEN)]
     cut = head.find(STEPS_OPEN)
     section = head if cut < 0 else head[cut:]
     taken: list[tuple[int, int]] = []
@@ -227,7 +240,6 @@ def quote_fits(text: str, words: str) -> bool:
     return _free_at(words, value, taken) >= 0
 
 
-_ENTRY_SAID = re.compile(r'\{"said": "([^"]*)"')
 _COMPONENT = ', "component": "'
 
 
@@ -250,26 +262,25 @@ def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> boo
     rule applies while it is written too: it names at most one part, and one the plan can still
     take.
     """
-    at = text.rfind('{"said": "')
-    if at < 0:
+    last = _last_said(text, _ENTRY_OPEN)
+    if last is None:
         return True
-    start = at + len('{"said": "')
-    m = _ENTRY_SAID.match(text, at)
-    step = STEPS_OPEN in text[:at]
-    if m is None:  # the quote is being written
+    begin, said, end = last
+    step = STEPS_OPEN in text[:begin]
+    if end is None:  # the quote is being written
         if not step:
             return True
-        names = named(text[start:], catalog)
+        names = named(said, catalog)
         return not names or (len(names) == 1
                              and _admits(text + '"' + _COMPONENT, names, "", pattern))
-    names = named(m.group(1), catalog)
+    names = named(said, catalog)
     if step and len(names) != 1:
-        return not names and not any(ch.isalpha() for ch in m.group(1))  # "3": a detection
+        return not names and not any(ch.isalpha() for ch in said)  # "3": a detection
     if not names and not step:
         names = named(words, catalog)
     if not names:
         return True
-    after = text[m.end():]
+    after = text[end:]
     if len(after) <= len(_COMPONENT):
         if not _COMPONENT.startswith(after):
             return True
@@ -280,7 +291,7 @@ def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> boo
         value = after[len(_COMPONENT):]
         if '"' in value:
             return any(value.partition('"')[0] in n for n in names)
-    return _admits(text[: m.end()] + _COMPONENT, names, value, pattern)
+    return _admits(text[:end] + _COMPONENT, names, value, pattern)
 
 
 _WHERE = '"where": "'
@@ -293,23 +304,23 @@ def places_fit(text: str, pattern: Any, catalog: Catalog,
     (:func:`covillm.grounding.placing.may_place`: anchors checked against the parts written so
     far, a listed name by its rank in the operator's ``words``), and, once the ``where`` is
     begun, begin with what is written and be one the language admits there."""
-    at = text.rfind('{"said": "')
-    if at < 0 or STEPS_OPEN in text[:at]:
+    last = _last_said(text, _ENTRY_OPEN)
+    if last is None:
         return True
-    m = _ENTRY_SAID.match(text, at)
-    if m is None:
+    begin, said, end = last
+    if end is None or STEPS_OPEN in text[:begin]:
         return True
-    said = m.group(1)
-    bound = {int(d.group(3)): d.group(1) for d in _DONE_PART.finditer(text[:at])}
+    entry = begin - len(_ENTRY_OPEN)
+    bound = {int(d.group(3)): d.group(1) for d in _DONE_PART.finditer(text[:entry])}
     free = [w for i, ws in places.items() if i not in bound for w in ws]
-    rest = text[m.end():]
+    rest = text[end:]
     k = rest.find(_WHERE)
     if k < 0:
         return any(may_place(said, w, catalog, bound, words) for w in free)
     value = rest[k + len(_WHERE):]
     if '"' in value:
         return may_place(said, value.partition('"')[0], catalog, bound, words)
-    head = text[: m.end() + k + len(_WHERE)]
+    head = text[: end + k + len(_WHERE)]
     return any(w.startswith(value) and may_place(said, w, catalog, bound, words)
                and pattern.fullmatch(head + w + '"', partial=True) for w in free)
 
@@ -317,22 +328,30 @@ def places_fit(text: str, pattern: Any, catalog: Catalog,
 def open_said(text: str) -> tuple[int, str] | None:
     """Where the ``said`` being written starts in ``text``, and its value so far; ``None`` when
     no quote is open."""
-    at = text.rfind('"said": "')
-    if at < 0:
-        return None
-    start = at + len('"said": "')
-    return None if '"' in text[start:] else (start, text[start:])
+    last = _last_said(text)
+    return None if last is None or last[2] is not None else (last[0], last[1])
 
 
 def led_nowhere(text: str, dead: Mapping[str, set[str]]) -> bool:
     """Whether the last ``said`` of ``text`` begins with a quote that was a dead end at the same
     point of the reply before (``dead``: reply prefix → quotes the decoder gave up there)."""
-    at = text.rfind('"said": "')
-    if at < 0 or not dead:
+    last = _last_said(text) if dead else None
+    if last is None:
         return False
-    begin = at + len('"said": "')
-    value = text[begin:].partition('"')[0]
+    begin, value, _ = last
     return any(value.startswith(d) for d in dead.get(text[:begin], ()))
+
+
+@dataclass
+class _Request:
+    """What the decoding checks need of one request: the operator's words (what every ``said``
+    copies), the localization phrases per id, the component names, and, filled while decoding,
+    the quotes given up per reply prefix (:func:`led_nowhere`)."""
+
+    words: str
+    places: Mapping[int, Sequence[str]]
+    names: Sequence[str]
+    dead: dict[str, set[str]] = field(default_factory=dict)
 
 
 @lru_cache(maxsize=2)
@@ -385,9 +404,6 @@ class TransformersBackend(LLMBackend):
         self.clarify_margin = clarify_margin
         self.catalog = catalog or load_catalog()  # what a quoted name denotes (names_fit)
         self.max_backtracks = max_backtracks
-        self._dead: dict[str, set[str]] = {}  # per reply prefix, quotes that lead nowhere
-        self._places: Mapping[int, Sequence[str]] = {}  # the request's localization phrases
-        self._names: list[str] = []  # the request's component names
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
         self.eos_id = int(self.tok.convert_tokens_to_ids("<|im_end|>"))
         self._pieces: dict[int, str] = {}
@@ -428,7 +444,7 @@ class TransformersBackend(LLMBackend):
         cached = ids[: len(ids) - len(rest)]  # tokens the cache holds (the system prompt)
         want = list(ids)  # tokens the cache should hold: prompt, then the reply so far
         start = len(ids)
-        self._dead, self._places, self._names = {}, places, names
+        req = _Request(words, places, names)
         backtracks = 0
         with torch.no_grad():
             for _ in range(2 * self.max_new_tokens):
@@ -464,13 +480,13 @@ class TransformersBackend(LLMBackend):
                     if opening:
                         want = want + opening
                         continue
-                token = self._choose(out.logits[0, -1], text, pattern, words)
+                token = self._choose(out.logits[0, -1], text, pattern, req)
                 said = open_said(text) if token is None else None
                 if said is not None and backtracks < self.max_backtracks:
                     # a quote that cannot go on: never write it (or anything it begins) here
                     # again; go back to where it started and let the model quote otherwise
                     begin, value = said
-                    self._dead.setdefault(text[:begin], set()).add(value)
+                    req.dead.setdefault(text[:begin], set()).add(value)
                     backtracks += 1
                     keep = next(k for k in range(len(want) - start, -1, -1)
                                 if len(self.tok.decode(want[start:start + k])) <= begin)
@@ -549,21 +565,21 @@ class TransformersBackend(LLMBackend):
             self._by_first = groups
         return self._all, self._by_first
 
-    def _fits(self, text: str, pattern: Any, words: str) -> bool:
-        """Whether ``text`` is a prefix of the language, its quotes copy ``words``, each
-        component is one its quote names, each place says what its quote says, and no quote
-        is one that led nowhere before."""
-        return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, words)
-                and closes_fit(text, self._names, self._places)
-                and names_fit(text, pattern, self.catalog, words)
-                and places_fit(text, pattern, self.catalog, self._places, words)
-                and not led_nowhere(text, self._dead))
+    def _fits(self, text: str, pattern: Any, req: _Request) -> bool:
+        """Whether ``text`` is a prefix of the language, its quotes copy the operator's words,
+        each component is one its quote names, each place says what its quote says, and no
+        quote is one that led nowhere before."""
+        return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, req.words)
+                and closes_fit(text, req.names, req.places)
+                and names_fit(text, pattern, self.catalog, req.words)
+                and places_fit(text, pattern, self.catalog, req.places, req.words)
+                and not led_nowhere(text, req.dead))
 
-    def _choose(self, logits: Any, text: str, pattern: Any, words: str) -> int | None:
+    def _choose(self, logits: Any, text: str, pattern: Any, req: _Request) -> int | None:
         if pattern is None:
             return int(logits.argmax())
         for token in logits.topk(self.top_k).indices.tolist():
-            if token != self.eos_id and self._fits(text + self._piece(token), pattern, words):
+            if token != self.eos_id and self._fits(text + self._piece(token), pattern, req):
                 return int(token)
         # none of the best fits: among the tokens whose first character may come next, the
         # best-scoring one that fits
@@ -577,7 +593,7 @@ class TransformersBackend(LLMBackend):
         idx = torch.tensor(cands)
         for j in logits[idx].argsort(descending=True).tolist():
             token = cands[j]
-            if self._fits(text + pieces[token], pattern, words):
+            if self._fits(text + pieces[token], pattern, req):
                 return int(token)
         return None
 

@@ -38,7 +38,7 @@ from functools import lru_cache
 from covillm.catalog import Catalog
 from covillm.grounding.naming import names_in
 from covillm.grounding.spatial import ordinal
-from covillm.grounding.vocabulary import ORDINALS, tokenize, vocabulary_for
+from covillm.grounding.vocabulary import ORDINALS, plain, tokenize, vocabulary_for
 
 _RANKED = re.compile(r"(\d+)(?:st|nd|rd|th) from (left|right|top|bottom)")
 _EXTREME = {"leftmost": "left", "rightmost": "right", "top-most": "top", "bottom-most": "bottom"}
@@ -53,11 +53,6 @@ _LISTING = re.compile(r"from (left to right|right to left|top to bottom|bottom t
                       r"([^.;:\n]+)", re.IGNORECASE)
 _OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
 _MOST = {side: word for word, side in _EXTREME.items()}  # "left" → "leftmost"
-
-
-def plain(text: str) -> str:
-    """``text`` compared as quoted: lower case, single spaces, no end punctuation."""
-    return " ".join(text.lower().split()).strip(" .,;:")
 
 
 def listed_rank(said: str, words: str) -> tuple[str, int, int] | None:

@@ -235,6 +235,11 @@ def _plural(word: str) -> str:
     return word
 
 
+def plain(text: str) -> str:
+    """``text`` as quotes are compared: lower case, single spaces, no end punctuation."""
+    return " ".join(text.lower().split()).strip(" .,;:")
+
+
 def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     """Canonical tokens of one message (see module docstring)."""
     s = text.lower()

@@ -41,8 +41,9 @@ from pydantic import ValidationError
 from covillm.catalog import Catalog
 from covillm.grounding.cues import Cues
 from covillm.grounding.naming import may_name
-from covillm.grounding.placing import may_place, plain
+from covillm.grounding.placing import may_place
 from covillm.grounding.spatial import points_of, singled_out
+from covillm.grounding.vocabulary import plain
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlannerReply, PlanStep
 
@@ -90,6 +91,11 @@ def parse_reply(reply: PlannerReply | Mapping[str, Any] | str) -> PlannerReply:
             '{"status": "ok"|"clarify", "steps": [{"component": ..., "detection_id": ...}], '
             '"question": ...}'
         ) from exc
+
+
+def _name(component: str) -> str:
+    """A reply's component as the catalog spells names: lower case, single spaces."""
+    return " ".join(component.lower().split())
 
 
 def _texts(texts: str | Sequence[str]) -> list[str]:
@@ -140,7 +146,7 @@ def validate(
     seen_components: list[str] = []
     cue_of_detection = {d: c for c, d in cues.assignments.items()}
     for step in parsed.steps:
-        name = " ".join(step.component.lower().split())
+        name = _name(step.component)
         if step.detection_id not in known_ids:
             findings.append(Finding(
                 "unknown_detection",
@@ -223,7 +229,7 @@ def validate(
         return ValidationResult(findings, reply=parsed)
     steps = []
     for i, step in enumerate(parsed.steps, start=1):
-        name = " ".join(step.component.lower().split())
+        name = _name(step.component)
         det = detections.by_id(step.detection_id)
         steps.append(PlanStep(
             step=i, component=name, detection_id=step.detection_id,
@@ -240,7 +246,7 @@ def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Find
     places = singled_out(points_of(detections))
     bound: dict[str, int] = {}
     for part in reply.parts:
-        name = " ".join(part.component.lower().split())
+        name = _name(part.component)
         ok = part.where == f"id {part.detection_id}" or part.where in places.get(
             part.detection_id, ())
         if not ok:
@@ -252,7 +258,7 @@ def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Find
             ))
         bound[name] = part.detection_id
     for step in reply.steps:
-        name = " ".join(step.component.lower().split())
+        name = _name(step.component)
         if bound.get(name) != step.detection_id:
             said = "is not among your parts" if name not in bound else \
                 f"is detection {bound[name]} in your parts"
@@ -288,12 +294,12 @@ def quote_findings(reply: PlannerReply, texts: Sequence[str], catalog: Catalog) 
                 found.append(Finding(
                     "misquote", f"two of your parts quote {quote!r}; quote each part's own words"))
             seen.add(q)
-        name = " ".join(component.lower().split())
+        name = _name(component)
         if not may_name(quote, name, catalog):
             found.append(Finding(
                 "misnamed", f"your {kind} quotes {quote!r} for the {name}, but those words do "
                 "not name it; give each quote the component it names"))
-    bound = {p.detection_id: " ".join(p.component.lower().split()) for p in reply.parts}
+    bound = {p.detection_id: _name(p.component) for p in reply.parts}
     for part in reply.parts:
         if part.said.strip() and not may_place(part.said, part.where, catalog, bound,
                                                "\n".join(texts)):
