@@ -15,13 +15,15 @@ from covillm.finetune.ft_backend import (
     PARTS_OPEN,
     STEPS_OPEN,
     closes_fit,
+    covers_fit,
+    given_up,
     led_nowhere,
     names_fit,
-    open_said,
     places_fit,
     quote_fits,
     reply_pattern,
     rest_pattern,
+    unnamed_may_be,
 )
 from covillm.planning.llm.base import LLMUnavailableError
 from covillm.planning.planner import PlanningError, make_planner
@@ -29,6 +31,7 @@ from covillm.planning.prompt import places_in, reply_schema, reply_text, words_i
 from covillm.planning.validate import parse_reply, validate
 
 regex = pytest.importorskip("regex")
+CAT = load_catalog()
 
 
 def test_reply_pattern_is_the_gold_language() -> None:
@@ -108,16 +111,62 @@ def test_quotes_are_copied_from_the_operator() -> None:
     assert not quote_fits(one + 'the big gear', words)
     assert not quote_fits(one + 'The', words)  # its only "The" is taken
     assert quote_fits(one + 'the cog', words)  # elsewhere in the words
+    assert not quote_fits(head + "The leftmost one is the big gear. #2", words)  # one clause
+    assert not quote_fits(head + "the cog, then", words)
+    later = head + '#2 = small cgo", "component": "small gear", "where": "id 2", ' \
+        '"detection_id": 2}, {"said": "'
+    assert not quote_fits(later + "The leftmost", words)  # parts quote in the words' order
+    assert quote_fits(later + "the cog", words)
+    assert not quote_fits(head + 'The leftmost one is the big ge"', words)  # whole words
+    assert not quote_fits(head + "he leftmost", words)
     assert quote_fits(one + '#2 = small cgo"', words)
     steps = one + '#2 = small cgo", "component": "small gear", "where": "id 2", ' \
         '"detection_id": 2}], ' + STEPS_OPEN + '{"said": "'
     done = 'cog", "component": "small gear", "detection_id": 2}, '
     assert quote_fits(steps + done + '{"said": "gear"', words)
     assert not quote_fits(steps + "little cog", words)
-    # every gold reply of the dataset copies its request's words
+    # every gold reply of the dataset copies its request's words, and its parts describe them
     for ex in ds.build_dataset(30):
         gold, words = ex.messages[2]["content"], words_in(ex.messages[1]["content"])
-        assert all(quote_fits(gold[:k], words) for k in range(len(gold) + 1)), gold
+        assert all(quote_fits(gold[:k], words, CAT) for k in range(len(gold) + 1)), gold
+        assert covers_fit(gold, words, CAT), gold
+
+
+def test_parts_describe_every_placed_clause_in_order() -> None:
+    cat = load_catalog()
+    words = ("The leftmost one is the big gear. Detection 2 is a small cog. Put in the cog, "
+             "then the big gear. The one on the right: pin")
+    head = PARTS_OPEN + '{"said": "'
+    assert quote_fits(head + "The leftmost one is the big gear", words, cat)
+    assert not quote_fits(head + "Detection 2", words, cat)  # skips the leftmost one
+    assert quote_fits(head + "Detection 2", words)  # (without a catalog: order only)
+    first = head + 'The leftmost one is the big gear", "component": "big gear", "where": ' \
+        '"leftmost", "detection_id": 1}, {"said": "'
+    assert not quote_fits(first + "the cog", words, cat)  # skips "Detection 2"
+    two = first + 'Detection 2 is a small cog", "component": "small gear", "where": "id 2", ' \
+        '"detection_id": 2}'
+    assert quote_fits(two + ', {"said": "the cog', words, cat)  # says no place: may be passed
+    assert not covers_fit(two + "], ", words, cat)  # "the one on the right" is undescribed
+    assert covers_fit(two + ', {"said": "The one on the right: pin", "component": '
+                      '"small circular pin", "where": "rightmost", "detection_id": 3}], ',
+                      words, cat)
+    assert covers_fit(two, words, cat)  # parts not closed yet
+
+
+def test_steps_follow_the_words_order_unless_told_otherwise() -> None:
+    steps = PARTS_OPEN + '{"said": "x", "component": "big gear", "where": "id 1", ' \
+        '"detection_id": 1}], ' + STEPS_OPEN + '{"said": "'
+    words = "x. Assemble the gear first, then the pin."
+    done = 'pin", "component": "small circular pin", "detection_id": 2}, {"said": "'
+    assert quote_fits(steps + "gear", words) and quote_fits(steps + "pin", words)
+    assert not quote_fits(steps + done + "gear", words)  # the gear was said first
+    assert quote_fits(steps + done + "gear", words.replace("first, then", "after"))
+    three = "x. Assemble the gear first, then the pin, then the cog."
+    gear = 'gear", "component": "big gear", "detection_id": 1}, {"said": "'
+    assert quote_fits(steps + gear + "cog", three)  # without a catalog: order only
+    assert not quote_fits(steps + gear + "cog", three, CAT)  # skips "then the pin"
+    assert quote_fits(steps + gear + "pin", three, CAT)
+    assert quote_fits(steps + "pin", three, CAT)  # the first step may begin anywhere
 
 
 def test_components_follow_their_quotes() -> None:
@@ -158,14 +207,23 @@ def test_components_follow_their_quotes() -> None:
 def test_a_clause_that_names_no_part_is_about_one_the_operator_named() -> None:
     cat = load_catalog()
     names = cat.names()
-    places = {1: ["id 1", "leftmost"], 2: ["id 2", "rightmost"]}
+    places = {1: ["id 1", "leftmost"], 2: ["id 2", "rightmost"], 3: ["id 3"]}
     words = "The leftmost one is the big gear. Assemble the gear, then the small round pin."
+    assert unnamed_may_be(words, set(), cat) == (frozenset({"big gear", "small circular pin"}),)
     head = PARTS_OPEN + '{"said": "Detection 2", "component": "'
     pat = regex.compile(rest_pattern(head, names, places) or "")
     assert names_fit(head + "small circular pin", pat, cat, words)
-    assert names_fit(head + "medium g", pat, cat, words)  # "the gear" may be any gear
+    assert not names_fit(head + "medium g", pat, cat, words)  # named only as "the gear"
     assert not names_fit(head + "big rectangular pin", pat, cat, words)  # never named
     assert names_fit(head + "big rectangular pin", pat, cat)  # no words given: no rule
+    # once the parts named for sure are taken, "the gear" may be any gear
+    two = PARTS_OPEN + '{"said": "The leftmost one is the big gear", "component": "big gear", ' \
+        '"where": "leftmost", "detection_id": 1}, {"said": "the small round pin", ' \
+        '"component": "small circular pin", "where": "id 2", "detection_id": 2}, ' \
+        '{"said": "Detection 3", "component": "'
+    pat = regex.compile(rest_pattern(two, names, places) or "")
+    assert names_fit(two + "medium g", pat, cat, words)
+    assert not names_fit(two + "big rectangular pin", pat, cat, words)
 
 
 def test_an_entry_closes_only_into_what_is_left() -> None:
@@ -185,7 +243,7 @@ def test_places_follow_their_quotes() -> None:
     cat = load_catalog()
     names = cat.names()
     places = {1: ["id 1", "top-most", "above #2"], 2: ["id 2", "2nd from top", "below #1"],
-              3: ["id 3", "bottom-most", "below #2"]}
+              3: ["id 3", "bottom-most", "below #2", "below #1"]}
 
     def fits(text: str) -> bool:
         return places_fit(text, regex.compile(rest_pattern(text, names, places) or ""), cat,
@@ -205,12 +263,21 @@ def test_places_follow_their_quotes() -> None:
     assert not fits(one + "bottom")  # the clause says below something, not lowest
     below_pin = one.replace("below the gear", "below the pin")
     assert fits(below_pin + "below #1")
+    gear = PARTS_OPEN + '{"said": "the second from the top is a gear", "component": "big gear", ' \
+        '"where": "2nd from top", "detection_id": 2}, {"said": "the one below the gear", ' \
+        '"component": "small circular pin", "where": "'
+    assert fits(gear + "below #2")
+    assert not fits(gear + "below #1")  # the gear is #2: not a part still to be placed
 
 
 def test_a_quote_that_led_nowhere_is_not_written_again() -> None:
     head = STEPS_OPEN + '{"said": "'
-    assert open_said(head + "big circ") == (len(head), "big circ")
-    assert open_said(head + 'big circular pin", "component": "') is None
+    assert given_up(head + "big circ") == (len(head), "big circ")  # the quote being written
+    done = head + 'big circular pin", "component": "'
+    assert given_up(done) == (len(head), "big circular pin")  # dead end after it
+    assert given_up(done + 'big circular pin", "detection_id": 2}, {"said": "') == \
+        (len(head), "big circular pin")  # no next quote can begin: the last one is given up
+    assert given_up(STEPS_OPEN) is None
     dead = {head: {"big circular"}}
     assert led_nowhere(head + "big circular pin", dead)
     assert led_nowhere(head + 'big circular", "component', dead)

@@ -6,8 +6,9 @@ import json
 
 from covillm.catalog import load_catalog
 from covillm.finetune import dataset as ds
-from covillm.grounding.naming import may_name, named
+from covillm.grounding.naming import may_name, named, naming_clauses
 
+CAT = load_catalog()
 GEARS = frozenset({"small gear", "medium gear", "big gear"})
 
 
@@ -48,3 +49,9 @@ def test_every_gold_quote_names_its_component() -> None:
                 checked += 1
                 assert may_name(entry["said"], entry["component"], cat), entry
     assert checked > 300
+
+
+def test_the_clauses_that_name_a_part() -> None:
+    words = "The one on the left is a cog. Start with it, then the small pin, then the top one."
+    assert [words[b:e] for b, e in naming_clauses(words, CAT)] == [
+        "The one on the left is a cog", "the small pin"]

@@ -6,7 +6,14 @@ import json
 
 from covillm.catalog import load_catalog
 from covillm.finetune import dataset as ds
-from covillm.grounding.placing import anchors, listed_rank, may_place, rank_phrases
+from covillm.grounding.placing import (
+    anchors,
+    listed_rank,
+    may_place,
+    placed_clauses,
+    rank_phrases,
+    says_place,
+)
 from covillm.planning.prompt import words_in
 
 CAT = load_catalog()
@@ -47,6 +54,30 @@ def test_relations_name_their_anchor() -> None:
     assert anchors("leftmost") == ()
 
 
+def test_an_anchor_already_placed_is_the_one_meant() -> None:
+    said = "The one above the gear: big round pin"
+    bound = {2: "medium gear", 4: "small rectangular pin"}
+    assert may_place(said, "above #2", CAT, bound, component="big circular pin")
+    assert not may_place(said, "above #1", CAT, bound, component="big circular pin")
+    assert may_place(said, "above #1", CAT, bound)  # without the part placed: not checked
+    no_gear = {4: "small rectangular pin"}
+    assert may_place(said, "above #1", CAT, no_gear, component="big circular pin")
+    # a name that can be the part itself is not taken for the anchor
+    assert may_place("The gear next to the big pin", "next to #3", CAT, {1: "medium gear"},
+                     component="big gear")
+
+
+def test_a_row_or_a_corner_is_not_a_side() -> None:
+    row = "the tiny rectangle pin in the top row on the right"
+    assert may_place(row, "right in top row", CAT)
+    assert not may_place(row, "rightmost", CAT)
+    assert not may_place(row, "top-most", CAT)
+    corner = "the middle-sized rectangle pin in the lower-right corner"
+    assert may_place(corner, "bottom-right corner", CAT)
+    assert not may_place(corner, "rightmost", CAT)
+    assert may_place("#3, in the corner", "id 3", CAT)
+
+
 def test_a_clause_without_a_place_fits_any() -> None:
     assert may_place("the big square peg", "top-most", CAT)
     assert may_place("the big square peg", "2nd from left", CAT)
@@ -66,6 +97,23 @@ def test_a_listed_name_takes_its_rank() -> None:
     assert not may_place(said, "bottom-most", CAT, words=words)
     assert may_place(said, "bottom-most", CAT)  # without the words: no place to check
     assert not may_place("the tiny gear", "bottom-left corner", CAT, words=words)
+
+
+def test_a_listing_with_a_typo_still_ranks() -> None:
+    words = "From left to rgiht: the little round pin, the little cog and the small square pin."
+    assert listed_rank("the little cog", words, CAT) == ("left", 2, 3)
+    assert listed_rank("the little cog", words) is None  # no vocabulary: no repair
+    assert listed_rank("the little cog", words.replace("rgiht", "top"), CAT) is None
+
+
+def test_the_clauses_that_say_a_place() -> None:
+    assert says_place("The one on the left: pin", CAT) and says_place("Detection 3 is a gear", CAT)
+    assert not says_place("Assemble the cog first", CAT)  # "first" orders steps
+    words = ("From top to bottom: the big gear, the small pin and the cog. Assemble the cog "
+             "first, then the big gear. The one on the left: pin")
+    assert [words[b:e] for b, e in placed_clauses(words, CAT)] == [
+        "From top to bottom: the big gear", "the big gear", "the small pin", "the cog",
+        "The one on the left: pin"]
 
 
 def test_every_gold_place_is_what_its_clause_says() -> None:

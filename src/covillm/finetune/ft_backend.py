@@ -32,16 +32,19 @@ from the base weights (:class:`covillm.finetune.lora.PrefixCache`), exactly as i
 A part's ``where`` is one of the phrases the localization list gives detection ``i`` (or
 ``"id i"``), and its id is then ``i``; once the parts are written, each step's component is one
 of them and its id the part's, and no component or detection is taken twice
-(:func:`rest_pattern`). Every ``said`` is copied from the operator's words: the value being
-written stays a substring of them, and no two parts quote overlapping words (:func:`quote_fits`);
-the component written after a ``said`` is one the quoted words name, and a ``said`` closes only
-if the language still admits such a component there (:func:`names_fit`); likewise a part's
-``where`` says what its quote says (:func:`places_fit`: "the second from the top" is the
-``2nd from top``, not the ``top-most``; "right of the gear" is ``right of #r`` with a gear at
-``r``). A quote that can go
-nowhere (no token fits after it) is given up: decoding returns to where it began and never
-writes it, or anything it begins, there again (:func:`led_nowhere`; at most ``max_backtracks``
-times a reply).
+(:func:`rest_pattern`). Every ``said`` is copied from the operator's words, whole words
+within one clause (:mod:`covillm.grounding.clauses`), and the reply reads the words in order
+(:func:`quote_fits`): the parts quote the clauses that say a place, none skipped and
+none left over (:func:`covers_fit`), and the steps quote the order's names one clause after the
+other (unless the words order by "after" or "before"). The component written after a ``said`` is
+one the quoted words name (a clause that names none, an answer, is a part named elsewhere and not
+yet taken: :func:`unnamed_may_be`), and a ``said`` closes only if the language still admits such
+a component there (:func:`names_fit`); likewise a part's ``where`` says what its quote says
+(:func:`places_fit`: "the second from the top" is the ``2nd from top``, not the ``top-most``;
+"right of the gear" is ``right of #r`` with a gear at ``r``, and the gear already placed if one
+is). A quote that can go nowhere (no token fits after it, or no quote can begin after it) is
+given up: decoding returns to where it began and never writes it, or anything it begins, there
+again (:func:`given_up`, :func:`led_nowhere`; at most ``max_backtracks`` times a reply).
 The grammar only admits replies whose trace the validator can check: the model chooses quotes,
 phrases, components and order, and the ids follow from the list.
 """
@@ -60,8 +63,14 @@ from covillm.catalog import Catalog, load_catalog
 from covillm.config import PlannerSettings
 from covillm.finetune import FinetuneError
 from covillm.finetune.lora import PrefixCache, _require, load_base, prompt_text, set_threads
-from covillm.grounding.naming import named
-from covillm.grounding.placing import may_place
+from covillm.grounding.clauses import CLAUSE_BREAK
+from covillm.grounding.naming import named, naming_clauses
+from covillm.grounding.placing import (
+    listed_rank,
+    may_place,
+    placed_clauses,
+    says_place,
+)
 from covillm.planning.llm.base import LLMBackend, LLMCall, LLMTimeoutError, LLMUnavailableError
 from covillm.planning.prompt import places_in, words_in
 
@@ -221,23 +230,100 @@ def _free_at(words: str, value: str, taken: list[tuple[int, int]]) -> int:
     return -1
 
 
-def quote_fits(text: str, words: str) -> bool:
+_ORDER_WORDS = re.compile(r"\b(?:after|before)\b", re.IGNORECASE)
+
+
+def _words_at(words: str, value: str, after: int, closed: bool) -> list[int]:
+    """Where, at or after ``after``, ``value`` begins a word of ``words`` (and, when
+    ``closed``, ends one)."""
+    out, at = [], words.find(value, after)
+    while at >= 0:
+        end = at + len(value)
+        if (at == 0 or not words[at - 1].isalnum()) and (
+                not closed or end == len(words) or not words[end].isalnum()):
+            out.append(at)
+        at = words.find(value, at + 1)
+    return out
+
+
+def _skips(a: int, b: int, spans: Sequence[tuple[int, int]]) -> bool:
+    return any(a <= begin and end <= b for begin, end in spans)
+
+
+def _ends(quotes: Sequence[str], words: str, kept: Sequence[tuple[int, int]],
+          free_start: bool) -> set[int]:
+    """Where the last of ``quotes`` may end when each is read after the one before, whole
+    words, and none skips a ``kept`` span (the first may, with ``free_start``); empty: the
+    quotes cannot be read so."""
+    ends = {0}
+    for k, q in enumerate(quotes):
+        ends = {at + len(q) for a in ends for at in _words_at(words, q, a, closed=True)
+                if (k == 0 and free_start) or not _skips(a, at, kept)}
+        if not ends:
+            break
+    return ends
+
+
+def quote_fits(text: str, words: str, catalog: Catalog | None = None) -> bool:
     """Whether the ``said`` values of the reply so far copy ``words``: each, finished or being
-    written, is a piece of them, and the parts' quotes are disjoint pieces (as are the steps'
-    names): a clause quoted for one part cannot be quoted, whole or in part, for another."""
+    written, is a piece of them made of whole words within one clause (no
+    :data:`~covillm.grounding.clauses.CLAUSE_BREAK` inside). The parts quote pieces in the
+    order the words say them, each after the one before; with ``catalog``, a part never skips
+    a clause that says a place (:func:`~covillm.grounding.placing.placed_clauses`): every such
+    clause describes a part. The steps quote in order too, unless the words order by "after"
+    or "before" (then their names are only disjoint pieces), and, with ``catalog``, a step
+    never skips a clause that names a part (:func:`~covillm.grounding.naming.naming_clauses`):
+    "X first, then Y, then Z" is X, Y, Z."""
     last = _last_said(text)
     if last is None:
         return True
-    begin, value, _ = last
+    begin, value, end = last
+    if CLAUSE_BREAK.search(value):
+        return False
     head = text[: begin - len(_SAID_OPEN)]
     cut = head.find(STEPS_OPEN)
-    section = head if cut < 0 else head[cut:]
+    if cut < 0 or not _ORDER_WORDS.search(words):
+        earlier = _SAID_DONE.findall(head if cut < 0 else head[cut:])
+        kept: Sequence[tuple[int, int]] = ()
+        if catalog is not None:
+            kept = placed_clauses(words, catalog) if cut < 0 else naming_clauses(words, catalog)
+        first = cut >= 0 and not earlier  # the first step may follow any description
+        return any((first or not _skips(a, at, kept))
+                   for a in _ends(earlier, words, kept, free_start=cut >= 0)
+                   for at in _words_at(words, value, a, closed=end is not None))
     taken: list[tuple[int, int]] = []
-    for earlier in _SAID_DONE.findall(section):
-        at = _free_at(words, earlier, taken)
+    for earlier_step in _SAID_DONE.findall(head[cut:]):
+        at = _free_at(words, earlier_step, taken)
         if at >= 0:
-            taken.append((at, at + len(earlier)))
+            taken.append((at, at + len(earlier_step)))
     return _free_at(words, value, taken) >= 0
+
+
+def covers_fit(text: str, words: str, catalog: Catalog) -> bool:
+    """Whether, once the parts are closed, every clause that says a place has a part's quote
+    (no clause after the last quote is left undescribed)."""
+    close = text.find("]")
+    if close < 0 or not text.startswith(PARTS_OPEN):
+        return True
+    placed = placed_clauses(words, catalog)
+    ends = _ends(_SAID_DONE.findall(text[:close]), words, placed, free_start=False)
+    return not ends or not any(b >= max(ends) for b, _ in placed)
+
+
+def given_up(text: str) -> tuple[int, str] | None:
+    """The quote to give up when no token fits after ``text``: the one being written, or, when
+    none has begun (its value still empty) or the dead end comes after it, the last one
+    written; as ``(where its value begins, the value)``; ``None``: no quote to give up."""
+    last = _last_said(text)
+    if last is None:
+        return None
+    begin, value, end = last
+    if end is None and not value:
+        last = _last_said(text[: begin - len(_SAID_OPEN)])
+        if last is None:
+            return None
+        begin, value, end = last
+    return begin, value
 
 
 _COMPONENT = ', "component": "'
@@ -250,12 +336,26 @@ def _admits(head: str, names: Sequence[frozenset[str]], value: str, pattern: Any
                for c in sorted(set().union(*names)))
 
 
+def _taken(head: str) -> set[str]:
+    """The components of the parts written in ``head``."""
+    return {m.group(1) for m in _DONE_PART.finditer(head)}
+
+
+def unnamed_may_be(words: str, taken: set[str], catalog: Catalog) -> tuple[frozenset[str], ...]:
+    """The parts a clause that names none ("The second one from the right", an answer) may be:
+    those the operator's ``words`` name without ambiguity ("small gear", not "round peg") and no
+    earlier part took; when there is none of them, any part the words name."""
+    names = named(words, catalog)
+    sure = {c for n in names if len(n) == 1 for c in n} - taken
+    return (frozenset(sure),) if sure else names
+
+
 def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> bool:
     """Whether the entry being written can still plan what it quotes.
 
     With ``names`` the parts its ``said`` names (:func:`covillm.grounding.naming.named`; for a
-    part whose clause names none, "Detection 4", the parts the operator's ``words`` name
-    anywhere, since no part is planned that the operator did not name): once the ``said`` is
+    part whose clause names none, "Detection 4", the parts :func:`unnamed_may_be`, since no part
+    is planned that the operator did not name): once the ``said`` is
     closed, its component must be one of them, begin with what is written of it, and be one the
     language admits there (``pattern``: a component no earlier part took, for parts; a part not
     yet planned, for steps). A step's ``said`` is one name (or a detection's number), so the
@@ -277,7 +377,7 @@ def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> boo
     if step and len(names) != 1:
         return not names and not any(ch.isalpha() for ch in said)  # "3": a detection
     if not names and not step:
-        names = named(words, catalog)
+        names = unnamed_may_be(words, _taken(text[: begin - len(_ENTRY_OPEN)]), catalog)
     if not names:
         return True
     after = text[end:]
@@ -295,14 +395,17 @@ def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> boo
 
 
 _WHERE = '"where": "'
+_CHOSEN = re.compile(r', "component": "([^"]*)", ')
 
 
 def places_fit(text: str, pattern: Any, catalog: Catalog,
                places: Mapping[int, Sequence[str]], words: str = "") -> bool:
     """Whether the part being written can still be placed as its quote says: once its ``said``
-    is closed, some phrase of a detection no earlier part took must say what the quote says
+    is closed, it must say a place (:func:`~covillm.grounding.placing.says_place`, or be a name
+    a listing places), some phrase of a detection no earlier part took must say what the quote says
     (:func:`covillm.grounding.placing.may_place`: anchors checked against the parts written so
-    far, a listed name by its rank in the operator's ``words``), and, once the ``where`` is
+    far and the part's own component, a listed name by its rank in the operator's ``words``),
+    and, once the ``where`` is
     begun, begin with what is written and be one the language admits there."""
     last = _last_said(text, _ENTRY_OPEN)
     if last is None:
@@ -313,23 +416,20 @@ def places_fit(text: str, pattern: Any, catalog: Catalog,
     entry = begin - len(_ENTRY_OPEN)
     bound = {int(d.group(3)): d.group(1) for d in _DONE_PART.finditer(text[:entry])}
     free = [w for i, ws in places.items() if i not in bound for w in ws]
+    if not (says_place(said, catalog) or listed_rank(said, words, catalog)):
+        return False  # a part's quote is the clause that says where it lies
     rest = text[end:]
     k = rest.find(_WHERE)
     if k < 0:
         return any(may_place(said, w, catalog, bound, words) for w in free)
     value = rest[k + len(_WHERE):]
+    chosen = _CHOSEN.match(rest)
+    component = chosen.group(1) if chosen else None
     if '"' in value:
-        return may_place(said, value.partition('"')[0], catalog, bound, words)
+        return may_place(said, value.partition('"')[0], catalog, bound, words, component)
     head = text[: end + k + len(_WHERE)]
-    return any(w.startswith(value) and may_place(said, w, catalog, bound, words)
+    return any(w.startswith(value) and may_place(said, w, catalog, bound, words, component)
                and pattern.fullmatch(head + w + '"', partial=True) for w in free)
-
-
-def open_said(text: str) -> tuple[int, str] | None:
-    """Where the ``said`` being written starts in ``text``, and its value so far; ``None`` when
-    no quote is open."""
-    last = _last_said(text)
-    return None if last is None or last[2] is not None else (last[0], last[1])
 
 
 def led_nowhere(text: str, dead: Mapping[str, set[str]]) -> bool:
@@ -481,7 +581,7 @@ class TransformersBackend(LLMBackend):
                         want = want + opening
                         continue
                 token = self._choose(out.logits[0, -1], text, pattern, req)
-                said = open_said(text) if token is None else None
+                said = given_up(text) if token is None and pattern is not None else None
                 if said is not None and backtracks < self.max_backtracks:
                     # a quote that cannot go on: never write it (or anything it begins) here
                     # again; go back to where it started and let the model quote otherwise
@@ -569,7 +669,9 @@ class TransformersBackend(LLMBackend):
         """Whether ``text`` is a prefix of the language, its quotes copy the operator's words,
         each component is one its quote names, each place says what its quote says, and no
         quote is one that led nowhere before."""
-        return (bool(pattern.fullmatch(text, partial=True)) and quote_fits(text, req.words)
+        return (bool(pattern.fullmatch(text, partial=True))
+                and quote_fits(text, req.words, self.catalog)
+                and covers_fit(text, req.words, self.catalog)
                 and closes_fit(text, req.names, req.places)
                 and names_fit(text, pattern, self.catalog, req.words)
                 and places_fit(text, pattern, self.catalog, req.places, req.words)

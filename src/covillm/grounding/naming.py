@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from functools import lru_cache
 
 from covillm.catalog import Catalog
+from covillm.grounding.clauses import clauses
 from covillm.grounding.vocabulary import Vocabulary, tokenize, vocabulary_for
 
 
@@ -72,3 +73,10 @@ def may_name(text: str, component: str, catalog: Catalog) -> bool:
     any part when it names none ("the piece on the left")."""
     names = named(text, catalog)
     return not names or any(component in n for n in names)
+
+
+@lru_cache(maxsize=256)
+def naming_clauses(words: str, catalog: Catalog) -> tuple[tuple[int, int], ...]:
+    """The spans of the clauses of ``words`` (:func:`~covillm.grounding.clauses.clauses`) that
+    name a part."""
+    return tuple((b, e) for b, e in clauses(words) if named(words[b:e], catalog))

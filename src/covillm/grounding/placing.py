@@ -16,7 +16,8 @@ phrase                 the clause has
 ``kth from <side>``    the ordinal *k* and the side
 ``<v>-<h> corner``     both sides
 ``middle``             ``middle``
-``<h> in <r> row``     the side and the row's name
+``<h> in <r> row``     the side and the row's name (a clause that says "row" is only a row's
+                       end, one that says "corner" only a corner)
 ``largest``            ``biggest`` (``smallest``: ``smallest``)
 ``right of #r`` …      the relation (``rightof``, ``leftof``, ``above``, ``below``, ``near``,
                        ``between``), and it names the part at ``#r`` (or says ``idr``)
@@ -36,6 +37,7 @@ from collections.abc import Mapping
 from functools import lru_cache
 
 from covillm.catalog import Catalog
+from covillm.grounding.clauses import clauses
 from covillm.grounding.naming import names_in
 from covillm.grounding.spatial import ordinal
 from covillm.grounding.vocabulary import ORDINALS, plain, tokenize, vocabulary_for
@@ -49,22 +51,47 @@ _RELATION = re.compile(r"(right of|left of|above|below|next to) #(\d+)")
 _BETWEEN = re.compile(r"between #(\d+) and #(\d+)")
 _REL_TOKEN = {"right of": "rightof", "left of": "leftof", "above": "above", "below": "below",
               "next to": "near"}
-_LISTING = re.compile(r"from (left to right|right to left|top to bottom|bottom to top)\s*:\s*"
-                      r"([^.;:\n]+)", re.IGNORECASE)
+_LISTING = re.compile(r"from ([a-z]+) to ([a-z]+)\s*:\s*([^.;:\n]+)", re.IGNORECASE)
 _OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
 _MOST = {side: word for word, side in _EXTREME.items()}  # "left" → "leftmost"
 
 
-def listed_rank(said: str, words: str) -> tuple[str, int, int] | None:
+def listed_rank(said: str, words: str, catalog: Catalog | None = None
+                ) -> tuple[str, int, int] | None:
     """``(side, k, n)`` when ``said`` is the ``k``-th of ``n`` names listed in ``words`` as
-    "From <side> to <other side>: A, B and C"; ``None`` when it is not such a name."""
+    "From <side> to <other side>: A, B and C" (with ``catalog``, a side's typo repaired by its
+    vocabulary: "From left to rgiht"); ``None`` when it is not such a name."""
     q = plain(said)
-    for m in _LISTING.finditer(words):
-        items = [plain(x) for x in re.split(r",\s*(?:and\s+)?|\s+and\s+", m.group(2))]
-        items = [x for x in items if x]
-        if q in items and len(items) >= 2:
-            return m.group(1).split()[0].lower(), items.index(q) + 1, len(items)
+    for side, spans in _listings(words, catalog):
+        items = [plain(words[b:e]) for b, e in spans]
+        if q in items:
+            return side, items.index(q) + 1, len(items)
     return None
+
+
+Spans = tuple[tuple[int, int], ...]
+_ITEM_BREAK = re.compile(r",\s*(?:and\s+)?|\s+and\s+")
+
+
+@lru_cache(maxsize=256)
+def _listings(words: str, catalog: Catalog | None) -> tuple[tuple[str, Spans], ...]:
+    """Per listing "From <side> to <other side>: A, B and C" of ``words``: the side it counts
+    from and the spans of its names (at least two)."""
+    repair = vocabulary_for(catalog).repair if catalog is not None else str
+    out = []
+    for m in _LISTING.finditer(words):
+        side, other = (repair(w.lower()) for w in m.group(1, 2))
+        if _OPPOSITE.get(side) != other:
+            continue
+        spans, begin = [], m.start(3)
+        for cut in [*_ITEM_BREAK.finditer(words, m.start(3), m.end(3)), None]:
+            end = m.end(3) if cut is None else cut.start()
+            if words[begin:end].strip():
+                spans.append((begin, end))
+            begin = m.end(3) if cut is None else cut.end()
+        if len(spans) >= 2:
+            out.append((side, tuple(spans)))
+    return tuple(out)
 
 
 def rank_phrases(side: str, k: int, n: int) -> set[str]:
@@ -87,6 +114,23 @@ def _tokens(said: str, catalog: Catalog) -> list[str]:
     return tokenize(said, vocabulary_for(catalog))
 
 
+def says_place(said: str, catalog: Catalog) -> bool:
+    """Whether a clause says where a part lies: a side, row, corner, relation, size extreme,
+    ordinal (but "first", which orders steps) or detection number."""
+    return any(t in _PLACE_WORDS or (t in ORDINALS and t != "first") or re.fullmatch(r"id\d+", t)
+               for t in _tokens(said, catalog))
+
+
+@lru_cache(maxsize=256)
+def placed_clauses(words: str, catalog: Catalog) -> Spans:
+    """The spans ``(begin, end)`` of the clauses of ``words``
+    (:func:`~covillm.grounding.clauses.clauses`) that say a place (:func:`says_place`), and
+    of the names a listing places (:func:`listed_rank`), in order: each describes a part."""
+    out = [(b, e) for b, e in clauses(words) if says_place(words[b:e], catalog)]
+    out += [span for _, spans in _listings(words, catalog) for span in spans]
+    return tuple(sorted(set(out)))
+
+
 def anchors(where: str) -> tuple[int, ...]:
     """The detections a relative phrase is relative to ("between #1 and #3" → (1, 3))."""
     m = _RELATION.fullmatch(where)
@@ -97,13 +141,17 @@ def anchors(where: str) -> tuple[int, ...]:
 
 
 def may_place(said: str, where: str, catalog: Catalog,
-              bound: Mapping[int, str] | None = None, words: str = "") -> bool:
+              bound: Mapping[int, str] | None = None, words: str = "",
+              component: str | None = None) -> bool:
     """Whether ``where`` says what the clause ``said`` says (table above). ``bound``: the
     components the trace has given detections so far; an anchor ``#r`` in it must be a part
-    the clause names (an anchor not yet bound is not checked). ``words``: all the operator
-    said, for a name in a listing."""
+    the clause names. ``component``: the part the clause describes, given while a trace is
+    written part by part; then an anchor not yet bound is ruled out while a part the clause
+    names as an anchor (a name that cannot be ``component``) is bound elsewhere: "the one above
+    the gear" with the gear already at ``#2`` is ``above #2``, not above a part still to come.
+    ``words``: all the operator said, for a name in a listing."""
     if words:
-        rank = listed_rank(said, words)
+        rank = listed_rank(said, words, catalog)
         if rank is not None:
             return where in rank_phrases(*rank)
     vocab = vocabulary_for(catalog)
@@ -113,6 +161,9 @@ def may_place(said: str, where: str, catalog: Catalog,
     ords = {ORDINALS[t] for t in toks if t in ORDINALS}
     if where.startswith("id "):
         return f"id{where[3:]}" in toks
+    if ("row" in toks and not _ROW.fullmatch(where)) or (
+            "corner" in toks and not _CORNER.fullmatch(where)):
+        return False  # "in the top row on the right" is a row's end, not the rightmost
     if where in _EXTREME:
         return _EXTREME[where] in toks and not ords - {1}
     if where in _SIZE:
@@ -132,8 +183,14 @@ def may_place(said: str, where: str, catalog: Catalog,
     if not m and _BETWEEN.fullmatch(where) and "between" not in toks:
         return False
     names = names_in(toks, vocab, catalog)
-    for r in anchors(where):
-        part = (bound or {}).get(r)
+    known = bound or {}
+    around = anchors(where)
+    for r in around:
+        part = known.get(r)
         if part is not None and f"id{r}" not in toks and not any(part in n for n in names):
+            return False
+    if component is not None and any(r not in known and f"id{r}" not in toks for r in around):
+        others = [n for n in names if component not in n]
+        if any(b not in around and any(c in n for n in others) for b, c in known.items()):
             return False
     return True
