@@ -12,12 +12,15 @@ from __future__ import annotations
 import re
 from functools import lru_cache
 
+Spans = tuple[tuple[int, int], ...]
+"""Pieces of a text as ``(begin, end)`` offsets."""
+
 CLAUSE_BREAK = re.compile(r"[,;\n]|->|\.(?!\d)|\b(?:then|followed by|finally)\b", re.IGNORECASE)
 """What ends a clause."""
 
 
 @lru_cache(maxsize=256)
-def clauses(words: str) -> tuple[tuple[int, int], ...]:
+def clauses(words: str) -> Spans:
     """The spans ``(begin, end)`` of the non-empty clauses of ``words``, leading and trailing
     blanks left out."""
     out, begin = [], 0

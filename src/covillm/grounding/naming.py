@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from functools import lru_cache
 
 from covillm.catalog import Catalog
-from covillm.grounding.clauses import clauses
+from covillm.grounding.clauses import Spans, clauses
 from covillm.grounding.vocabulary import Vocabulary, tokenize, vocabulary_for
 
 
@@ -76,7 +76,7 @@ def may_name(text: str, component: str, catalog: Catalog) -> bool:
 
 
 @lru_cache(maxsize=256)
-def naming_clauses(words: str, catalog: Catalog) -> tuple[tuple[int, int], ...]:
+def naming_clauses(words: str, catalog: Catalog) -> Spans:
     """The spans of the clauses of ``words`` (:func:`~covillm.grounding.clauses.clauses`) that
     name a part."""
     return tuple((b, e) for b, e in clauses(words) if named(words[b:e], catalog))

@@ -37,7 +37,7 @@ from collections.abc import Mapping
 from functools import lru_cache
 
 from covillm.catalog import Catalog
-from covillm.grounding.clauses import clauses
+from covillm.grounding.clauses import Spans, clauses
 from covillm.grounding.naming import names_in
 from covillm.grounding.spatial import ordinal
 from covillm.grounding.vocabulary import ORDINALS, plain, tokenize, vocabulary_for
@@ -69,7 +69,6 @@ def listed_rank(said: str, words: str, catalog: Catalog | None = None
     return None
 
 
-Spans = tuple[tuple[int, int], ...]
 _ITEM_BREAK = re.compile(r",\s*(?:and\s+)?|\s+and\s+")
 
 
@@ -114,11 +113,14 @@ def _tokens(said: str, catalog: Catalog) -> list[str]:
     return tokenize(said, vocabulary_for(catalog))
 
 
+def _of_place(token: str) -> bool:
+    return token in _PLACE_WORDS or token in ORDINALS or bool(re.fullmatch(r"id\d+", token))
+
+
 def says_place(said: str, catalog: Catalog) -> bool:
     """Whether a clause says where a part lies: a side, row, corner, relation, size extreme,
     ordinal (but "first", which orders steps) or detection number."""
-    return any(t in _PLACE_WORDS or (t in ORDINALS and t != "first") or re.fullmatch(r"id\d+", t)
-               for t in _tokens(said, catalog))
+    return any(_of_place(t) and t != "first" for t in _tokens(said, catalog))
 
 
 @lru_cache(maxsize=256)
@@ -156,7 +158,7 @@ def may_place(said: str, where: str, catalog: Catalog,
             return where in rank_phrases(*rank)
     vocab = vocabulary_for(catalog)
     toks = _tokens(said, catalog)
-    if not any(t in _PLACE_WORDS or t in ORDINALS or re.fullmatch(r"id\d+", t) for t in toks):
+    if not any(_of_place(t) for t in toks):
         return True  # the clause says nothing of a place ("From left to right: A, B, C")
     ords = {ORDINALS[t] for t in toks if t in ORDINALS}
     if where.startswith("id "):
