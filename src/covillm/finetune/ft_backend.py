@@ -63,7 +63,7 @@ from covillm.catalog import Catalog, load_catalog
 from covillm.config import PlannerSettings
 from covillm.finetune import FinetuneError
 from covillm.finetune.lora import PrefixCache, _require, load_base, prompt_text, set_threads
-from covillm.grounding.clauses import CLAUSE_BREAK
+from covillm.grounding.clauses import CLAUSE_BREAK, Spans
 from covillm.grounding.naming import named, naming_clauses
 from covillm.grounding.placing import (
     listed_rank,
@@ -144,6 +144,11 @@ def reply_pattern(schema: dict[str, Any], places: Mapping[int, Sequence[str]] | 
 
 _DONE_PART = re.compile(r'\{(?:"said": "[^"]*", )?"component": "([^"]*)", "where": "([^"]*)", '
                         r'"detection_id": (\d+)\}')
+def _parts_written(head: str) -> dict[int, str]:
+    """The parts written in ``head``: detection id → component, in the order written."""
+    return {int(m.group(3)): m.group(1) for m in _DONE_PART.finditer(head)}
+
+
 _DONE_STEP = re.compile(r'\{(?:"said": "[^"]*", )?"component": "([^"]*)", "detection_id": (\d+)\}')
 
 
@@ -177,7 +182,7 @@ def rest_pattern(text: str, names: Sequence[str], places: Mapping[int, Sequence[
             return None
         more = "" if part is None else (r"(?:, " + part + r")*" if done else _series(part))
         return re.escape(text[:end]) + more + r"\], " + steps
-    bound = [(m.group(1), int(m.group(3))) for m in _DONE_PART.finditer(head)]
+    bound = [(c, i) for i, c in _parts_written(head).items()]
     done_steps = list(_DONE_STEP.finditer(text, len(head) + len(sep)))
     used = {m.group(1) for m in done_steps}
     free_pairs = [re.escape(c) + '", "detection_id": ' + str(i) for c, i in bound
@@ -246,19 +251,20 @@ def _words_at(words: str, value: str, after: int, closed: bool) -> list[int]:
     return out
 
 
-def _skips(a: int, b: int, spans: Sequence[tuple[int, int]]) -> bool:
+def _skips(a: int, b: int, spans: Spans) -> bool:
     return any(a <= begin and end <= b for begin, end in spans)
 
 
-def _ends(quotes: Sequence[str], words: str, kept: Sequence[tuple[int, int]],
-          free_start: bool) -> set[int]:
+@lru_cache(maxsize=1024)
+def _ends(quotes: tuple[str, ...], words: str, kept: Spans, free_start: bool) -> frozenset[int]:
     """Where the last of ``quotes`` may end when each is read after the one before, whole
     words, and none skips a ``kept`` span (the first may, with ``free_start``); empty: the
-    quotes cannot be read so."""
-    ends = {0}
+    quotes cannot be read so. Cached: every candidate token of a step reads the same earlier
+    quotes."""
+    ends = frozenset({0})
     for k, q in enumerate(quotes):
-        ends = {at + len(q) for a in ends for at in _words_at(words, q, a, closed=True)
-                if (k == 0 and free_start) or not _skips(a, at, kept)}
+        ends = frozenset(at + len(q) for a in ends for at in _words_at(words, q, a, closed=True)
+                         if (k == 0 and free_start) or not _skips(a, at, kept))
         if not ends:
             break
     return ends
@@ -283,8 +289,8 @@ def quote_fits(text: str, words: str, catalog: Catalog | None = None) -> bool:
     head = text[: begin - len(_SAID_OPEN)]
     cut = head.find(STEPS_OPEN)
     if cut < 0 or not _ORDER_WORDS.search(words):
-        earlier = _SAID_DONE.findall(head if cut < 0 else head[cut:])
-        kept: Sequence[tuple[int, int]] = ()
+        earlier = tuple(_SAID_DONE.findall(head if cut < 0 else head[cut:]))
+        kept: Spans = ()
         if catalog is not None:
             kept = placed_clauses(words, catalog) if cut < 0 else naming_clauses(words, catalog)
         first = cut >= 0 and not earlier  # the first step may follow any description
@@ -306,7 +312,7 @@ def covers_fit(text: str, words: str, catalog: Catalog) -> bool:
     if close < 0 or not text.startswith(PARTS_OPEN):
         return True
     placed = placed_clauses(words, catalog)
-    ends = _ends(_SAID_DONE.findall(text[:close]), words, placed, free_start=False)
+    ends = _ends(tuple(_SAID_DONE.findall(text[:close])), words, placed, free_start=False)
     return not ends or not any(b >= max(ends) for b, _ in placed)
 
 
@@ -334,11 +340,6 @@ def _admits(head: str, names: Sequence[frozenset[str]], value: str, pattern: Any
     ``head`` (the entry up to its component's opening quote) in the language."""
     return any(c.startswith(value) and pattern.fullmatch(head + c + '"', partial=True)
                for c in sorted(set().union(*names)))
-
-
-def _taken(head: str) -> set[str]:
-    """The components of the parts written in ``head``."""
-    return {m.group(1) for m in _DONE_PART.finditer(head)}
 
 
 def unnamed_may_be(words: str, taken: set[str], catalog: Catalog) -> tuple[frozenset[str], ...]:
@@ -377,7 +378,8 @@ def names_fit(text: str, pattern: Any, catalog: Catalog, words: str = "") -> boo
     if step and len(names) != 1:
         return not names and not any(ch.isalpha() for ch in said)  # "3": a detection
     if not names and not step:
-        names = unnamed_may_be(words, _taken(text[: begin - len(_ENTRY_OPEN)]), catalog)
+        taken = set(_parts_written(text[: begin - len(_ENTRY_OPEN)]).values())
+        names = unnamed_may_be(words, taken, catalog)
     if not names:
         return True
     after = text[end:]
@@ -413,11 +415,10 @@ def places_fit(text: str, pattern: Any, catalog: Catalog,
     begin, said, end = last
     if end is None or STEPS_OPEN in text[:begin]:
         return True
-    entry = begin - len(_ENTRY_OPEN)
-    bound = {int(d.group(3)): d.group(1) for d in _DONE_PART.finditer(text[:entry])}
-    free = [w for i, ws in places.items() if i not in bound for w in ws]
     if not (says_place(said, catalog) or listed_rank(said, words, catalog)):
         return False  # a part's quote is the clause that says where it lies
+    bound = _parts_written(text[: begin - len(_ENTRY_OPEN)])
+    free = [w for i, ws in places.items() if i not in bound for w in ws]
     rest = text[end:]
     k = rest.find(_WHERE)
     if k < 0:
