@@ -11,6 +11,7 @@ import sys
 import typer
 
 from covillm.cli import bench as _bench  # noqa: F401  (registers commands)
+from covillm.cli import console as _console  # noqa: F401
 from covillm.cli import demo as _demo  # noqa: F401
 from covillm.cli import finetune as _finetune  # noqa: F401
 from covillm.cli import localize as _localize  # noqa: F401

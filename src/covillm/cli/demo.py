@@ -78,6 +78,10 @@ def demo(
     config: Annotated[
         Path | None, typer.Option("--config", help="Cell TOML (defaults: the paper's setup).")
     ] = None,
+    video: Annotated[
+        Path | None,
+        typer.Option("--video", help="Record the twin's assembly: demo.mp4, or a small .gif."),
+    ] = None,
 ) -> None:
     from covillm.cell.loop import AssemblyLoop
     from covillm.cell.operator import Operator, TerminalOperator
@@ -114,7 +118,14 @@ def demo(
         twin.robot.connect()
         cell = twin_loop_cell(twin)
         loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)
-        result = loop.run()
+        if video is None:
+            result = loop.run()
+        else:
+            from covillm.twin.video import TwinVideo
+
+            with TwinVideo(twin.robot, video) as rec:
+                result = loop.run()
+            console.print(f"video: {video} ({rec.frames} frames at {rec.fps} fps, 2x sim speed)")
         console.print(f"run kept in {record.folder}")
         if result.status in ("clarify", "rejected"):
             console.print(f"[yellow]{result.message}[/]")

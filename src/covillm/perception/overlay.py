@@ -9,6 +9,7 @@ in a round badge beside it, sized with the image (readable at a glance on a lapt
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -37,25 +38,55 @@ def colorize_height(height_m: NDArray[np.floating], top_m: float) -> NDArray[np.
     return out.astype(np.uint8)
 
 
-def _badge_centre(
-    pixel: tuple[float, float], radius: int, taken: list[tuple[int, int]], size: tuple[int, int]
-) -> tuple[int, int]:
-    """A free spot for an id badge beside ``pixel``: the first of eight directions at three
-    distances that overlaps no earlier badge, kept inside the image (below the legend banner)."""
-    h_img, w_img = size
-    u, v = pixel
-    top = 3 * radius
-    best = None
-    for reach in (1.9, 3.0, 4.2):
-        for ang in (-45, -135, 45, 135, 0, 180, -90, 90):
-            a = np.radians(ang)
-            cx = int(np.clip(u + reach * radius * np.cos(a), radius, w_img - radius - 1))
-            cy = int(np.clip(v + reach * radius * np.sin(a), top, h_img - radius - 1))
-            if all((cx - x) ** 2 + (cy - y) ** 2 >= (2.2 * radius) ** 2 for x, y in taken):
-                return cx, cy
-            best = best or (cx, cy)
-    assert best is not None
-    return best
+@dataclass(frozen=True)
+class Badge:
+    """An id label on the overlay: a disc of ``radius`` px at ``centre``, led to ``anchor`` (the
+    part's centroid), all in overlay pixels."""
+
+    id: int
+    anchor: tuple[int, int]
+    centre: tuple[int, int]
+    radius: int
+
+
+def place_badges(
+    parts: NDArray[np.bool_],
+    anchors: list[tuple[int, int]],
+    radius: int,
+    gap: int,
+    top: int = 0,
+) -> list[tuple[int, int]]:
+    """Centres for one badge per anchor such that no badge covers a part pixel or another badge.
+
+    Greedy, in the given order: the free space is the image minus the parts, the banner (rows
+    ``< top``), a one-pixel border and the badges placed so far (each a disc of ``radius + gap``).
+    With ``dt`` the Euclidean distance transform of the free space (distance to the nearest blocked
+    pixel), a disc of radius ``r`` at ``p`` touches nothing blocked iff ``dt(p) >= r``; a badge
+    goes to the pixel nearest its anchor among those with ``dt >= radius + gap``, so two badges'
+    centres end at least ``2 radius + gap`` apart and every badge keeps ``gap`` from every part.
+    Where no such pixel is left, the freest pixel (largest ``dt``) is taken.
+    """
+    h, w = parts.shape
+    blocked = np.asarray(parts, np.uint8).copy()
+    blocked[: max(top, 1)] = 1
+    blocked[-1:] = 1
+    blocked[:, :1] = 1
+    blocked[:, -1:] = 1
+    yy, xx = np.mgrid[0:h, 0:w]
+    out: list[tuple[int, int]] = []
+    for u, v in anchors:
+        free = np.asarray(blocked == 0, np.uint8)
+        dt = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        ok = dt >= radius + gap
+        if ok.any():
+            d2 = np.where(ok, (xx - u) ** 2 + (yy - v) ** 2, np.iinfo(np.int64).max)
+            cy, cx = np.unravel_index(int(np.argmin(d2)), d2.shape)
+        else:
+            cy, cx = np.unravel_index(int(np.argmax(dt)), dt.shape)
+        centre = (int(cx), int(cy))
+        out.append(centre)
+        cv2.circle(blocked, centre, radius + gap, 1, -1)
+    return out
 
 
 def _text(img: NDArray[np.uint8], text: str, org: tuple[int, int], scale: float, w: int) -> None:
@@ -78,50 +109,83 @@ def legend(loc: Localization) -> str:
     return f"d_s {loc.surface_depth_m * 1000:.0f} mm | {model} | {n} part{'s' if n != 1 else ''}"
 
 
-def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8]:
-    """The overlay as a BGR ``uint8`` image, the frame enlarged by a whole factor to at least
-    ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible)."""
+@dataclass(frozen=True)
+class _Layout:
+    k: int  # whole enlargement factor of the frame
+    unit: float  # drawing unit (1 at 480 rows)
+    parts: NDArray[np.bool_]  # part pixels at the overlay's size
+    badges: list[Badge]
+
+    @property
+    def line(self) -> int:
+        return max(1, round(2 * self.unit))
+
+    @property
+    def banner(self) -> int:
+        return round(30 * self.unit)
+
+
+def _layout(loc: Localization, min_width: int) -> _Layout:
     height = loc.height_m
     k = max(1, -(-min_width // height.shape[1]))
-    tops = [d.height_m for d in loc.detections]
-    img = colorize_height(height, max([0.03, *tops]))
     parts = np.zeros(height.shape, dtype=np.uint8)
     for det in loc.detections:
         cv2.drawContours(parts, [det.contour.reshape(-1, 1, 2)], -1, 1, thickness=cv2.FILLED)
-    dim = parts == 0
-    img[dim] = (img[dim] * 0.55).astype(np.uint8)
-    img = np.asarray(cv2.resize(img, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST), np.uint8)
-    h_img, w_img = img.shape[:2]
-
-    unit = max(h_img / 480.0, 1.0) * (0.75 if k > 1 else 1.0)
+    big = np.asarray(cv2.resize(parts, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST))
+    unit = max(big.shape[0] / 480.0, 1.0) * (0.75 if k > 1 else 1.0)
     line = max(1, round(2 * unit))
+    radius = round(17 * unit)
+    anchors = [
+        (round((d.pixel[0] + 0.5) * k - 0.5), round((d.pixel[1] + 0.5) * k - 0.5))
+        for d in loc.detections
+    ]
+    # the outline drawn around each part is ``line + 2`` px wide: keep the badges off it too
+    centres = place_badges(big > 0, anchors, radius, gap=line + 3, top=round(30 * unit))
+    badges = [
+        Badge(d.id, a, c, radius)
+        for d, a, c in zip(loc.detections, anchors, centres, strict=True)
+    ]
+    return _Layout(k, unit, big > 0, badges)
+
+
+def badge_layout(loc: Localization, min_width: int = 1280) -> list[Badge]:
+    """Where :func:`render_overlay` draws each id badge (overlay pixels), without drawing."""
+    return _layout(loc, min_width).badges
+
+
+def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8]:
+    """The overlay as a BGR ``uint8`` image, the frame enlarged by a whole factor to at least
+    ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible).
+    Id badges sit on the table beside their parts (see :func:`place_badges`), never on a part
+    or on each other, each joined to its part's centroid by a leader line."""
+    lay = _layout(loc, min_width)
+    k, unit, line = lay.k, lay.unit, lay.line
+    tops = [d.height_m for d in loc.detections]
+    img = colorize_height(loc.height_m, max([0.03, *tops]))
+    img = np.asarray(cv2.resize(img, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST), np.uint8)
+    dim = ~lay.parts
+    img[dim] = (img[dim] * 0.55).astype(np.uint8)
+
     for det in loc.detections:
         c = det.contour.reshape(-1, 1, 2) * k + k // 2
         cv2.drawContours(img, [c], -1, _BLACK, line + 2, cv2.LINE_AA)
         cv2.drawContours(img, [c], -1, _WHITE, line, cv2.LINE_AA)
     scale, thick = 0.95 * unit, max(1, round(2 * unit))
-    radius = round(17 * unit)
-    taken: list[tuple[int, int]] = []
-    spots = []
-    for det in loc.detections:
-        pixel = ((det.pixel[0] + 0.5) * k - 0.5, (det.pixel[1] + 0.5) * k - 0.5)
-        badge = _badge_centre(pixel, radius, taken, (h_img, w_img))
-        taken.append(badge)
-        spots.append(((round(pixel[0]), round(pixel[1])), badge))
-    for (u, v), badge in spots:  # leader lines first, so no line crosses a badge
-        cv2.line(img, (u, v), badge, _BLACK, line + 2, cv2.LINE_AA)
-        cv2.line(img, (u, v), badge, _WHITE, line, cv2.LINE_AA)
-        cv2.circle(img, (u, v), max(2, round(4 * unit)), _BLACK, -1, cv2.LINE_AA)
-        cv2.circle(img, (u, v), max(1, round(3 * unit)), _WHITE, -1, cv2.LINE_AA)
-    for det, (_, (bx, by)) in zip(loc.detections, spots, strict=True):
-        cv2.circle(img, (bx, by), radius, _BADGE, -1, cv2.LINE_AA)
-        cv2.circle(img, (bx, by), radius, _WHITE, line, cv2.LINE_AA)
-        label = str(det.id)
+    for b in lay.badges:  # leader lines first, so no line crosses a badge
+        cv2.line(img, b.anchor, b.centre, _BLACK, line + 2, cv2.LINE_AA)
+        cv2.line(img, b.anchor, b.centre, _WHITE, line, cv2.LINE_AA)
+        cv2.circle(img, b.anchor, max(2, round(4 * unit)), _BLACK, -1, cv2.LINE_AA)
+        cv2.circle(img, b.anchor, max(1, round(3 * unit)), _WHITE, -1, cv2.LINE_AA)
+    for b in lay.badges:
+        cv2.circle(img, b.centre, b.radius, _BADGE, -1, cv2.LINE_AA)
+        cv2.circle(img, b.centre, b.radius, _WHITE, line, cv2.LINE_AA)
+        label = str(b.id)
         s = scale if len(label) < 2 else 0.75 * scale
         (tw, th), _ = cv2.getTextSize(label, _FONT, s, thick)
-        cv2.putText(img, label, (bx - tw // 2, by + th // 2), _FONT, s, _WHITE, thick, cv2.LINE_AA)
+        org = (b.centre[0] - tw // 2, b.centre[1] + th // 2)
+        cv2.putText(img, label, org, _FONT, s, _WHITE, thick, cv2.LINE_AA)
 
-    banner = round(30 * unit)
+    banner = lay.banner
     img[:banner] = (img[:banner] * 0.3).astype(np.uint8)
     _text(img, legend(loc), (round(8 * unit), round(21 * unit)), 0.6 * unit, max(1, round(unit)))
     return img

@@ -20,6 +20,7 @@ stepping: the benchmark's real-time factor is ``sim_time / wall_time``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -65,6 +66,8 @@ class TwinArm(Robot):
         self.grasper = Grasper(scene, weld=weld_grasp)
         self.connected = False
         self.stopped = False
+        self.on_tick: list[Callable[[], None]] = []
+        """Called after every control tick of a motion (video recorders, live views)."""
         self.step_count = 0
         self.wall_time = 0.0
 
@@ -96,7 +99,9 @@ class TwinArm(Robot):
         return float(self.scene.data.qpos[self.finger_qadr].sum())
 
     def stop(self) -> None:
-        """Hold the current joint angles; later commands are refused until connect()."""
+        """Hold the current joint angles; later commands are refused until connect(). Safe to
+        call from another thread: a motion in progress ends at its next control tick
+        (:class:`RobotError`)."""
         self.scene.data.ctrl[self.act] = self.scene.data.qpos[self.qadr]
         self.stopped = True
         self.connected = False
@@ -113,6 +118,17 @@ class TwinArm(Robot):
     def wait(self, seconds: float) -> None:
         """Let the physics run with the current commands."""
         self.step(max(1, round(seconds / self.scene.model.opt.timestep)))
+
+    def _raise_if_stopped(self) -> None:
+        if self.stopped:
+            raise RobotError("the twin arm was stopped (stop()) during a motion")
+
+    def _tick(self, n: int) -> None:
+        """One control tick of a motion (``n`` physics steps), unless stop() came first."""
+        self._raise_if_stopped()
+        self.step(n)
+        for hook in self.on_tick:
+            hook()
 
     def _steps_per_tick(self) -> int:
         return max(1, round(CONTROL_DT / self.scene.model.opt.timestep))
@@ -179,12 +195,14 @@ class TwinArm(Robot):
             path.append(q)
         d = self.scene.data
         for qk in path:
+            self._raise_if_stopped()
             d.ctrl[self.act] = qk
-            self.step(n)
+            self._tick(n)
+        self._raise_if_stopped()
         d.ctrl[self.act] = q_goal
         settle = 0
         while settle < SETTLE_MAX_S / CONTROL_DT:
-            self.step(n)
+            self._tick(n)
             settle += 1
             if np.linalg.norm(self.flange_pose()[:3, 3] - T_goal[:3, 3]) < SETTLE_TOL:
                 break
@@ -202,10 +220,11 @@ class TwinArm(Robot):
         ticks = int(np.ceil(duration / CONTROL_DT))
         n = self._steps_per_tick()
         for k in range(1, ticks + 1):
+            self._raise_if_stopped()
             d.ctrl[self.finger_act] = start + (k / ticks) * (width / 2 - start)
-            self.step(n)
+            self._tick(n)
         for _ in range(int(0.5 / CONTROL_DT)):  # fingers stop at the part or the target
-            self.step(n)
+            self._tick(n)
             if np.max(np.abs(d.qvel[self.finger_dadr])) < 1e-3:
                 break
         if width < current:
