@@ -69,3 +69,37 @@ def test_gripper_range_and_closing_on_nothing(arm: TwinArm) -> None:
     assert arm.held_part is None
     arm.open_gripper()
     assert arm.gripper_width() > 0.083
+
+
+def test_stop_from_another_thread_ends_a_motion_at_its_next_tick(arm: TwinArm) -> None:
+    import threading
+
+    start = arm.flange_pose()[:3, 3].copy()
+    target = top_down(0.40, -0.10, 0.30, yaw=0.3)
+    ticks: list[float] = []
+
+    def tick() -> None:
+        ticks.append(arm.sim_time)
+        if len(ticks) == 20:  # mid-way: stop from another thread, as the console's e-stop does
+            t = threading.Thread(target=arm.stop)
+            t.start()
+            t.join()
+
+    arm.on_tick.append(tick)
+    with pytest.raises(RobotError, match="stopped"):
+        arm.move_to(target)
+    assert len(ticks) == 20  # not one tick more
+    held = arm.q.copy()
+    arm.wait(0.5)  # the joints hold where the stop found them
+    assert np.abs(arm.q - held).max() < 1e-3
+    moved = np.linalg.norm(arm.flange_pose()[:3, 3] - start)
+    assert 0 < moved < np.linalg.norm(target[:3, 3] - start)
+    with pytest.raises(RobotError, match="not connected"):
+        arm.move_to(target)
+
+
+def test_on_tick_hooks_see_every_control_tick(arm: TwinArm) -> None:
+    seen: list[float] = []
+    arm.on_tick.append(lambda: seen.append(arm.sim_time))
+    arm.set_gripper(0.05)
+    assert len(seen) > 5 and seen == sorted(seen)

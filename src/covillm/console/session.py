@@ -101,7 +101,7 @@ class ConsoleSession:
     def _run(self, n: int, record: RunRecord, operator: WebOperator) -> None:
         try:
             handle = self.factory(n)
-        except Exception as exc:  # noqa: BLE001  (one line to the page; the run is closed)
+        except Exception as exc:
             record.finish("failed", f"cannot build the cell: {exc}")
             self.hub.publish({"kind": "finished", "finished": {"status": "failed",
                               "message": f"cannot build the cell: {exc}", "steps_done": 0,

@@ -18,7 +18,7 @@ def twin_factory(config: CellConfig, parts: Sequence[str], seed: int = 0) -> Cel
     def make(n: int) -> CellHandle:
         twin = TwinCell(config, list(parts), seed + n)
         twin.robot.connect()
-        view = CellView(twin.scene.model, twin.scene.data)
+        view = CellView(twin.scene.model, twin.scene.data, size=(480, 360))
 
         def close() -> None:
             view.close()

@@ -61,8 +61,8 @@ def place_badges(
     Greedy, in the given order: the free space is the image minus the parts, the banner (rows
     ``< top``), a one-pixel border and the badges placed so far (each a disc of ``radius + gap``).
     With ``dt`` the Euclidean distance transform of the free space (distance to the nearest blocked
-    pixel), a disc of radius ``r`` at ``p`` touches nothing blocked iff ``dt(p) >= r``; a badge
-    goes to the pixel nearest its anchor among those with ``dt >= radius + gap``, so two badges'
+    pixel), a disc of radius ``r`` at ``p`` covers no blocked pixel iff ``dt(p) > r``; a badge
+    goes to the pixel nearest its anchor among those with ``dt > radius + gap``, so two badges'
     centres end at least ``2 radius + gap`` apart and every badge keeps ``gap`` from every part.
     Where no such pixel is left, the freest pixel (largest ``dt``) is taken.
     """
@@ -77,7 +77,7 @@ def place_badges(
     for u, v in anchors:
         free = np.asarray(blocked == 0, np.uint8)
         dt = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        ok = dt >= radius + gap
+        ok = dt > radius + gap
         if ok.any():
             d2 = np.where(ok, (xx - u) ** 2 + (yy - v) ** 2, np.iinfo(np.int64).max)
             cy, cx = np.unravel_index(int(np.argmin(d2)), d2.shape)

@@ -2,8 +2,8 @@
 physics runs, written with imageio (MP4 through imageio-ffmpeg's bundled ffmpeg, or a GIF).
 
 Frames are sampled in simulated time: one every ``speed / fps`` simulated seconds, so the video
-plays ``speed`` times faster than the simulated motion. A GIF is drawn smaller (``gif_width``) to
-stay light for a README.
+plays ``speed`` times faster than the simulated motion (MP4: 10 fps at 3x; GIF: 5 fps at 6x, drawn
+``gif_width`` px wide, to stay light for a README).
 """
 
 from __future__ import annotations
@@ -28,15 +28,18 @@ class TwinVideo:
         self,
         arm: TwinArm,
         path: str | Path,
-        fps: int = 15,
-        speed: float = 2.0,
-        size: tuple[int, int] = (640, 480),
-        gif_width: int = 320,
+        fps: int | None = None,
+        speed: float | None = None,
+        size: tuple[int, int] = (480, 360),
+        gif_width: int = 280,
     ) -> None:
         self.arm, self.path = arm, Path(path)
         if self.path.suffix.lower() not in (".mp4", ".gif"):
             raise InputError(f"--video must end in .mp4 or .gif, got {self.path.name}")
-        self.fps, self.dt = fps, speed / fps
+        gif = self.path.suffix.lower() == ".gif"
+        self.fps = fps or (5 if gif else 10)
+        self.speed = speed or (6.0 if gif else 3.0)
+        self.dt = self.speed / self.fps
         self.gif_width = gif_width
         self.view = CellView(arm.scene.model, arm.scene.data, size=size)
         self.frames = 0
@@ -70,7 +73,7 @@ class TwinVideo:
         rgb = self.view.render()[:, :, ::-1]
         if self.path.suffix.lower() == ".gif":
             h = round(rgb.shape[0] * self.gif_width / rgb.shape[1])
-            rgb = cv2.resize(rgb, (self.gif_width, h), interpolation=cv2.INTER_AREA)
+            rgb = np.asarray(cv2.resize(rgb, (self.gif_width, h), interpolation=cv2.INTER_AREA))
         self._writer.append_data(np.ascontiguousarray(rgb))
         self.frames += 1
 
