@@ -125,7 +125,8 @@ def demo(
 
             with TwinVideo(twin.robot, video) as rec:
                 result = loop.run()
-            console.print(f"video: {video} ({rec.frames} frames at {rec.fps} fps, {rec.speed:g}x sim speed)")
+            speed = f"{rec.frames} frames at {rec.fps} fps, {rec.speed:g}x the simulated time"
+            console.print(f"video: {video} ({speed})")
         console.print(f"run kept in {record.folder}")
         if result.status in ("clarify", "rejected"):
             console.print(f"[yellow]{result.message}[/]")

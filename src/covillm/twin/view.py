@@ -2,8 +2,8 @@
 
 :class:`CellView` renders the scene from a free orbit camera looking at the middle of the
 workspace, with MuJoCo's offscreen renderer (no shadows or reflections: about 0.1 s a 640x480
-frame on one CPU core with Mesa's EGL, instead of 0.45 s). It makes its GL context on first use, so it lives in
-the thread that renders (the one stepping the physics).
+frame on one CPU core with Mesa's EGL, instead of 0.45 s). It makes its GL context on first use,
+so it lives in the thread that renders (the one stepping the physics).
 """
 
 from __future__ import annotations
