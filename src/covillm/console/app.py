@@ -215,7 +215,9 @@ async def _act(session: ConsoleSession, msg: Any) -> dict[str, Any]:
     action = msg.get("action") if isinstance(msg, dict) else None
     try:
         if action == "estop":
-            return {"kind": "ack", "action": action, **session.estop()}
+            t_click = msg.get("t_click")
+            clicked = float(t_click) if isinstance(t_click, int | float) else None
+            return {"kind": "ack", "action": action, **session.estop(clicked)}
         if action == "say":
             session.say(str(msg.get("text", "")))
         elif action in ("approve", "reject"):

@@ -25,6 +25,7 @@ def empty_state() -> dict[str, Any]:
     return {
         "run_id": None,
         "state": "idle",
+        "step": None,
         "running": False,
         "waiting": None,
         "stage": None,
@@ -47,8 +48,8 @@ class _Client:
 class Hub:
     """Thread-safe state snapshot + broadcast. Message kinds and how they fold into the state:
 
-    ``reset`` (a new run: clears everything but ``run_id``), ``state``/``waiting``/``stage``/
-    ``notice`` (set one key), ``say`` (append to ``chat``), ``detections``, ``plan`` (set),
+    ``reset`` (a new run: clears everything but ``run_id``), ``state`` (the loop's state and its
+    plan step), ``waiting``/``stage``/``notice`` (set one key), ``say`` (append to ``chat``), ``detections``, ``plan`` (set),
     ``step`` (append to ``steps``), ``finished`` (set, ``running`` false), ``image`` (bump the
     version of one image).
     """
@@ -112,6 +113,8 @@ def _fold(state: dict[str, Any], msg: Message) -> None:
         state.update(empty_state(), run_id=msg.get("run_id"), running=True, images=images)
     elif kind in ("state", "waiting", "stage", "notice"):
         state[kind] = msg["value"]
+        if kind == "state":
+            state["step"] = msg.get("step")
     elif kind == "say":
         state["chat"].append({"role": msg["role"], "text": msg["text"]})
     elif kind == "detections":

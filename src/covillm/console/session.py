@@ -136,10 +136,11 @@ class ConsoleSession:
     def decide(self, approved: bool) -> None:
         self._operator().decide(approved)
 
-    def estop(self) -> dict[str, float]:
+    def estop(self, t_click_ms: float | None = None) -> dict[str, float]:
         """``Robot.stop()`` now, then end every wait of the run. Times (perf_counter, s) of the
         request's arrival ``t_request`` and of the stop's call and return; ``wall_stop_called``
-        is the call's Unix time (to compare with a browser's click time)."""
+        is the call's Unix time; with the page's click time ``t_click_ms`` (its ``Date.now()``,
+        the same machine's clock) also ``click_to_stop_s``."""
         t_request = time.perf_counter()
         handle = self.handle
         out = {"t_request": t_request}
@@ -148,6 +149,8 @@ class ConsoleSession:
             out["t_stop_called"] = time.perf_counter()
             handle.robot.stop()
             out["t_stop_returned"] = time.perf_counter()
+            if t_click_ms is not None:
+                out["click_to_stop_s"] = out["wall_stop_called"] - float(t_click_ms) / 1000
         if self.operator is not None:
             self.operator.cancel()
         self.last_stop = out
