@@ -37,23 +37,28 @@ from websockets.sync.client import connect  # noqa: E402
 
 from covillm.console.app import create_app  # noqa: E402
 from tests.console.browser import Server  # noqa: E402
-from tests.console.helpers import say_until_plan, twin_session, wait_for, wait_until  # noqa: E402
+from tests.console.helpers import (  # noqa: E402
+    end_run,
+    operator_messages,
+    say_until_plan,
+    twin_session,
+    wait_for,
+    wait_until,
+)
 
 
 def trial(server: Server, session, step: int) -> dict[str, float]:  # noqa: ANN001
-    with connect(f"ws://127.0.0.1:{server.port}/ws") as ws:
-        json.loads(ws.recv())  # the snapshot
-        ws.send(json.dumps({"action": "start"}))
-        wait_for(session, "words")
-        from tests.console.helpers import operator_messages
-
-        say_until_plan(session, operator_messages(session))
-        session.decide(True)
-        wait_until(
-            lambda: (s := session.hub.snapshot())["state"] == "execute" and s["step"] == step,
-            600, f"step {step}",
-        )
-        time.sleep(random.uniform(0.2, 1.0))  # somewhere in the step's motion
+    session.start()
+    wait_for(session, "words")
+    say_until_plan(session, operator_messages(session))
+    session.decide(True)
+    wait_until(
+        lambda: (s := session.hub.snapshot())["state"] == "execute" and s["step"] == step,
+        600, f"step {step}",
+    )
+    time.sleep(random.uniform(0.2, 1.0))  # somewhere in the step's motion
+    with connect(f"ws://127.0.0.1:{server.port}/ws") as ws:  # a page opened just now
+        json.loads(ws.recv())  # its snapshot
         ws.send(json.dumps({"action": "estop", "t_click": time.time() * 1000}))
         while True:
             msg = json.loads(ws.recv())
@@ -72,7 +77,7 @@ def trial(server: Server, session, step: int) -> dict[str, float]:  # noqa: ANN0
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--trials", type=int, default=3)
+    ap.add_argument("--trials", type=int, default=3, help="runs, each stopped once")
     args = ap.parse_args()
     random.seed(0)
     with tempfile.TemporaryDirectory() as runs:
@@ -88,6 +93,7 @@ def main() -> int:
                       f"{r['request_to_stop_s'] * 1000:6.3f} ms, stop → run closed "
                       f"{r['stop_to_closed_s'] * 1000:7.1f} ms ({r['steps_done']} steps kept)")
         finally:
+            end_run(session)
             server.stop()
     for key, label in (("click_to_stop_s", "click → Robot.stop()"),
                        ("request_to_stop_s", "request → Robot.stop()"),

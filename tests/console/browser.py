@@ -20,7 +20,7 @@ CHROMEDRIVER = Path("/usr/bin/chromedriver")
 FLAGS = (
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--window-size=1280,1000",
+    "--window-size=1280,1500",
 )  # fmt: skip
 MAX_PNG_BYTES = 300_000
 

@@ -29,6 +29,13 @@ def twin_session(runs: Path, seed: int = 0) -> ConsoleSession:
     )
 
 
+def end_run(session: ConsoleSession) -> None:
+    """E-stop a run a failed test left waiting, so its thread (and GL contexts) end cleanly."""
+    if session.running:
+        session.estop()
+        session.wait(60)
+
+
 def wait_until(
     pred: Callable[[], Any], timeout: float = 120, what: str = "the condition"
 ) -> Any:

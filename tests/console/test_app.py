@@ -15,6 +15,7 @@ from covillm.console.session import ConsoleSession
 from covillm.twin.success import part_in_slot
 from tests.console.helpers import (
     PARTS,
+    end_run,
     operator_messages,
     say_until_plan,
     twin_session,
@@ -24,8 +25,10 @@ from tests.console.helpers import (
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory: pytest.TempPathFactory) -> ConsoleSession:
-    return twin_session(tmp_path_factory.mktemp("runs"))
+def session(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+    s = twin_session(tmp_path_factory.mktemp("runs"))
+    yield s
+    end_run(s)
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +114,7 @@ def test_a_question_is_asked_back_answered_and_planned_then_estop_ends_the_run(
         assert ws.receive_json()["kind"] == "snapshot"
         ws.send_json({"action": "say", "text": "assemble them all"})
         snap = wait_for(session, "answer")
-        assert snap["chat"][-1]["role"] == "planner" and snap["chat"][-1]["text"].endswith("?")
+        assert snap["chat"][-1]["role"] == "planner" and "parts" in snap["chat"][-1]["text"]
         ws.send_json({"action": "say", "text": " ".join(words)})
         snap = wait_for(session, "approve")
         assert [s["component"] for s in snap["plan"]["steps"]] == PARTS

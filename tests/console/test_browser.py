@@ -17,7 +17,13 @@ from covillm.console.app import create_app
 from covillm.console.session import ConsoleSession
 from covillm.twin.success import part_in_slot
 from tests.console.browser import Server, chromium, have_chromium, screenshot
-from tests.console.helpers import PARTS, operator_messages, twin_session, wait_until
+from tests.console.helpers import (
+    PARTS,
+    end_run,
+    operator_messages,
+    twin_session,
+    wait_until,
+)
 
 pytestmark = [
     pytest.mark.slow,
@@ -32,8 +38,10 @@ IMG = Path(__file__).resolve().parents[2] / "docs" / "img"
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory: pytest.TempPathFactory) -> ConsoleSession:
-    return twin_session(tmp_path_factory.mktemp("runs"), seed=3)
+def session(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+    s = twin_session(tmp_path_factory.mktemp("runs"), seed=3)
+    yield s
+    end_run(s)
 
 
 @pytest.fixture(scope="module")
@@ -77,6 +85,14 @@ def wait_page(driver, waiting: str = "", ended: str = "", timeout: float = 180) 
     wait_until(ok, timeout, f"the page to show waiting={waiting!r} ended={ended!r}")
 
 
+def click_start(driver) -> None:  # noqa: ANN001
+    """Start a run at the page and wait until the page shows the new run (not the last one)."""
+    before = by_id(driver, "status").get_attribute("data-run")
+    by_id(driver, "start").click()
+    wait_until(lambda: by_id(driver, "status").get_attribute("data-run") not in (before, "", None),
+               60, "the new run on the page")
+
+
 def type_words(driver, text: str) -> None:  # noqa: ANN001
     box = by_id(driver, "say-text")
     box.clear()
@@ -86,7 +102,7 @@ def type_words(driver, text: str) -> None:  # noqa: ANN001
 
 def start_and_plan(driver, session: ConsoleSession, server: Server) -> list[str]:  # noqa: ANN001
     """Start a run at the page, type the words (answering questions), wait for the plan."""
-    by_id(driver, "start").click()
+    click_start(driver)
     wait_page(driver, "words")
     messages = operator_messages(session)
     pending = list(messages)
@@ -107,7 +123,7 @@ def test_the_page_shows_the_overlay_with_as_many_ids_as_the_scan_found(
 ) -> None:
     driver.get(server.url)
     assert by_id(driver, "estop").is_displayed()
-    by_id(driver, "start").click()
+    click_start(driver)
     wait_page(driver, "words")
     found = json.loads((session.record.folder / "detections.json").read_text())["detections"]
     assert len(found) == len(PARTS)
@@ -206,12 +222,12 @@ def test_estop_during_step_2_stops_at_once_and_the_run_is_kept_as_stopped(
 def test_a_question_is_asked_back_answered_in_the_chat_then_planned(
     driver, server: Server, session: ConsoleSession
 ) -> None:
-    by_id(driver, "start").click()
+    click_start(driver)
     wait_page(driver, "words")
     type_words(driver, "assemble them all")
     wait_page(driver, "answer")
     question = driver.find_elements("css selector", "#chat li.planner")[-1].text
-    assert question.startswith("planner:") and question.endswith("?")
+    assert question.startswith("planner:") and "parts" in question
     type_words(driver, " ".join(operator_messages(session)))
     wait_page(driver, "approve")
     assert len(plan_rows(driver)) == len(PARTS)

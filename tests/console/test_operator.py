@@ -47,7 +47,7 @@ def test_words_come_from_the_page_and_the_wait_is_shown() -> None:
     assert out["v"] == "the gear first" and hub.snapshot()["waiting"] is None
 
 
-def test_approve_waits_for_a_decision_and_cancel_rejects() -> None:
+def test_approve_waits_for_a_decision_and_a_cancel_ends_every_wait() -> None:
     op = WebOperator(Hub())
     plan = Plan(steps=[])
     t, out = _in_thread(lambda: op.approve(plan))
@@ -55,15 +55,24 @@ def test_approve_waits_for_a_decision_and_cancel_rejects() -> None:
     op.decide(True)
     t.join(2)
     assert out["v"] is True
-    t, out = _in_thread(lambda: op.approve(plan))
+    with pytest.raises(ConsoleError, match="approval"):
+        op.decide(False)  # nothing waits for approval now
+
+    def approve_or_gone() -> object:
+        try:
+            return op.approve(plan)
+        except OperatorGone as exc:
+            return exc
+
+    t, out = _in_thread(approve_or_gone)
     _wait_for(op, "approve")
     op.cancel()
     t.join(2)
-    assert out["v"] is False
-    assert op.approve(plan) is False  # cancelled for good: never approves again
-    assert op.answer("which?") is None
-    with pytest.raises(OperatorGone):
-        op.words(NO_DETECTIONS)
+    assert isinstance(out["v"], OperatorGone)
+    for wait in (lambda: op.approve(plan), lambda: op.answer("which?"),
+                 lambda: op.words(NO_DETECTIONS)):
+        with pytest.raises(OperatorGone):  # cancelled for good
+            wait()
 
 
 def test_a_timeout_ends_the_wait() -> None:

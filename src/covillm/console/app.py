@@ -93,7 +93,7 @@ class TokenGate:
 
 
 def _static(name: str) -> str:
-    return resources.files("covillm.console").joinpath("static", name).read_text()
+    return resources.files("covillm.console").joinpath("static").joinpath(name).read_text()
 
 
 def create_app(session: ConsoleSession, token: str | None = None) -> FastAPI:

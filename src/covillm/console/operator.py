@@ -2,8 +2,9 @@
 
 The loop calls ``words``, ``answer`` and ``approve`` in its own thread; each tells the pages what
 is awaited (``waiting``: ``words``, ``answer`` or ``approve``) and blocks until the page sends it
-(:meth:`say`, :meth:`decide`) or the run is cancelled (:meth:`cancel`, e.g. by the e-stop): then
-``words`` and ``answer`` give ``None``/raise and ``approve`` gives ``False``, so nothing moves.
+(:meth:`say`, :meth:`decide`) or the run is cancelled (:meth:`cancel`, e.g. by the e-stop) or
+the wait times out: then each raises :class:`OperatorGone` (a ``CovillmError``), which the loop
+ends as "stopped" with the arm stopped; nothing moves.
 The operator holds no loop logic: what follows an answer is the loop's business.
 """
 
@@ -91,13 +92,7 @@ class WebOperator(Operator):
         return str(self._await("words"))
 
     def answer(self, question: str) -> str | None:
-        try:
-            return str(self._await("answer"))
-        except OperatorGone:
-            return None
+        return str(self._await("answer"))
 
     def approve(self, plan: Plan) -> bool:
-        try:
-            return self._await("approve") is True
-        except OperatorGone:
-            return False
+        return self._await("approve") is True

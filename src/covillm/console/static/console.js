@@ -34,6 +34,7 @@ function render(s) {
   st.textContent = s.state + (s.stage ? ` · ${s.stage}` : "") + (s.waiting ? ` · waiting for ${s.waiting}` : "");
   st.dataset.state = s.state;
   st.dataset.waiting = s.waiting || "";
+  st.dataset.run = s.run_id || "";
   $("notice").textContent = s.notice || "";
   $("start").disabled = s.running;
   for (const name of ["overlay", "view3d"]) {
