@@ -231,3 +231,51 @@ def test_llm_jsonl_keeps_every_prompt_reply_and_finding() -> None:
     assert [e["reply"] for e in entry["exchanges"]] == ["not json at all", '{"status": "ok"}']
     assert entry["exchanges"][1]["messages"][-1]["role"] == "user"  # the findings fed back
     assert entry["findings"] and entry["result"]["status"] == "clarify"
+
+
+class BuggyRobot(FailingRobot):
+    """The twin arm whose driver has a bug: an ordinary ``ValueError`` on step 2's grasp."""
+
+    def set_gripper(self, width: float) -> None:
+        if self.armed and width < 0.03:
+            raise ValueError("could not convert string to float: 'nan mm'")
+        self.inner.set_gripper(width)
+
+
+@pytest.mark.slow
+def test_unexpected_exception_on_step_two_stops_the_arm_and_fails_the_run(tmp_path: Path) -> None:
+    with TwinCell(CellConfig(), PARTS, SEED) as twin:
+        twin.robot.connect()
+        robot = BuggyRobot(twin.robot)
+        loop = _loop(tmp_path, twin, robot=robot)
+
+        def verify_then_arm(step: PlanStep) -> bool:
+            robot.armed = True
+            return part_in_slot(twin.scene, step.component)
+
+        loop.cell.verify = verify_then_arm
+        result = loop.run()
+    assert robot.stopped and result.status == "failed" and result.steps_done == 1
+    assert result.error == "ValueError: could not convert string to float: 'nan mm'"
+    [row] = list_runs(tmp_path / "runs")
+    assert (row["status"], row["steps_done"]) == ("failed", 1)  # not "running"
+    summary = json.loads(result.run.path("run.json").read_text())
+    assert "Traceback (most recent call last)" in summary["traceback"]
+    cmds = [json.loads(x) for x in result.run.path("commands.jsonl").read_text().splitlines()]
+    assert cmds[-1]["command"] == "stop"
+    assert not (result.run.folder / "run.lock").exists()
+
+
+def test_cli_says_one_line_and_exits_2_when_a_run_failed(tmp_path: Path) -> None:
+    from covillm.cell.errors import RunFailedError
+    from covillm.cell.events import State
+    from covillm.cell.loop import LoopResult
+    from covillm.cli.run import exit_on_fault
+
+    run = RunRecord.create(tmp_path, kind="test")
+    result = LoopResult("failed", "unexpected", run, state=State.FAILED, failed_in=State.EXECUTE,
+                        error="ValueError: boom", traceback="Traceback ...")
+    with pytest.raises(RunFailedError) as info:
+        exit_on_fault(result)
+    assert "\n" not in str(info.value) and "execute: ValueError: boom" in str(info.value)
+    exit_on_fault(LoopResult("stopped", "Ctrl-C", run))  # a stop is not a fault of ours

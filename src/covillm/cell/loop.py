@@ -1,45 +1,74 @@
-"""The collaborative assembly loop, the same on the twin and on the real cell.
+"""The collaborative assembly loop as a small state machine, the same on the twin and the cell.
 
-    scan pose → capture a burst → localize → base frame → show the numbered overlay
-    → operator's words → plan (asking back until clear) → show the plan, wait for approval
-    → pick and place step by step → check each step → report
+    scan (camera, scan pose, burst) → localize → words → plan (→ words → plan while the planner
+    asks back) → approve → execute (pick, place step i) → check (step i) → execute … → done
 
-A camera fault, a robot error, a planner failure or Ctrl-C stops the arm, says which steps
-finished, and leaves the run folder complete up to that point (see :mod:`covillm.cell.records`).
+Every state ends in the next one or in a terminal one: ``done``, ``stopped`` or ``failed``.
+The loop prints nothing and writes no file: it emits typed events
+(:mod:`covillm.cell.events`) to its listeners; the run record (:class:`RunRecorder`), the
+terminal printer (:class:`ConsolePrinter`) and the web console are listeners.
+
+Faults: any exception in any state, ``BaseException`` included, first calls ``Robot.stop()`` on
+the cell's own robot, then closes the run:
+
+- a reported fault (:class:`~covillm.errors.CovillmError`: camera, robot, planner, records) or a
+  ``TimeoutError`` → ``stopped``, with the one-line message;
+- ``KeyboardInterrupt`` → ``stopped`` ("interrupted by the operator");
+- anything else (a bug, ``ValueError`` …) → ``failed``, with ``LoopResult.error`` (one line) and
+  the traceback in :class:`~covillm.events.Finished` (the run record keeps it in ``run.json``);
+  a ``BaseException`` that is not an ``Exception`` (``SystemExit`` …) is raised again after the
+  run is closed.
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Iterator
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
-from typing import Literal
+from dataclasses import dataclass, field, replace
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 from rich.console import Console
-from rich.table import Table
 
-from covillm.camera.base import Camera, CameraError
+from covillm.camera.base import Camera, DepthFrame
 from covillm.catalog import Catalog, load_catalog
-from covillm.cell.logged_robot import LoggedRobot
+from covillm.cell.events import (
+    TERMINAL,
+    Approval,
+    Captured,
+    Command,
+    Event,
+    Finished,
+    Localized,
+    LoopListener,
+    Planned,
+    PlanReady,
+    Said,
+    StageDone,
+    StageStarted,
+    State,
+    StateEntered,
+    Status,
+    StepDone,
+)
 from covillm.cell.operator import Operator
-from covillm.cell.recorded_camera import RecordedCamera
+from covillm.cell.printer import ConsolePrinter
+from covillm.cell.probes import EventCamera, EventRobot
+from covillm.cell.recorder import RunRecorder, outcome_record
 from covillm.cell.records import RunRecord
 from covillm.config import CellConfig
 from covillm.errors import CovillmError
 from covillm.perception.capture import capture
 from covillm.perception.denoise import FilterChain
 from covillm.perception.detections import DetectionsFile
-from covillm.perception.localize import localize, save_localization
+from covillm.perception.localize import localize
 from covillm.planning.plan import Clarify, Plan, PlanStep
-from covillm.planning.planner import Planner, PlanOutcome
+from covillm.planning.planner import Planner
 from covillm.robot import skills
-from covillm.robot.base import Robot, RobotError
-
-Status = Literal["success", "failed", "stopped", "clarify", "rejected"]
+from covillm.robot.base import Robot
 
 
 @dataclass
@@ -71,11 +100,17 @@ class StepReport:
 class LoopResult:
     status: Status
     message: str
-    run: RunRecord
+    run: RunRecord | None
     plan: Plan | None = None
     steps: list[StepReport] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     questions: list[str] = field(default_factory=list)
+    state: State = State.DONE
+    failed_in: State | None = None
+    error: str | None = None
+    """One line when an exception ended the run (``"ValueError: …"``)."""
+    traceback: str | None = None
+    listener_errors: list[str] = field(default_factory=list)
 
     @property
     def steps_done(self) -> int:
@@ -90,197 +125,276 @@ class StopLoop(CovillmError):  # noqa: N818  (a control-flow signal, not an erro
         self.status = status
 
 
+@dataclass
+class _Progress:
+    """What one run has got to so far."""
+
+    frame: DepthFrame | None = None
+    detections: DetectionsFile | None = None
+    messages: list[str] = field(default_factory=list)
+    questions: list[str] = field(default_factory=list)
+    pending_question: str | None = None
+    plan: Plan | None = None
+    step_index: int = 0
+    step_started: float = 0.0
+    reports: list[StepReport] = field(default_factory=list)
+
+
 class AssemblyLoop:
+    """``record`` adds a :class:`RunRecorder`, ``console`` a :class:`ConsolePrinter` (in that
+    order, before ``listeners``)."""
+
     def __init__(
         self,
         cell: Cell,
         planner: Planner,
         operator: Operator,
         config: CellConfig,
-        record: RunRecord,
+        record: RunRecord | None = None,
         console: Console | None = None,
         catalog: Catalog | None = None,
         max_questions: int = 3,
+        listeners: Sequence[LoopListener] = (),
     ) -> None:
         self.cell = cell
-        self.robot = LoggedRobot(cell.robot, record)
-        self.camera: Camera = RecordedCamera(cell.camera, record.path("recording.db3"))
         self.planner = planner
         self.operator = operator
         self.config = config
         self.record = record
-        self.console = console or Console(stderr=True)
         self.catalog = catalog or load_catalog()
         self.max_questions = max_questions
+        self.listeners: list[LoopListener] = []
+        if record is not None:
+            self.listeners.append(RunRecorder(record))
+        if console is not None:
+            self.listeners.append(ConsolePrinter(console, record.folder if record else None))
+        self.listeners.extend(listeners)
+        self.robot: Robot = EventRobot(cell.robot, self.emit)
+        self.camera: Camera = EventCamera(cell.camera, self.emit)
+        self.state: State = State.SCAN
         self.timings: dict[str, float] = {}
+        self._p = _Progress()
+
+    def add_listener(self, listener: LoopListener) -> None:
+        self.listeners.append(listener)
+
+    def emit(self, event: Event) -> None:
+        """Hand ``event`` (stamped with the current state) to every listener, in order."""
+        if event.state is None:
+            event = replace(event, state=self.state)
+        for listener in self.listeners:
+            listener.on_event(event)
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
+        """Time a stage; emit :class:`StageStarted` and :class:`StageDone`."""
+        self.emit(StageStarted(stage=name))
         t0 = time.perf_counter()
-        outcome = "ok"
         try:
             yield
         except BaseException as exc:
-            outcome = f"{type(exc).__name__}: {exc}"
+            dt = self._add_time(name, t0)
+            # keep the fault that ended the stage, even if recording it fails too
+            with contextlib.suppress(BaseException):
+                self.emit(StageDone(stage=name, duration_s=dt, outcome=_one_line(exc)))
             raise
-        finally:
-            dt = time.perf_counter() - t0
-            self.timings[name] = self.timings.get(name, 0.0) + dt
-            self.record.event(name, dt, outcome)
-            if outcome == "ok":
-                self.console.print(f"[green]✓[/] {name:<10} [dim]{dt * 1000:8.1f} ms[/]")
-            else:
-                self.console.print(f"[red]✗[/] {name:<10} [dim]{dt * 1000:8.1f} ms[/] {outcome}")
+        self.emit(StageDone(stage=name, duration_s=self._add_time(name, t0)))
 
-    # -- stages ---------------------------------------------------------------------------------
-    def scan_and_localize(self) -> DetectionsFile:
+    def _add_time(self, name: str, t0: float) -> float:
+        dt = time.perf_counter() - t0
+        self.timings[name] = self.timings.get(name, 0.0) + dt
+        return dt
+
+    # -- states: each does its work and names the next state -----------------------------------
+    def _scan(self) -> State:
+        with self.stage("camera"):
+            self.camera.start()
         with self.stage("scan"):
             skills.go_to_scan_pose(self.robot, self.config)
         with self.stage("capture"):
             T_base_flange = self.robot.flange_pose()
             chain = FilterChain.from_settings(self.config.filters)
             frame = capture(self.camera, chain, self.config.camera.burst, T_base_flange)
-            cv2.imwrite(str(self.record.path("depth.png")), frame.depth)
-            frame.intrinsics.to_json(self.record.path("intrinsics.json"))
-            self.record.write_json("flange_pose.json", T_base_flange)
+            self.emit(Captured(frame=frame, T_base_flange=T_base_flange))
+        self._p.frame = frame
+        return State.LOCALIZE
+
+    def _localize(self) -> State:
+        assert self._p.frame is not None
         with self.stage("localize"):
-            loc = localize(frame, self.config.localization, self.config.extrinsic.T_flange_camera)
-            save_localization(loc, self.record.folder)
-            detections = loc.to_file()
-        self.console.print(
-            f"  {len(detections.detections)} parts localized; overlay: "
-            f"{self.record.path('overlay.png')}"
+            extrinsic = self.config.extrinsic.T_flange_camera
+            loc = localize(self._p.frame, self.config.localization, extrinsic)
+            self._p.detections = loc.to_file()
+            self.emit(Localized(localization=loc, detections=self._p.detections))
+        return State.WORDS
+
+    def _words(self) -> State:
+        p = self._p
+        assert p.detections is not None
+        if p.pending_question is None:
+            text: str | None = self.operator.words(p.detections)
+        else:
+            text = self.operator.answer(p.pending_question)
+            if text is None:
+                raise StopLoop("clarify", f"the plan is not clear: {p.pending_question}")
+        assert text is not None
+        p.messages.append(text)
+        self.emit(Said(role="operator", text=text))
+        return State.PLAN
+
+    def _plan(self) -> State:
+        p = self._p
+        assert p.detections is not None
+        with self.stage("plan"):
+            outcome = self.planner.plan(p.detections, p.messages)
+        self.emit(Planned(outcome=outcome))
+        result = outcome.result
+        if isinstance(result, Plan):
+            p.plan = result
+            self.emit(PlanReady(plan=result))
+            return State.APPROVE
+        assert isinstance(result, Clarify)
+        if len(p.questions) >= self.max_questions:
+            raise StopLoop("clarify", f"still unclear after {self.max_questions} questions")
+        p.questions.append(result.question)
+        p.pending_question = result.question
+        self.emit(Said(role="planner", text=result.question))
+        return State.WORDS
+
+    def _approve(self) -> State:
+        assert self._p.plan is not None
+        with self.stage("approve"):
+            approved = self.operator.approve(self._p.plan)
+        self.emit(Approval(approved=approved))
+        if not approved:
+            raise StopLoop("rejected", "the operator did not approve the plan; nothing moved")
+        return State.EXECUTE if self._p.plan.steps else State.DONE
+
+    def _execute(self) -> State:
+        p = self._p
+        assert p.plan is not None
+        step = p.plan.steps[p.step_index]
+        if step.pick_base_m is None:
+            raise StopLoop("failed", f"step {step.step}: no base-frame position for the pick")
+        part = self.catalog.get(step.component)
+        p.step_started = time.perf_counter()
+        with self.stage(f"pick {step.step}"):
+            skills.pick(self.robot, np.asarray(step.pick_base_m), part, self.config)
+        with self.stage(f"place {step.step}"):
+            skills.place(self.robot, self.cell.slot_pose(step.target), part, self.config)
+        return State.CHECK
+
+    def _check(self) -> State:
+        p = self._p
+        assert p.plan is not None
+        step = p.plan.steps[p.step_index]
+        verified: bool | None = None
+        if self.cell.verify is not None:
+            with self.stage(f"check {step.step}"):
+                verified = self.cell.verify(step)
+        report = StepReport(
+            step.step, step.component, step.detection_id, step.target, verified,
+            time.perf_counter() - p.step_started,
         )
-        return detections
-
-    def plan(self, detections: DetectionsFile, questions: list[str]) -> Plan:
-        messages = [self.operator.words(detections)]
-        self.record.append("words.jsonl", {"role": "operator", "text": messages[0]})
-        for _ in range(self.max_questions + 1):
-            with self.stage("plan"):
-                outcome = self.planner.plan(detections, messages)
-            self.record.append("llm.jsonl", outcome_record(outcome))
-            result = outcome.result
-            if isinstance(result, Plan):
-                self.record.write_json("plan.json", result.model_dump(mode="json"))
-                return result
-            assert isinstance(result, Clarify)
-            questions.append(result.question)
-            self.record.append("words.jsonl", {"role": "planner", "text": result.question})
-            self.console.print(f"[yellow]?[/] {result.question}")
-            reply = self.operator.answer(result.question)
-            if reply is None:
-                raise StopLoop("clarify", f"the plan is not clear: {result.question}")
-            self.record.append("words.jsonl", {"role": "operator", "text": reply})
-            messages.append(reply)
-        raise StopLoop("clarify", f"still unclear after {self.max_questions} questions")
-
-    def show(self, plan: Plan) -> None:
-        table = Table(title="Assembly plan", show_lines=False)
-        for col in ("step", "part", "detection", "pick (base, mm)", "target slot"):
-            table.add_column(col)
-        for s in plan.steps:
-            pick = (
-                "—"
-                if s.pick_base_m is None
-                else ", ".join(f"{v * 1000:.1f}" for v in s.pick_base_m)
-            )
-            table.add_row(str(s.step), s.component, f"#{s.detection_id}", pick, s.target)
-        self.console.print(table)
-
-    def execute(self, plan: Plan, reports: list[StepReport]) -> None:
-        for step in plan.steps:
-            if step.pick_base_m is None:
-                raise StopLoop("failed", f"step {step.step}: no base-frame position for the pick")
-            part = self.catalog.get(step.component)
-            t0 = time.perf_counter()
-            with self.stage(f"pick {step.step}"):
-                skills.pick(self.robot, np.asarray(step.pick_base_m), part, self.config)
-            with self.stage(f"place {step.step}"):
-                skills.place(self.robot, self.cell.slot_pose(step.target), part, self.config)
-            verified: bool | None = None
-            if self.cell.verify is not None:
-                with self.stage(f"check {step.step}"):
-                    verified = self.cell.verify(step)
-            reports.append(
-                StepReport(
-                    step.step,
-                    step.component,
-                    step.detection_id,
-                    step.target,
-                    verified,
-                    time.perf_counter() - t0,
-                )
-            )
-            self.record.append("steps.jsonl", reports[-1].__dict__)
-            if verified is False:
-                raise StopLoop(
-                    "failed", f"step {step.step}: {step.component} is not in {step.target}"
-                )
-            mark = "checked" if verified else "not checked"
-            self.console.print(f"  step {step.step}: {step.component} → {step.target} ({mark})")
+        p.reports.append(report)
+        self.emit(StepDone(**report.__dict__))
+        if verified is False:
+            raise StopLoop("failed", f"step {step.step}: {step.component} is not in {step.target}")
+        p.step_index += 1
+        return State.EXECUTE if p.step_index < len(p.plan.steps) else State.DONE
 
     # -- the whole loop -------------------------------------------------------------------------
     def run(self) -> LoopResult:
-        reports: list[StepReport] = []
-        questions: list[str] = []
-        plan: Plan | None = None
+        """Run once from ``scan`` to a terminal state; never raises but for a ``BaseException``
+        that is not an ``Exception`` (after stopping the arm and closing the run)."""
+        self._p = p = _Progress()
+        self.timings = {}
+        handlers: dict[State, Callable[[], State]] = {
+            State.SCAN: self._scan,
+            State.LOCALIZE: self._localize,
+            State.WORDS: self._words,
+            State.PLAN: self._plan,
+            State.APPROVE: self._approve,
+            State.EXECUTE: self._execute,
+            State.CHECK: self._check,
+        }
         status: Status = "success"
         message = "every step done"
+        failed_in: State | None = None
+        error = tb = None
+        reraise: BaseException | None = None
         try:
-            with self.stage("camera"):
-                self.camera.start()
-            detections = self.scan_and_localize()
-            plan = self.plan(detections, questions)
-            self.show(plan)
-            with self.stage("approve"):
-                approved = self.operator.approve(plan)
-            if not approved:
-                raise StopLoop("rejected", "the operator did not approve the plan; nothing moved")
-            self.execute(plan, reports)
-            if any(r.verified is False for r in reports):
-                status, message = "failed", "a step failed its check"
+            state = State.SCAN
+            while not state.terminal:
+                self.state = state
+                self.emit(StateEntered(step=self._step_number()))
+                state = handlers[state]()
         except StopLoop as exc:
             status, message = exc.status, str(exc)
-        except (CameraError, RobotError) as exc:
+            failed_in = self.state if exc.status == "failed" else None
+        except BaseException as exc:
             self._safe_stop()
-            status, message = "stopped", f"{type(exc).__name__}: {exc}"
-        except CovillmError as exc:
-            self._safe_stop()
-            status, message = "stopped", str(exc)
-        except KeyboardInterrupt:
-            self._safe_stop()
-            status, message = "stopped", "interrupted by the operator (Ctrl-C)"
+            failed_in, tb = self.state, traceback.format_exc()
+            if isinstance(exc, KeyboardInterrupt):
+                status, message = "stopped", "interrupted by the operator (Ctrl-C)"
+            elif isinstance(exc, CovillmError | TimeoutError):
+                status, message = "stopped", _one_line(exc)
+            else:
+                status, error = "failed", _one_line(exc)
+                message = f"unexpected {error} in state {self.state}"
+                if not isinstance(exc, Exception):
+                    reraise = exc
         finally:
+            self._stop_camera()
+        self.state = TERMINAL[status]
+        total = len(p.plan.steps) if p.plan else 0
+        finished = Finished(
+            state=self.state, status=status, message=message, steps_done=len(p.reports),
+            steps_total=total, timings=dict(self.timings), failed_in=failed_in, error=error,
+            traceback=tb,
+        )
+        listener_errors = []
+        for listener in self.listeners:
             try:
-                self.camera.stop()
-            except CovillmError as exc:
-                self.record.event("camera stop", 0.0, f"{type(exc).__name__}: {exc}")
-        total = len(plan.steps) if plan else 0
-        self.record.write_json("timings.json", self.timings)
-        self.record.finish(status, message, steps_done=len(reports), steps_total=total)
+                listener.on_event(finished)
+            except BaseException as exc:
+                listener_errors.append(f"{type(listener).__name__}: {_one_line(exc)}")
+        if reraise is not None:
+            raise reraise
         return LoopResult(
-            status, message, self.record, plan, reports, dict(self.timings), questions
+            status, message, self.record, p.plan, p.reports, dict(self.timings), p.questions,
+            self.state, failed_in, error, tb, listener_errors,
         )
 
+    def _step_number(self) -> int | None:
+        p = self._p
+        if self.state in (State.EXECUTE, State.CHECK) and p.plan is not None:
+            return p.plan.steps[p.step_index].step
+        return None
+
     def _safe_stop(self) -> None:
+        """``Robot.stop()`` on the cell's robot itself, then (best effort) the record of it."""
+        t0 = time.perf_counter()
+        stop_error: str | None = None
         try:
-            self.robot.stop()
-        except CovillmError as exc:  # already failing: keep the first error, log this one
-            self.record.event("stop", 0.0, f"stop failed: {exc}")
+            self.cell.robot.stop()
+        except BaseException as exc:
+            stop_error = f"stop failed: {_one_line(exc)}"
+        with contextlib.suppress(BaseException):
+            dt = time.perf_counter() - t0
+            self.emit(Command(command="stop", error=stop_error, duration_s=dt))
+
+    def _stop_camera(self) -> None:
+        try:
+            self.camera.stop()
+        except BaseException as exc:
+            with contextlib.suppress(BaseException):
+                self.emit(StageDone(stage="camera stop", duration_s=0.0, outcome=_one_line(exc)))
 
 
-def outcome_record(outcome: PlanOutcome) -> dict[str, object]:
-    """What of a planner outcome goes to ``llm.jsonl``: every prompt sent and raw reply, the
-    validator's findings, the result, and the accounting."""
-    return {
-        "planner": outcome.planner,
-        "exchanges": outcome.exchanges,
-        "raw": outcome.raw,
-        "findings": [{"code": f.code, "message": f.message} for f in outcome.findings],
-        "latency_s": outcome.latency_s,
-        "prompt_tokens": outcome.prompt_tokens,
-        "completion_tokens": outcome.completion_tokens,
-        "attempts": outcome.attempts,
-        "result": outcome.result.model_dump(mode="json"),
-    }
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+__all__ = ["AssemblyLoop", "Cell", "LoopResult", "StepReport", "StopLoop", "outcome_record"]

@@ -16,6 +16,7 @@ from covillm.cli import finetune as _finetune  # noqa: F401
 from covillm.cli import localize as _localize  # noqa: F401
 from covillm.cli import plan as _plan  # noqa: F401
 from covillm.cli import run as _run  # noqa: F401
+from covillm.cli import runs as _runs  # noqa: F401
 from covillm.cli import twin as _twin  # noqa: F401
 from covillm.cli.app import app
 from covillm.errors import CovillmError

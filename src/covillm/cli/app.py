@@ -32,4 +32,4 @@ def _root(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
 ) -> None:
-    """Commands: demo, run, bench, replay, localize, plan, twin, study, dataset, finetune."""
+    """Commands: demo, run, runs, bench, replay, localize, plan, twin, study, dataset, finetune."""

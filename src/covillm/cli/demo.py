@@ -84,6 +84,7 @@ def demo(
     from covillm.cell.records import RunRecord
     from covillm.cell.simulated_operator import SimulatedOperator
     from covillm.cell.twin_adapter import twin_loop_cell
+    from covillm.cli.run import exit_on_fault
     from covillm.planning.planner import make_planner
     from covillm.products import get_product
     from covillm.twin.cell import TwinCell
@@ -116,6 +117,7 @@ def demo(
         loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)
         result = loop.run()
         console.print(f"run kept in {record.folder}")
+        exit_on_fault(result)
         if result.status in ("clarify", "rejected"):
             console.print(f"[yellow]{result.message}[/]")
             raise typer.Exit(3)

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
 
 from covillm.cli.app import app
 from covillm.config import load_config
+
+if TYPE_CHECKING:
+    from covillm.cell.loop import LoopResult
 
 _RUN_HELP = """Run the collaborative loop on the real cell: D435 on the flange, xArm 6 at robot.ip.
 
@@ -19,6 +22,18 @@ is written to the run folder) and what to assemble in which order, then answers 
 planner asks back. The plan is shown and NOTHING MOVES until you approve it. Ctrl-C, a robot
 error, a lost camera or a planner timeout stops the arm and keeps the run recorded.
 """
+
+
+def exit_on_fault(result: LoopResult) -> None:
+    """An unexpected exception ended the run: one line (the arm was stopped; the traceback is
+    in run.json), exit 2 via :class:`RunFailedError`."""
+    from covillm.cell.errors import RunFailedError
+
+    if result.error is not None:
+        where = f"; traceback in {result.run.path('run.json')}" if result.run else ""
+        raise RunFailedError(
+            f"run failed in state {result.failed_in}: {result.error} (arm stopped{where})"
+        )
 
 
 @app.command("run", help=_RUN_HELP)
@@ -38,6 +53,7 @@ def run(
     from covillm.cell.loop import AssemblyLoop, Cell
     from covillm.cell.operator import TerminalOperator
     from covillm.cell.records import RunRecord
+    from covillm.cell.recovery import recover_and_stop
     from covillm.planning.planner import make_planner
     from covillm.robot.factory import make_robot
     from covillm.twin.scene import slot_pose_base
@@ -47,6 +63,8 @@ def run(
     engine = make_planner(planner, cfg.planner)
     robot = make_robot(cfg)
     camera = RealSenseCamera(cfg.camera)
+    for row in recover_and_stop(runs, robot):
+        console.print(f"[yellow]run {row['run_id']} was interrupted: {row['message']}[/]")
     record = RunRecord.create(runs, kind="run", planner=engine.name, config=str(config))
     robot.connect()
     try:
@@ -62,6 +80,7 @@ def run(
         ).run()
     finally:
         robot.disconnect()
+    exit_on_fault(result)
     console.print(f"run kept in {record.folder}: {result.status} — {result.message}")
     if result.status in ("clarify", "rejected"):
         raise typer.Exit(3)
