@@ -47,7 +47,7 @@ from tests.console.helpers import (  # noqa: E402
 )
 
 
-def trial(server: Server, session, step: int) -> dict[str, float]:  # noqa: ANN001
+def trial(server: Server, session, step: int) -> dict[str, float]:
     session.start()
     wait_for(session, "words")
     say_until_plan(session, operator_messages(session))

@@ -31,6 +31,7 @@ def test_demo_assembles_case1_and_replay_agrees(tmp_path: Path) -> None:
     p = _run(["demo", "--case", "1", "--product", "1", "--seed", "2", "--runs", "runs"], tmp_path)
     assert p.returncode == 0, p.stdout + p.stderr
     assert "assembled case 1 P1 in order" in p.stdout
+    assert "operator:" in p.stdout  # the words the demo plays are shown
     (run,) = list((tmp_path / "runs").glob("2*"))
     assert json.loads((run / "run.json").read_text())["status"] == "success"
     r = _run(["replay", str(run), "--json"], tmp_path)
@@ -71,6 +72,25 @@ def test_demo_bad_case_is_one_line(tmp_path: Path) -> None:
     assert p.returncode == 2
     assert p.stderr.strip().count("\n") == 0 and "no case 7" in p.stderr
     assert "Traceback" not in p.stderr
+
+
+@pytest.mark.slow
+def test_demo_records_the_assembly_as_a_video(tmp_path: Path) -> None:
+    p = _run(["demo", "--case", "1", "--seed", "1", "--runs", "runs", "--video", "demo.mp4"],
+             tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "video: demo.mp4" in p.stdout
+    import imageio.v2 as imageio
+
+    frames = imageio.mimread(tmp_path / "demo.mp4", memtest=False)
+    assert len(frames) > 20 and frames[0].shape == (360, 480, 3)
+    assert not (frames[0] == frames[-1]).all()  # the arm moved, the parts went in
+
+
+def test_demo_video_needs_mp4_or_gif(tmp_path: Path) -> None:
+    p = _run(["demo", "--video", "demo.avi"], tmp_path)
+    assert p.returncode == 2 and "--video must end in .mp4 or .gif" in p.stderr
+    assert not (tmp_path / "runs").exists()
 
 
 def test_replay_missing_run_is_one_line(tmp_path: Path) -> None:

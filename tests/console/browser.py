@@ -29,7 +29,7 @@ def have_chromium() -> bool:
     return CHROMIUM.is_file() and CHROMEDRIVER.is_file()
 
 
-def chromium(user_data_dir: Path):  # noqa: ANN201  (selenium's WebDriver)
+def chromium(user_data_dir: Path):
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -71,7 +71,7 @@ class Server:
         self.thread.join(10)
 
 
-def screenshot(driver, path: Path) -> Path:  # noqa: ANN001
+def screenshot(driver, path: Path) -> Path:
     """The page as a PNG under ``MAX_PNG_BYTES`` (shrunk by steps of 0.8 if needed)."""
     img = cv2.imdecode(np.frombuffer(driver.get_screenshot_as_png(), np.uint8), cv2.IMREAD_COLOR)
     path.parent.mkdir(parents=True, exist_ok=True)

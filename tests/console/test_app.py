@@ -20,12 +20,11 @@ from tests.console.helpers import (
     say_until_plan,
     twin_session,
     wait_for,
-    wait_until,
 )
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+def session(tmp_path_factory: pytest.TempPathFactory):
     s = twin_session(tmp_path_factory.mktemp("runs"))
     yield s
     end_run(s)

@@ -38,32 +38,32 @@ IMG = Path(__file__).resolve().parents[2] / "docs" / "img"
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+def session(tmp_path_factory: pytest.TempPathFactory):
     s = twin_session(tmp_path_factory.mktemp("runs"), seed=3)
     yield s
     end_run(s)
 
 
 @pytest.fixture(scope="module")
-def server(session: ConsoleSession):  # noqa: ANN201
+def server(session: ConsoleSession):
     s = Server(create_app(session))
     yield s
     s.stop()
 
 
 @pytest.fixture(scope="module")
-def driver(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
+def driver(tmp_path_factory: pytest.TempPathFactory):
     d = chromium(tmp_path_factory.mktemp("chromium-profile"))
     d.set_page_load_timeout(30)
     yield d
     d.quit()
 
 
-def by_id(driver, name: str):  # noqa: ANN001, ANN201
+def by_id(driver, name: str):
     return driver.find_element("id", name)
 
 
-def page_state(driver) -> tuple[str, str, str]:  # noqa: ANN001
+def page_state(driver) -> tuple[str, str, str]:
     """(loop state, what it waits for, how the run ended) as the page shows them."""
     return tuple(  # type: ignore[return-value]
         driver.execute_script(
@@ -73,7 +73,7 @@ def page_state(driver) -> tuple[str, str, str]:  # noqa: ANN001
     )
 
 
-def wait_page(driver, waiting: str = "", ended: str = "", timeout: float = 180) -> None:  # noqa: ANN001
+def wait_page(driver, waiting: str = "", ended: str = "", timeout: float = 180) -> None:
     def ok() -> bool:
         _, w, r = page_state(driver)
         if ended:
@@ -85,7 +85,7 @@ def wait_page(driver, waiting: str = "", ended: str = "", timeout: float = 180) 
     wait_until(ok, timeout, f"the page to show waiting={waiting!r} ended={ended!r}")
 
 
-def click_start(driver) -> None:  # noqa: ANN001
+def click_start(driver) -> None:
     """Start a run at the page and wait until the page shows the new run (not the last one)."""
     before = by_id(driver, "status").get_attribute("data-run")
     by_id(driver, "start").click()
@@ -93,14 +93,14 @@ def click_start(driver) -> None:  # noqa: ANN001
                60, "the new run on the page")
 
 
-def type_words(driver, text: str) -> None:  # noqa: ANN001
+def type_words(driver, text: str) -> None:
     box = by_id(driver, "say-text")
     box.clear()
     box.send_keys(text)
     by_id(driver, "say-send").click()
 
 
-def start_and_plan(driver, session: ConsoleSession, server: Server) -> list[str]:  # noqa: ANN001
+def start_and_plan(driver, session: ConsoleSession, server: Server) -> list[str]:
     """Start a run at the page, type the words (answering questions), wait for the plan."""
     click_start(driver)
     wait_page(driver, "words")
@@ -114,7 +114,7 @@ def start_and_plan(driver, session: ConsoleSession, server: Server) -> list[str]
         type_words(driver, pending.pop(0))
 
 
-def plan_rows(driver) -> list[str]:  # noqa: ANN001
+def plan_rows(driver) -> list[str]:
     return [r.text for r in driver.find_elements("css selector", "#plan-table tr.plan-step")]
 
 
@@ -164,7 +164,8 @@ def test_words_plan_approve_and_the_twin_assembles_case2_a_second_tab_sees_it(
     driver.switch_to.window(first)
     by_id(driver, "approve").click()
     wait_page(driver, ended="success", timeout=400)
-    marks = [e.get_attribute("data-verified") for e in driver.find_elements("css selector", "#steps li")]
+    steps = driver.find_elements("css selector", "#steps li")
+    marks = [e.get_attribute("data-verified") for e in steps]
     assert marks == ["true"] * len(PARTS)
     assert all(part_in_slot(session.handle.twin.scene, p) for p in PARTS)
     screenshot(driver, IMG / "console_assembled.png")

@@ -23,7 +23,7 @@ def _wait_for(op: WebOperator, what: str) -> None:
     raise AssertionError(f"never waited for {what}")
 
 
-def _in_thread(fn):  # noqa: ANN001, ANN202
+def _in_thread(fn):
     out: dict = {}
     t = threading.Thread(target=lambda: out.setdefault("v", fn()))
     t.start()

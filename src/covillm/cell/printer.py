@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from covillm.cell.events import Event, Finished, Localized, PlanReady, Said, StageDone, StepDone
@@ -13,8 +14,8 @@ from covillm.planning.plan import Plan
 
 class ConsolePrinter:
     """One line per stage (``✓ name  ms`` or ``✗ name  ms  error``), the parts found, the
-    questions asked back, the plan as a table, each finished step. ``folder``: where the run is
-    kept (named with the overlay)."""
+    operator's words, the questions asked back, the plan as a table, each finished step.
+    ``folder``: where the run is kept (named with the overlay)."""
 
     def __init__(self, console: Console | None = None, folder: Path | None = None) -> None:
         self.console = console or Console(stderr=True)
@@ -33,6 +34,8 @@ class ConsolePrinter:
             c.print(f"  {event.count} parts localized{where}")
         elif isinstance(event, Said) and event.role == "planner":
             c.print(f"[yellow]?[/] {event.text}")
+        elif isinstance(event, Said):  # the operator's words, typed or played by the demo
+            c.print(f"[bold cyan]operator:[/] {escape(event.text)}")
         elif isinstance(event, PlanReady):
             c.print(plan_table(event.plan))
         elif isinstance(event, StepDone):

@@ -18,6 +18,7 @@ from rich.table import Table
 
 from covillm.cli.app import app
 from covillm.config import load_config
+from covillm.errors import InputError
 
 if TYPE_CHECKING:
     from covillm.twin.cell import TwinCell
@@ -93,6 +94,8 @@ def demo(
     from covillm.products import get_product
     from covillm.twin.cell import TwinCell
 
+    if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
+        raise InputError(f"--video must end in .mp4 or .gif, got {video.name}")
     console = Console()
     cfg = load_config(config)
     prod = get_product(case, product)

@@ -49,9 +49,9 @@ class Hub:
     """Thread-safe state snapshot + broadcast. Message kinds and how they fold into the state:
 
     ``reset`` (a new run: clears everything but ``run_id``), ``state`` (the loop's state and its
-    plan step), ``waiting``/``stage``/``notice`` (set one key), ``say`` (append to ``chat``), ``detections``, ``plan`` (set),
-    ``step`` (append to ``steps``), ``finished`` (set, ``running`` false), ``image`` (bump the
-    version of one image).
+    plan step), ``waiting``/``stage``/``notice`` (set one key), ``say`` (append to ``chat``),
+    ``detections``, ``plan`` (set), ``step`` (append to ``steps``), ``finished`` (set,
+    ``running`` false), ``image`` (bump the version of one image).
     """
 
     def __init__(self) -> None:

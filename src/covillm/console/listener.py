@@ -14,6 +14,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
+
+from covillm.catalog import Catalog, load_catalog
 from covillm.cell.events import (
     Approval,
     Captured,
@@ -28,9 +31,6 @@ from covillm.cell.events import (
     StateEntered,
     StepDone,
 )
-from numpy.typing import NDArray
-
-from covillm.catalog import Catalog, load_catalog
 from covillm.console.hub import Hub
 from covillm.console.views import depth_view, detections_rows, plan_card, png
 from covillm.perception.overlay import render_overlay
