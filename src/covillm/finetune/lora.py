@@ -45,8 +45,8 @@ def _require() -> tuple[Any, Any, Any]:
         import transformers
     except ImportError as exc:
         raise FinetuneError(
-            f"local fine-tuning needs torch, transformers, peft and gguf ({exc}); install them "
-            "into the venv (CPU torch first)"
+            "local fine-tuning needs torch, transformers, peft and gguf (the 'finetune' extra, not "
+            f"in the core install): run scripts/setup.sh --extras finetune ({exc})"
         ) from exc
     return torch, transformers, peft
 
