@@ -18,7 +18,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --extras) IFS=, read -r -a more <<< "${2:?--extras needs a list, e.g. llm,finetune}"; extras+=("${more[@]}"); shift 2 ;;
     --all) extras+=(llm finetune); browser=1; shift ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "[setup] unknown argument: $1 (see scripts/setup.sh --help)" >&2; exit 2 ;;
   esac
 done
