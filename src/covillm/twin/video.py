@@ -56,7 +56,7 @@ class TwinVideo:
                                                   loop=0)
             else:
                 self._writer = imageio.get_writer(self.path, fps=self.fps, codec="libx264",
-                                                  quality=6, macro_block_size=16)
+                                                  quality=6, macro_block_size=8)
         except (OSError, ValueError) as exc:
             raise InputError(f"cannot write video {self.path}: {exc}") from exc
         self.grab()
