@@ -60,3 +60,15 @@ def test_every_page_gets_every_update_published_from_another_thread() -> None:
     for updates in pages:
         assert [u["msg"]["text"] for u in updates] == ["q0", "q1", "q2"]
         assert len(updates[-1]["state"]["chat"]) == 3  # each update carries the new snapshot
+
+
+def test_the_loop_never_imports_the_console() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, covillm.cell.loop, covillm.cli.demo\n"
+        "print(any(m.startswith('covillm.console') for m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
