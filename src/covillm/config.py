@@ -9,6 +9,7 @@ range when a value is wrong.
 from __future__ import annotations
 
 import tomllib
+from datetime import datetime
 from pathlib import Path
 from typing import Any, Literal
 
@@ -34,6 +35,12 @@ class CameraSettings(_Section):
     burst: int = Field(8, ge=1, le=120, description="frames per capture; the last is kept")
     timeout_s: float = Field(2.0, gt=0, le=60, description="wait for one frame before giving up")
     intrinsics: Intrinsics | None = Field(None, description="override the device's intrinsics")
+    colour: bool = Field(True, description="also stream colour (aligned to depth for the run)")
+    colour_width: int = Field(1280, ge=320, le=1920, description="colour stream for calibration")
+    colour_height: int = Field(720, ge=240, le=1080)
+    mount_changed_at: datetime | None = Field(
+        None, description="when the camera mount last changed; a calibration must be younger"
+    )
 
 
 class FilterSettings(_Section):
@@ -126,9 +133,36 @@ class ExtrinsicSettings(_Section):
         (0.0, 0.0, 0.0), description="roll, pitch, yaw of the camera axes in the flange frame (rad)"
     )
 
+    method: str | None = Field(None, description="hand-eye method that gave the value")
+    calibrated_at: datetime | None = Field(None, description="when the hand-eye ran")
+    residual_mm: float | None = Field(None, ge=0, description="AX = XB residual (mm)")
+    residual_deg: float | None = Field(None, ge=0, description="AX = XB residual (degrees)")
+    reprojection_px: float | None = Field(None, ge=0, description="RMS reprojection (px)")
+    max_residual_mm: float = Field(2.0, gt=0, le=50, description="check: residual limit (mm)")
+    max_residual_deg: float = Field(0.5, gt=0, le=10, description="check: residual limit (°)")
+    max_spread_mm: float = Field(
+        2.0, gt=0, le=50, description="check: board marker seen from the check poses agrees"
+    )
+
     @property
     def T_flange_camera(self) -> np.ndarray:
         return T_from_xyz_rpy(self.translation, self.rpy)
+
+
+class BoardSettings(_Section):
+    """The task board's plate frame in the base frame, and the marker fixed on the plate.
+
+    ``xyz``/``rpy`` come from ``covillm calibrate board``; left unset, the twin's layout
+    (``data/cell.toml``) is used. The slots follow from the pose (catalog positions in the
+    plate frame). The marker (a 4 x 4 ChArUco, ids 50–57) lies on the plate top face, face up,
+    its printed top-left corner at ``marker_xy`` in the plate frame, turned ``marker_yaw``.
+    """
+
+    xyz: tuple[float, float, float] | None = Field(None, description="plate origin in base (m)")
+    rpy: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="plate axes (rad)")
+    measured_at: datetime | None = None
+    marker_xy: tuple[float, float] = Field((0.106, 0.358), description="in the plate frame (m)")
+    marker_yaw: float = Field(0.0, ge=-3.1416, le=3.1416)
 
 
 class RobotSettings(_Section):
@@ -187,6 +221,7 @@ class CellConfig(_Section):
     localization: LocalizationSettings = Field(default_factory=LocalizationSettings)
     extrinsic: ExtrinsicSettings = Field(default_factory=ExtrinsicSettings)
     robot: RobotSettings = Field(default_factory=RobotSettings)
+    board: BoardSettings = Field(default_factory=BoardSettings)
     planner: PlannerSettings = Field(default_factory=PlannerSettings)
 
 

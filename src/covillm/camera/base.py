@@ -54,6 +54,26 @@ class DepthFrame:
         return self.depth.astype(np.float64) * self.intrinsics.depth_scale
 
 
+@dataclass
+class ColourFrame:
+    """One RGB image (H x W x 3, uint8) from the camera's colour stream.
+
+    ``T_depth_colour`` is the colour optical frame's pose in the depth frame (identity when the
+    image was aligned to depth with ``rs.align``, whose intrinsics are then the depth's).
+    """
+
+    image: NDArray[np.uint8]
+    intrinsics: Intrinsics
+    T_depth_colour: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
+    timestamp_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.image.dtype != np.uint8 or self.image.ndim != 3 or self.image.shape[2] != 3:
+            raise CameraError(f"colour must be an HxWx3 uint8 image, got {self.image.shape}")
+        if self.image.shape[:2] != (self.intrinsics.height, self.intrinsics.width):
+            raise CameraError("colour image size does not match its intrinsics")
+
+
 class Camera(ABC):
     """A source of raw librealsense depth frames.
 
@@ -76,6 +96,12 @@ class Camera(ABC):
     @abstractmethod
     def read(self) -> rs.depth_frame:
         """The next raw depth frame. Raises :class:`CameraError` on timeout or loss."""
+
+    def read_colour(self, aligned: bool = False) -> ColourFrame | None:
+        """The colour image taken with the last depth frame: as the colour imager saw it, or
+        ``aligned`` to the depth image (pixel for pixel, depth intrinsics). ``None`` when this
+        backend has no colour stream (the default, so depth-only backends need not change)."""
+        return None
 
     def __enter__(self) -> Camera:
         self.start()

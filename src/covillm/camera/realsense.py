@@ -5,18 +5,25 @@ After :meth:`RealSenseCamera.start` the intrinsics are the device's own (read fr
 stream profile) and the depth units come from the depth sensor (``get_depth_scale()``, m/unit).
 ``CameraSettings.intrinsics`` replaces the lens parameters (e.g. after a recalibration); the
 depth units always stay the device's, since they define the raw data.
+
+With ``CameraSettings.colour`` the RGB8 colour stream runs beside depth. :meth:`read_colour`
+gives the colour frame of the last :meth:`read`: raw (colour intrinsics, ``T_depth_colour`` from
+the device's depth→colour extrinsics, whose rotation librealsense stores column-major), or
+aligned to depth by ``rs.align(rs.stream.depth)`` (depth intrinsics, identity extrinsic).
 """
 
 from __future__ import annotations
 
 import contextlib
 
+import numpy as np
 import pyrealsense2 as rs
 
-from covillm.camera.base import Camera, CameraError
+from covillm.camera.base import Camera, CameraError, ColourFrame
 from covillm.camera.software import intrinsics_from_rs
 from covillm.config import CameraSettings
 from covillm.geometry.intrinsics import Intrinsics
+from covillm.geometry.transforms import invert, make_T
 
 
 def connected_serials() -> list[str]:
@@ -31,6 +38,10 @@ class RealSenseCamera(Camera):
         self.settings = settings or CameraSettings()
         self._pipeline: rs.pipeline | None = None
         self._intrinsics: Intrinsics | None = None
+        self._colour_intrinsics: Intrinsics | None = None
+        self._T_depth_colour = np.eye(4)
+        self._frames: rs.composite_frame | None = None
+        self._align = rs.align(rs.stream.depth)
 
     @property
     def intrinsics(self) -> Intrinsics:
@@ -55,6 +66,9 @@ class RealSenseCamera(Camera):
         if s.serial is not None:
             config.enable_device(s.serial)
         config.enable_stream(rs.stream.depth, s.width, s.height, rs.format.z16, s.fps)
+        if s.colour:
+            config.enable_stream(rs.stream.color, s.colour_width, s.colour_height,
+                                 rs.format.rgb8, s.fps)
         pipeline = rs.pipeline()
         try:
             profile = pipeline.start(config)
@@ -66,6 +80,12 @@ class RealSenseCamera(Camera):
             stream = profile.get_stream(rs.stream.depth).as_video_stream_profile()
             scale = profile.get_device().first_depth_sensor().get_depth_scale()
             device_intrinsics = intrinsics_from_rs(stream.get_intrinsics(), scale)
+            if s.colour:
+                colour = profile.get_stream(rs.stream.color).as_video_stream_profile()
+                self._colour_intrinsics = intrinsics_from_rs(colour.get_intrinsics(), scale)
+                ext = stream.get_extrinsics_to(colour)
+                R = np.asarray(ext.rotation, dtype=float).reshape(3, 3).T
+                self._T_depth_colour = invert(make_T(R, ext.translation))
         except RuntimeError as exc:
             pipeline.stop()
             raise CameraError(f"cannot read the depth stream's intrinsics: {exc}") from exc
@@ -91,7 +111,24 @@ class RealSenseCamera(Camera):
             raise CameraError(
                 f"no depth frame from the RealSense within {self.settings.timeout_s} s"
             )
+        self._frames = frames
         return depth
+
+    def read_colour(self, aligned: bool = False) -> ColourFrame | None:
+        if not self.settings.colour or self._colour_intrinsics is None:
+            return None
+        if self._frames is None:
+            self.read()
+        assert self._frames is not None
+        frames = self._align.process(self._frames) if aligned else self._frames
+        colour = frames.get_color_frame()
+        if not colour:
+            raise CameraError("the RealSense frame set has no colour frame")
+        image = np.array(np.asanyarray(colour.get_data()), dtype=np.uint8, copy=True)
+        if aligned:
+            return ColourFrame(image, self.intrinsics, np.eye(4), colour.get_timestamp() / 1000)
+        return ColourFrame(image, self._colour_intrinsics, self._T_depth_colour.copy(),
+                           colour.get_timestamp() / 1000)
 
 
 def _override(device: Intrinsics, override: Intrinsics | None) -> Intrinsics:

@@ -141,11 +141,15 @@ class AssemblyLoop:
             chain = FilterChain.from_settings(self.config.filters)
             frame = capture(self.camera, chain, self.config.camera.burst, T_base_flange)
             cv2.imwrite(str(self.record.path("depth.png")), frame.depth)
+            colour = self.camera.read_colour(aligned=True) if self.config.camera.colour else None
+            if colour is not None:
+                cv2.imwrite(str(self.record.path("colour.png")), colour.image[:, :, ::-1])
             frame.intrinsics.to_json(self.record.path("intrinsics.json"))
             self.record.write_json("flange_pose.json", T_base_flange)
         with self.stage("localize"):
             loc = localize(frame, self.config.localization, self.config.extrinsic.T_flange_camera)
-            save_localization(loc, self.record.folder)
+            save_localization(loc, self.record.folder,
+                              None if colour is None else colour.image)
             detections = loc.to_file()
         self.console.print(
             f"  {len(detections.detections)} parts localized; overlay: "

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pyrealsense2 as rs
 
-from covillm.camera.base import Camera
+from covillm.camera.base import Camera, ColourFrame
 from covillm.camera.recording import RecordingWriter
 from covillm.geometry.intrinsics import Intrinsics
 
@@ -33,6 +33,9 @@ class RecordedCamera(Camera):
     @property
     def intrinsics(self) -> Intrinsics:
         return self.inner.intrinsics
+
+    def read_colour(self, aligned: bool = False) -> ColourFrame | None:
+        return self.inner.read_colour(aligned)
 
     def read(self) -> rs.depth_frame:
         frame = self.inner.read()

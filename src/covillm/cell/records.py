@@ -6,6 +6,7 @@ A run folder holds what is needed to understand or replay it::
       run.json            what was asked (product, planner, seed, config) and how it ended
       events.jsonl        one line per stage: name, start, duration, outcome
       depth.png, intrinsics.json, flange_pose.json   the filtered frame the plan was made on
+      colour.png          the colour image aligned to depth (when the camera has colour)
       recording.db3       the raw burst (when the camera backend can record)
       detections.json, overlay.png                  localization
       words.jsonl         every operator message and every question asked back

@@ -11,6 +11,8 @@ import sys
 import typer
 
 from covillm.cli import bench as _bench  # noqa: F401  (registers commands)
+from covillm.cli import calibrate as _calibrate  # noqa: F401
+from covillm.cli import check as _check  # noqa: F401
 from covillm.cli import demo as _demo  # noqa: F401
 from covillm.cli import finetune as _finetune  # noqa: F401
 from covillm.cli import localize as _localize  # noqa: F401

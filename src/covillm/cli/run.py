@@ -14,6 +14,7 @@ from covillm.config import load_config
 
 _RUN_HELP = """Run the collaborative loop on the real cell: D435 on the flange, xArm 6 at robot.ip.
 
+It first runs the pre-flight (covillm check) and stops if any item fails.
 The operator types at the terminal: first which part is which (as numbered on the overlay, which
 is written to the run folder) and what to assemble in which order, then answers any question the
 planner asks back. The plan is shown and NOTHING MOVES until you approve it. Ctrl-C, a robot
@@ -40,10 +41,14 @@ def run(
     from covillm.cell.records import RunRecord
     from covillm.planning.planner import make_planner
     from covillm.robot.factory import make_robot
-    from covillm.twin.scene import slot_pose_base
+    from covillm.calibration.board_pose import slot_pose
+    from covillm.cli.check import run_checks
 
     console = Console()
     cfg = load_config(config)
+    if not run_checks(cfg):
+        console.print("[red]pre-flight failed[/]: fix the FAIL lines above (covillm check)")
+        raise typer.Exit(1)
     engine = make_planner(planner, cfg.planner)
     robot = make_robot(cfg)
     camera = RealSenseCamera(cfg.camera)
@@ -53,7 +58,7 @@ def run(
         cell = Cell(
             camera=camera,
             robot=robot,
-            slot_pose=lambda s: slot_pose_base(s, cfg),
+            slot_pose=lambda s: slot_pose(s, cfg),
             verify=None,
             name="cell",
         )

@@ -263,8 +263,10 @@ def _result(
     )
 
 
-def save_localization(loc: Localization, out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``out_dir/detections.json`` and ``out_dir/overlay.png``; return both paths."""
+def save_localization(loc: Localization, out_dir: str | Path,
+                      colour: NDArray[np.uint8] | None = None) -> tuple[Path, Path]:
+    """Write ``out_dir/detections.json`` and ``out_dir/overlay.png`` (drawn on ``colour``, RGB
+    aligned to depth, when given); return both paths."""
     from covillm.perception.overlay import write_overlay
 
     out = Path(out_dir)
@@ -273,5 +275,5 @@ def save_localization(loc: Localization, out_dir: str | Path) -> tuple[Path, Pat
     except OSError as exc:
         raise PerceptionError(f"cannot create output folder {out}: {exc}") from exc
     json_path = write_detections(loc.to_file(), out / "detections.json")
-    png_path = write_overlay(loc, out / "overlay.png")
+    png_path = write_overlay(loc, out / "overlay.png", colour)
     return json_path, png_path

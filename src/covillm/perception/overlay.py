@@ -78,13 +78,18 @@ def legend(loc: Localization) -> str:
     return f"d_s {loc.surface_depth_m * 1000:.0f} mm | {model} | {n} part{'s' if n != 1 else ''}"
 
 
-def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8]:
+def render_overlay(loc: Localization, min_width: int = 1280,
+                   colour: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
     """The overlay as a BGR ``uint8`` image, the frame enlarged by a whole factor to at least
-    ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible)."""
+    ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible).
+    Drawn on ``colour`` (RGB aligned to the depth image) when given, else on the height map."""
     height = loc.height_m
     k = max(1, -(-min_width // height.shape[1]))
     tops = [d.height_m for d in loc.detections]
-    img = colorize_height(height, max([0.03, *tops]))
+    if colour is not None and colour.shape[:2] == height.shape:
+        img = np.ascontiguousarray(colour[:, :, ::-1])
+    else:
+        img = colorize_height(height, max([0.03, *tops]))
     parts = np.zeros(height.shape, dtype=np.uint8)
     for det in loc.detections:
         cv2.drawContours(parts, [det.contour.reshape(-1, 1, 2)], -1, 1, thickness=cv2.FILLED)
@@ -127,9 +132,11 @@ def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8
     return img
 
 
-def write_overlay(loc: Localization, path: str | Path) -> Path:
+def write_overlay(loc: Localization, path: str | Path,
+                  colour: NDArray[np.uint8] | None = None) -> Path:
     """Render :func:`render_overlay` to a PNG file."""
     path = Path(path)
-    if not cv2.imwrite(str(path), render_overlay(loc), [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+    img = render_overlay(loc, colour=colour)
+    if not cv2.imwrite(str(path), img, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise PerceptionError(f"cannot write overlay image {path}")
     return path

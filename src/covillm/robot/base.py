@@ -54,6 +54,16 @@ class Robot(ABC):
     def stop(self) -> None:
         """Stop all motion now (emergency stop on hardware)."""
 
+    def check_pose(self, T_base_flange: NDArray[np.float64]) -> object:
+        """Raise :class:`WorkspaceError` if :meth:`move_to` would refuse the pose, without
+        moving. Backends check their box and reach; this default checks nothing."""
+        return T_base_flange
+
+    def verify_limits(self) -> str:
+        """Read the controller's own limits back; raise :class:`RobotError` if they differ from
+        the configuration. Returns a one-line summary. Default: a backend without any."""
+        return "no controller-side limits on this backend (its box is checked in software)"
+
     def open_gripper(self) -> None:
         self.set_gripper(0.084)
 

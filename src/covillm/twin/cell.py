@@ -26,15 +26,19 @@ from types import TracebackType
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from covillm.camera.recording import RecordingWriter
 from covillm.catalog import load_catalog
-from covillm.config import CellConfig
+from covillm.config import CellConfig, ExtrinsicSettings
 from covillm.errors import InputError
 from covillm.geometry.intrinsics import Intrinsics, d435_640x480
 from covillm.geometry.transforms import transform_point
 from covillm.robot.skills import go_to_scan_pose
 from covillm.twin.arm import TwinArm
+from covillm.calibration.charuco import CALIBRATION_TARGET
+from covillm.twin.charuco_target import add_board_marker, add_charuco, set_camera_mount
+from covillm.twin.colour import ColourModel, SimulatedD435Colour
 from covillm.twin.depth_sensor import D435ErrorModel, SimulatedD435
 from covillm.twin.scene import TwinScene, build_scene
 
@@ -67,22 +71,45 @@ class TwinCell:
         parts: Sequence[str] = (),
         seed: int = 0,
         error: D435ErrorModel | None = None,
+        camera_mount: NDArray[np.float64] | None = None,
+        target: NDArray[np.float64] | None = None,
+        colour_model: ColourModel | None = None,
     ) -> None:
+        """``camera_mount``: where the camera really is on the flange (``T_flange_camera``); by
+        default where the config says. The config keeps believing its own value.
+        ``target``: put the hand-eye ChArUco target on the table at ``T_base_board``."""
         self.config = config or CellConfig()
         self.seed = int(seed)
-        self.scene: TwinScene = build_scene(parts, self.seed, self.config)
+        extras = [lambda spec: add_board_marker(spec, self.config)]
+        if target is not None:
+            T_target = np.asarray(target, dtype=float)
+            extras.append(lambda spec: add_charuco(spec, CALIBRATION_TARGET, T_target, "target"))
+        self.T_base_target = None if target is None else np.asarray(target, dtype=float)
+        self.scene: TwinScene = build_scene(parts, self.seed, self.config, extras)
+        self.T_flange_camera_nominal = ExtrinsicSettings().T_flange_camera
+        self.T_flange_camera_truth = (self.config.extrinsic.T_flange_camera if camera_mount is None
+                                      else np.asarray(camera_mount, dtype=float))
+        if camera_mount is not None:
+            set_camera_mount(self.scene.model, self.scene.data, self.T_flange_camera_truth)
         self.arm = TwinArm(self.scene, self.config)
-        self.sensor = SimulatedD435(
+        self.sensor = SimulatedD435Colour(
             self.scene.model,
             self.scene.data,
             intrinsics=camera_intrinsics(self.config),
             error=error,
             seed=self.seed,
+            colour_model=colour_model,
+            colour_seed=self.seed,
         )
 
     @property
     def robot(self) -> TwinArm:
         return self.arm
+
+    @property
+    def T_base_plate(self) -> NDArray[np.float64]:
+        """The task board's true plate pose (the twin's layout)."""
+        return self.scene.T_base_plate
 
     @property
     def camera(self) -> SimulatedD435:

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import itertools
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
@@ -437,10 +437,14 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
     return spec
 
 
-def build_scene(parts: Sequence[str], seed: int, config: CellConfig | None = None) -> TwinScene:
-    """Compile the cell with ``parts`` staged from ``seed``; the arm starts at :data:`HOME_Q`."""
+def build_scene(parts: Sequence[str], seed: int, config: CellConfig | None = None,
+                extras: Sequence[Callable[[mujoco.MjSpec], None]] = ()) -> TwinScene:
+    """Compile the cell with ``parts`` staged from ``seed``; the arm starts at :data:`HOME_Q`.
+    Each of ``extras`` may add to the spec before it is compiled (e.g. a calibration target)."""
     config = config or CellConfig()
     spec = build_spec(parts, seed, config)
+    for extra in extras:
+        extra(spec)
     try:
         model = spec.compile()
     except ValueError as exc:

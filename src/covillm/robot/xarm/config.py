@@ -37,6 +37,8 @@ class XArmConfig:
     move_timeout_s: float = 60.0
     gripper_timeout_s: float = 10.0
     flange_tcp: bool = True
+    controller_limits: bool = True
+    collision_sensitivity: int = 3
 
     def __post_init__(self) -> None:
         if self.speed_max <= 0 or self.accel_max <= 0:
@@ -45,6 +47,8 @@ class XArmConfig:
             raise RobotError("xArm workspace_min must be below workspace_max on every axis")
         if not 0.015 <= self.gripper_speed <= 0.225:
             raise RobotError(f"gripper_speed {self.gripper_speed} m/s outside 0.015–0.225 m/s")
+        if not 0 <= self.collision_sensitivity <= 5:
+            raise RobotError(f"collision_sensitivity {self.collision_sensitivity} outside 0–5")
         if not 1 <= self.gripper_force <= 100:
             raise RobotError(f"gripper_force {self.gripper_force} outside 1–100")
 

@@ -8,7 +8,12 @@ connected, or after :meth:`stop`) raises :class:`~covillm.robot.base.RobotError`
 accelerations are capped by the config. Every non-zero SDK code becomes a typed
 :class:`~covillm.robot.xarm.codes.XArmError`.
 
-The TCP offset is set to zero on connect, so the controller's pose is the flange's.
+The TCP offset is set to zero on connect, so the controller's pose is the flange's. Connect
+then sets the controller's own limits (:mod:`.limits`: reduced mode with the workspace box,
+fence, collision sensitivity, the G2's tool model), reads them back and refuses to go on if they
+differ. Where the firmware supports it, every move is first checked without moving
+(``set_only_check_type(1)``; a refusal comes back in ``only_check_result``). The SDK's error and
+warning callback marks the arm faulted: the next command raises, which stops the loop.
 """
 
 from __future__ import annotations
@@ -22,8 +27,21 @@ from xarm.wrapper import XArmAPI
 
 from covillm.geometry.transforms import as_T
 from covillm.robot.base import Robot, RobotError, WorkspaceError
-from covillm.robot.xarm.codes import XArmConnectionError, check
+from covillm.robot.xarm.codes import (
+    XArmConnectionError,
+    XArmControllerError,
+    XArmLimitError,
+    check,
+    controller_error_text,
+    controller_warn_text,
+)
 from covillm.robot.xarm.config import GRIPPER_STROKE_M, XArmConfig
+from covillm.robot.xarm.limits import (
+    ControllerLimits,
+    apply_limits,
+    read_back,
+    supports_only_check,
+)
 from covillm.robot.xarm.units import T_from_sdk_pose, metres, mm, sdk_pose_from_T
 
 
@@ -34,6 +52,9 @@ class XArmRobot(Robot):
         self.config = config or XArmConfig()
         self._api: Any = None
         self._motion_enabled = False
+        self.fault: str | None = None
+        self.limits = ControllerLimits.from_config(self.config)
+        self.only_check = False
 
     @property
     def connected(self) -> bool:
@@ -64,15 +85,38 @@ class XArmRobot(Robot):
                 check(
                     api.set_tcp_offset([0, 0, 0, 0, 0, 0], is_radian=False), "set_tcp_offset", api
                 )
+            if self.config.controller_limits:
+                apply_limits(api, self.limits)
             check(api.set_mode(0), "set_mode(0)", api)
             check(api.set_state(0), "set_state(0)", api)
+            if self.config.controller_limits:
+                read_back(api, self.limits)
             if self.config.gripper:
                 check(api.set_gripper_mode(0), "set_gripper_mode(0)", api)
                 check(api.set_gripper_enable(True), "set_gripper_enable(True)", api)
         except RobotError:
             self.disconnect()
             raise
+        self.only_check = supports_only_check(api)
+        self.fault = None
+        api.register_error_warn_changed_callback(self._on_error_warn)
         self._motion_enabled = True
+
+    def _on_error_warn(self, data: dict[str, Any]) -> None:
+        """SDK callback (its report thread): a non-zero error or warning faults the arm."""
+        err, warn = int(data.get("error_code", 0) or 0), int(data.get("warn_code", 0) or 0)
+        if err:
+            self.fault = f"controller error C{err}: {controller_error_text(err)}"
+        elif warn:
+            self.fault = f"controller warning W{warn}: {controller_warn_text(warn)}"
+        else:
+            return
+        self._motion_enabled = False
+
+    def verify_limits(self) -> str:
+        """Read the controller's limits back (:func:`.limits.read_back`)."""
+        api = self._require_link("get_reduced_states")
+        return read_back(api, self.limits)
 
     def disconnect(self) -> None:
         api, self._api, self._motion_enabled = self._api, None, False
@@ -101,6 +145,8 @@ class XArmRobot(Robot):
         return T
 
     def _require_motion(self, what: str) -> Any:
+        if self.fault is not None:
+            raise XArmControllerError(1, what, "the arm reported a fault", self.fault)
         if not self.motion_enabled:
             state = "stopped" if self.connected else "not connected"
             raise RobotError(
@@ -127,19 +173,20 @@ class XArmRobot(Robot):
         v = min(speed or self.config.speed_max, self.config.speed_max)
         api = self._require_motion("move")
         x, y, z, roll, pitch, yaw = sdk_pose_from_T(T)
-        code = api.set_position(
-            x=x,
-            y=y,
-            z=z,
-            roll=roll,
-            pitch=pitch,
-            yaw=yaw,
-            speed=mm(v),
-            mvacc=mm(self.config.accel_max),
-            is_radian=False,
-            wait=True,
-            timeout=self.config.move_timeout_s,
-        )
+        kwargs = {"x": x, "y": y, "z": z, "roll": roll, "pitch": pitch, "yaw": yaw,
+                  "speed": mm(v), "mvacc": mm(self.config.accel_max), "is_radian": False,
+                  "wait": True, "timeout": self.config.move_timeout_s}
+        if self.only_check:
+            check(api.set_only_check_type(1), "set_only_check_type(1)", api)
+            try:
+                code = api.set_position(**kwargs)
+            finally:
+                api.set_only_check_type(0)
+            if code != 0:
+                raise XArmLimitError(code, "path check (set_only_check_type)",
+                                     "the controller refuses this path",
+                                     f"only_check_result {api.only_check_result}")
+        code = api.set_position(**kwargs)
         check(code, "set_position", api)
 
     def set_gripper(self, width: float) -> None:
