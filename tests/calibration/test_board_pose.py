@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from synth_views import view_from
+from tests.calibration.synth_views import view_from
 
 from covillm.calibration.board_pose import (
     T_plate_marker,

@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 from PIL import Image
-from synth_views import K
+from tests.calibration.synth_views import K
 
 from covillm.calibration.charuco import (
     BOARD_MARKER,

@@ -106,4 +106,5 @@ def set_camera_mount(model: mujoco.MjModel, data: mujoco.MjData,
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(T_flange_camera[:3, :3]).reshape(-1))
     model.site_pos[site] = T_flange_camera[:3, 3]
     model.site_quat[site] = q
+    model.site_sameframe[site] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE  # compiled as "no turn"
     mujoco.mj_kinematics(model, data)
