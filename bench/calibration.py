@@ -8,6 +8,10 @@ hand-eye``) and the clean colour render of each pose is kept. Then, without movi
 * noise: the first 15 views with noise σ = 0, 2.5, 5, 10 grey levels (blur 1 px), and blur
   2 px at σ 2.5.
 
+``--recovery`` instead runs the whole ``covillm calibrate hand-eye --twin`` procedure for each
+seed with 12 and with 15 poses, then ``covillm calibrate board --twin`` with the estimate, and
+prints every method's error and the board pose error over the seeds.
+
 Every cell is one calibration with all five OpenCV methods and the joint refinement; the error is
 the estimate's distance from the twin's true ``T_flange_camera``. Prints median and max over the
 seeds and writes a plot.
@@ -28,11 +32,11 @@ from rich.progress import track
 from rich.table import Table
 
 from covillm.calibration.charuco import CALIBRATION_TARGET, detect
-from covillm.errors import CovillmError
 from covillm.calibration.handeye import Sample, calibrate, pose_error
 from covillm.calibration.poses import plan_poses
 from covillm.config import CellConfig
-from covillm.geometry.transforms import invert, make_T
+from covillm.errors import CovillmError
+from covillm.geometry.transforms import invert, make_T, xyz_rpy_from_T
 from covillm.robot.skills import go_to_scan_pose
 from covillm.studies.calibration_twin import twin_cell
 from covillm.twin.colour import ColourModel
@@ -101,14 +105,62 @@ def _summary(rows: dict[str, list[dict[str, tuple[float, float]]]], title: str,
     return summary
 
 
+def recovery(seeds: range, console: Console, out: Path | None) -> None:
+    """The CLI procedure per seed (12 and 15 poses), every method's error, the board pose."""
+    from covillm.studies.calibration_twin import twin_board, twin_hand_eye
+
+    rows: list[dict[str, object]] = []
+    for seed in track(list(seeds), description="seeds"):
+        for n in (12, 15):
+            run, rec = twin_hand_eye(seed, n, CellConfig())
+            cfg = CellConfig()
+            cfg.extrinsic.translation, cfg.extrinsic.rpy = (
+                tuple(v) for v in xyz_rpy_from_T(run.T_flange_camera))
+            board = twin_board(seed, cfg) if n == 15 else None
+            rows.append({"seed": seed, "poses": n, "used": rec["n_poses"], "kept": rec["method"],
+                         "nominal": rec["nominal_error"], "error": rec["error"],
+                         "methods": {k: m.get("error_vs_truth") for k, m in rec["methods"].items()},
+                         "board": None if board is None else board["error"],
+                         "reprojection_px": rec["reprojection_px"]})
+    table = Table(title=f"hand-eye recovery in the twin, seeds {seeds.start}–{seeds.stop - 1}")
+    names = list(rows[0]["methods"])  # type: ignore[arg-type]
+    for c in ("poses", "nominal mm/°", *names, "board mm/°"):
+        table.add_column(f"{c} (max)" if c in names else c)
+    for n in (12, 15):
+        sel = [r for r in rows if r["poses"] == n]
+        cells = []
+        for name in names:
+            e = [r["methods"][name] for r in sel]  # type: ignore[index]
+            ok = [x for x in e if x is not None]
+            cells.append(f"{max(x['mm'] for x in ok):.3f}/{max(x['deg'] for x in ok):.3f}"
+                         + (f" ({len(e) - len(ok)} failed)" if len(ok) < len(e) else ""))
+        nom = [r["nominal"] for r in sel]
+        boards = [r["board"] for r in sel if r["board"] is not None]
+        b = (f"{max(x['mm'] for x in boards):.3f}/{max(x['deg'] for x in boards):.3f}"  # type: ignore[index]
+             if boards else "—")
+        table.add_row(str(n), f"{min(x['mm'] for x in nom):.1f}–{max(x['mm'] for x in nom):.1f}/"  # type: ignore[index]
+                      f"{min(x['deg'] for x in nom):.2f}–{max(x['deg'] for x in nom):.2f}",  # type: ignore[index]
+                      *cells, b)
+    console.print(table)
+    kept = [r["error"] for r in rows]
+    console.print(f"kept estimate over {len(rows)} runs: max {max(k['mm'] for k in kept):.3f} mm, "  # type: ignore[index]
+                  f"{max(k['deg'] for k in kept):.3f}°")  # type: ignore[index]
+    if out:
+        out.write_text(json.dumps(rows, indent=1) + "\n")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--first-seed", type=int, default=100)
     ap.add_argument("--plot", type=Path, default=None)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--recovery", action="store_true", help="the CLI procedure per seed")
     a = ap.parse_args()
     console = Console()
+    if a.recovery:
+        recovery(range(a.first_seed, a.first_seed + a.seeds), console, a.json)
+        return
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     by_count: dict[str, list] = {str(k): [] for k in COUNTS}
     by_noise: dict[str, list] = {f"blur {b:g} px, noise {s:g}": [] for b, s in NOISE}

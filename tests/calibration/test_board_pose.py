@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.calibration.synth_views import view_from
 
 from covillm.calibration.board_pose import (
     T_plate_marker,
@@ -17,6 +16,7 @@ from covillm.calibration.handeye import pose_error
 from covillm.config import CellConfig
 from covillm.geometry.transforms import T_from_xyz_rpy, invert, make_T, rotation_from_rpy
 from covillm.twin.scene import slot_pose_base
+from tests.calibration.synth_views import view_from
 
 
 def test_three_points_give_the_plate_frame() -> None:

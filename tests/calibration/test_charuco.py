@@ -8,7 +8,6 @@ import cv2
 import numpy as np
 import pytest
 from PIL import Image
-from tests.calibration.synth_views import K
 
 from covillm.calibration.charuco import (
     BOARD_MARKER,
@@ -22,6 +21,7 @@ from covillm.calibration.handeye import pose_error
 from covillm.calibration.poses import look_at
 from covillm.errors import InputError
 from covillm.geometry.transforms import invert
+from tests.calibration.synth_views import K
 
 PX_PER_M = 4000.0
 
@@ -59,7 +59,7 @@ def test_nothing_in_view_is_one_clear_error() -> None:
 
 def test_the_board_marker_is_not_the_target() -> None:
     T_cb = invert(look_at(CALIBRATION_TARGET.center, CALIBRATION_TARGET.center +
-                          [0, 0, -0.35], np.array([1.0, 0, 0]), 0.0))
+                          np.array([0, 0, -0.35]), np.array([1.0, 0, 0]), 0.0))
     with pytest.raises(BoardNotSeenError):
         detect(_render(T_cb), K, BOARD_MARKER)
 

@@ -1,10 +1,9 @@
-"""Hand-eye on synthetic views: every method runs, the refinement recovers X, bad data is refused."""
+"""Hand-eye on synthetic views: the methods and the refinement recover X; bad data is refused."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from tests.calibration.synth_views import K, T_BASE_BOARD, X_TRUE, samples
 
 from covillm.calibration.errors import (
     DuplicatePosesError,
@@ -13,6 +12,7 @@ from covillm.calibration.errors import (
 )
 from covillm.calibration.handeye import METHODS, axxb_residual, calibrate, check_poses, pose_error
 from covillm.geometry.transforms import make_T, rotation_from_rpy
+from tests.calibration.synth_views import T_BASE_BOARD, X_TRUE, K, samples
 
 
 def test_all_methods_and_the_refinement_recover_x() -> None:
@@ -51,7 +51,7 @@ def test_too_few_poses() -> None:
 def test_one_rotation_only() -> None:
     R = rotation_from_rpy(np.pi, 0, 0)
     poses = [make_T(R, [0.3 + 0.02 * k, 0.1 * (k % 2), 0.4]) for k in range(8)]
-    with pytest.raises(TooLittleRotationError, match="rotate at most 0.0°"):
+    with pytest.raises(TooLittleRotationError, match=r"rotate at most 0\.0°"):
         check_poses(poses)
 
 

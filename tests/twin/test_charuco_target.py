@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from covillm.calibration.charuco import BOARD_MARKER, CALIBRATION_TARGET, detect
 from covillm.calibration.board_pose import T_plate_marker
+from covillm.calibration.charuco import BOARD_MARKER, CALIBRATION_TARGET, detect
 from covillm.calibration.handeye import angle_deg, pose_error
 from covillm.config import CellConfig
 from covillm.geometry.transforms import invert
@@ -44,7 +44,7 @@ def test_target_and_marker_are_seen_where_they_are() -> None:
         c = (T_marker @ np.append(BOARD_MARKER.center, 1.0))[:3]
         T_bc = np.array(twin.T_base_plate)
         T_bc[:3, :3] = np.diag([1.0, -1.0, -1.0])
-        T_bc[:3, 3] = c + [0.0, 0.0, 0.3]
+        T_bc[:3, 3] = c + np.array([0.0, 0.0, 0.3])
         twin.robot.move_to(T_bc @ invert(twin.T_flange_camera_truth))
         frame = twin.camera.read_colour()
         mview = detect(frame.image, frame.intrinsics, BOARD_MARKER)

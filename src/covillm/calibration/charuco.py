@@ -158,7 +158,7 @@ def detect(
             f"ChArUco board ({spec.squares_x}x{spec.squares_y}, {spec.dictionary}, ids from "
             f"{spec.first_id}) not seen: {n} corners found, {MIN_CORNERS} needed"
         )
-    obj, img = board.matchImagePoints(corners, ids)
+    obj, img = board.matchImagePoints(corners, ids)  # type: ignore[call-overload]
     obj = np.asarray(obj, dtype=np.float64).reshape(-1, 3)
     img = np.asarray(img, dtype=np.float64).reshape(-1, 2)
     K, dist = intrinsics.K, np.asarray(intrinsics.coeffs)

@@ -121,13 +121,12 @@ def check_poses(poses: Sequence[NDArray[np.float64]]) -> None:
         )
     axes = []
     largest = 0.0
+    duplicate: str | None = None
     for (i, Ti), (j, Tj) in itertools.combinations(enumerate(poses), 2):
         dt, dr = pose_error(Ti, Tj)
-        if dt < DUPLICATE_MM and dr < DUPLICATE_DEG:
-            raise DuplicatePosesError(
-                f"poses {i + 1} and {j + 1} are the same ({dt:.2f} mm, {dr:.2f}° apart): "
-                "move the arm between captures"
-            )
+        if duplicate is None and dt < DUPLICATE_MM and dr < DUPLICATE_DEG:
+            duplicate = (f"poses {i + 1} and {j + 1} are the same ({dt:.2f} mm, {dr:.2f}° apart): "
+                         "move the arm between captures")
         rv = Rotation.from_matrix(Ti[:3, :3].T @ Tj[:3, :3]).as_rotvec()
         largest = max(largest, float(np.degrees(np.linalg.norm(rv))))
         axes.append(rv)
@@ -136,6 +135,8 @@ def check_poses(poses: Sequence[NDArray[np.float64]]) -> None:
             f"the poses rotate at most {largest:.1f}° from each other (needs {MIN_ROTATION_DEG:.0f}"
             "°; tilt the flange by about ±30° about each axis)"
         )
+    if duplicate is not None:
+        raise DuplicatePosesError(duplicate)
     s = np.linalg.svd(np.asarray(axes), compute_uv=False)
     if s[1] < 0.05 * s[0]:
         raise TooLittleRotationError(

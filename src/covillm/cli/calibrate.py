@@ -57,7 +57,8 @@ def _save(run: HandEyeRun, record: dict[str, Any], out: Path, config: Path | Non
     write_report(out / "report.png", run, record)
     toml = config if config is not None else out / "cell.toml"
     update_toml(toml, "extrinsic", extrinsic_values(run))
-    console.print(f"wrote {out / 'calibration.json'}, {out / 'report.png'}; [extrinsic] in {toml}")
+    console.print(f"wrote {out / 'calibration.json'}, {out / 'report.png'}; "
+                  f"\\[extrinsic] in {toml}")
 
 
 @calibrate_app.command("hand-eye")
@@ -69,11 +70,11 @@ def hand_eye(
     seed: Annotated[int, typer.Option("--seed", help="Twin: mount offset, noise, plan.")] = 0,
     poses: Annotated[int, typer.Option("--poses", min=1, max=60, help="Poses to plan.")] = 15,
     manual: Annotated[bool, typer.Option(
-        "--manual", help="Move the arm yourself (free-drive) and press Enter at each pose.")] = False,
+        "--manual", help="Move the arm yourself (free-drive), Enter at each pose.")] = False,
     no_target: Annotated[bool, typer.Option(
-        "--no-target", hidden=True, help="Twin: leave the target out (to see the refusal).")] = False,
+        "--no-target", hidden=True, help="Twin: leave the target out (the refusal).")] = False,
     max_angle: Annotated[float, typer.Option(
-        "--max-angle", min=0.0, max=45.0, help="Largest tilt and turn of the plan (degrees).")] = 30.0,
+        "--max-angle", min=0.0, max=45.0, help="Largest tilt and turn of the plan (°).")] = 30.0,
 ) -> None:
     """Eye-in-hand calibration of T_flange_camera with a ChArUco target (all five OpenCV methods,
     scored by AX = XB residual and reprojection; the best is refined jointly and kept).
@@ -185,7 +186,7 @@ def board(
         write_json(out / "board.json", record)
     xyz = ", ".join(f"{v * 1000:.1f}" for v in T[:3, 3])
     console.print(f"plate origin ({xyz}) mm, yaw {np.degrees(np.arctan2(T[1, 0], T[0, 0])):.2f}°"
-                  f"; [board] written to {config}")
+                  f"; \\[board] written to {config}")
 
 
 @calibrate_app.command("target")

@@ -35,14 +35,14 @@ def run(
         "runs"
     ),
 ) -> None:
+    from covillm.calibration.board_pose import slot_pose
     from covillm.camera.realsense import RealSenseCamera
     from covillm.cell.loop import AssemblyLoop, Cell
     from covillm.cell.operator import TerminalOperator
     from covillm.cell.records import RunRecord
+    from covillm.cli.check import run_checks
     from covillm.planning.planner import make_planner
     from covillm.robot.factory import make_robot
-    from covillm.calibration.board_pose import slot_pose
-    from covillm.cli.check import run_checks
 
     console = Console()
     cfg = load_config(config)

@@ -37,7 +37,8 @@ def twin_cell(seed: int, config: CellConfig | None = None, target: bool = True,
 
 def twin_hand_eye(seed: int, n_poses: int = 15, config: CellConfig | None = None,
                   colour_model: ColourModel | None = None, target: bool = True,
-                  max_angle_deg: float = 30.0, progress: Progress | None = None) -> tuple[HandEyeRun, dict[str, Any]]:
+                  max_angle_deg: float = 30.0, progress: Progress | None = None
+                  ) -> tuple[HandEyeRun, dict[str, Any]]:
     """Calibrate the seed's twin; the record holds estimate, truth, nominal and errors."""
     with twin_cell(seed, config, target, colour_model) as twin:
         twin.robot.connect()

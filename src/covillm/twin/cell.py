@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from covillm.calibration.charuco import CALIBRATION_TARGET
 from covillm.camera.recording import RecordingWriter
 from covillm.catalog import load_catalog
 from covillm.config import CellConfig, ExtrinsicSettings
@@ -36,7 +37,6 @@ from covillm.geometry.intrinsics import Intrinsics, d435_640x480
 from covillm.geometry.transforms import transform_point
 from covillm.robot.skills import go_to_scan_pose
 from covillm.twin.arm import TwinArm
-from covillm.calibration.charuco import CALIBRATION_TARGET
 from covillm.twin.charuco_target import add_board_marker, add_charuco, set_camera_mount
 from covillm.twin.colour import ColourModel, SimulatedD435Colour
 from covillm.twin.depth_sensor import D435ErrorModel, SimulatedD435

@@ -45,7 +45,7 @@ class ColourModel:
     def apply(self, rgb: NDArray[np.uint8], rng: np.random.Generator) -> NDArray[np.uint8]:
         img = rgb.astype(np.float32)
         if self.blur_px > 0:
-            img = cv2.GaussianBlur(img, (0, 0), self.blur_px)
+            img = np.asarray(cv2.GaussianBlur(img, (0, 0), self.blur_px), dtype=np.float32)
         if self.noise > 0:
             img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(self.noise)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)

@@ -54,7 +54,7 @@ class ControllerLimits:
         lo, hi = config.workspace_min, config.workspace_max
         b = (math.floor(mm(hi[0])), math.ceil(mm(lo[0])), math.floor(mm(hi[1])),
              math.ceil(mm(lo[1])), math.floor(mm(hi[2])), math.ceil(mm(lo[2])))
-        return cls(b, max(1, math.floor(mm(config.speed_max))), config.collision_sensitivity)  # type: ignore[arg-type]
+        return cls(b, max(1, math.floor(mm(config.speed_max))), config.collision_sensitivity)
 
 
 def apply_limits(api: Any, limits: ControllerLimits) -> None:
@@ -78,7 +78,7 @@ def read_back(api: Any, limits: ControllerLimits) -> str:
         raise XArmLimitsMismatchError(f"get_reduced_states returned {states!r}")
     if not states[0]:
         raise XArmLimitsMismatchError("reduced mode is off")
-    got = [int(round(float(v))) for v in states[1]]
+    got = [round(float(v)) for v in states[1]]
     if got != list(limits.boundary_mm):
         raise XArmLimitsMismatchError(
             f"TCP boundary {got} mm, configured {list(limits.boundary_mm)} mm")
