@@ -105,18 +105,19 @@ def _summary(rows: dict[str, list[dict[str, tuple[float, float]]]], title: str,
     return summary
 
 
-def recovery(seeds: range, console: Console, out: Path | None) -> None:
+def recovery(seeds: range, console: Console, out: Path | None,
+             counts: tuple[int, ...] = (12, 15)) -> None:
     """The CLI procedure per seed (12 and 15 poses), every method's error, the board pose."""
     from covillm.studies.calibration_twin import twin_board, twin_hand_eye
 
     rows: list[dict[str, object]] = []
     for seed in track(list(seeds), description="seeds"):
-        for n in (12, 15):
+        for n in counts:
             run, rec = twin_hand_eye(seed, n, CellConfig())
             cfg = CellConfig()
             cfg.extrinsic.translation, cfg.extrinsic.rpy = (
                 tuple(v) for v in xyz_rpy_from_T(run.T_flange_camera))
-            board = twin_board(seed, cfg) if n == 15 else None
+            board = twin_board(seed, cfg) if n == max(counts) else None
             rows.append({"seed": seed, "poses": n, "used": rec["n_poses"], "kept": rec["method"],
                          "nominal": rec["nominal_error"], "error": rec["error"],
                          "methods": {k: m.get("error_vs_truth") for k, m in rec["methods"].items()},
@@ -126,7 +127,7 @@ def recovery(seeds: range, console: Console, out: Path | None) -> None:
     names = list(rows[0]["methods"])  # type: ignore[arg-type]
     for c in ("poses", "nominal mm/°", *names, "board mm/°"):
         table.add_column(f"{c} (max)" if c in names else c)
-    for n in (12, 15):
+    for n in counts:
         sel = [r for r in rows if r["poses"] == n]
         cells = []
         for name in names:
@@ -156,10 +157,12 @@ def main() -> None:
     ap.add_argument("--plot", type=Path, default=None)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--recovery", action="store_true", help="the CLI procedure per seed")
+    ap.add_argument("--poses", default="12,15", help="--recovery: pose counts")
     a = ap.parse_args()
     console = Console()
     if a.recovery:
-        recovery(range(a.first_seed, a.first_seed + a.seeds), console, a.json)
+        counts = tuple(int(v) for v in a.poses.split(","))
+        recovery(range(a.first_seed, a.first_seed + a.seeds), console, a.json, counts)
         return
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     by_count: dict[str, list] = {str(k): [] for k in COUNTS}

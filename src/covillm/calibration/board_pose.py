@@ -6,8 +6,9 @@ marker's z points into the plate). Seen from flange pose ``i``,
 
     T_base_plate_i = T_base_flange_i · T_flange_camera · T_camera_marker_i · T_plate_marker⁻¹,
 
-and the estimate is the mean over the views (chordal mean rotation, mean translation), projected
-to a level board when ``level`` (rotation about base z only, z from the views' mean).
+and the estimate is the mean over the views (chordal mean rotation, mean translation). With
+``level`` the plate is taken as level (rotation about base z only) and placed so that the
+marker's centre lands on the views' mean marker centre ``c̄``: ``t = c̄ − R_z · c_plate``.
 
 From three taught points (the fingertip touched on the plate's origin corner, a point along
 its +x edge and a point inside it, all in the base frame): x̂ = (p₁ − p₀)/‖·‖,
@@ -70,7 +71,12 @@ def plate_from_marker(
     centres = np.array([(T @ np.append(c, 1.0))[:3] for T in Ts])
     spread = float(np.max(np.linalg.norm(centres[:, None] - centres[None], axis=2)))
     T = _mean_pose(Ts)
-    return (level(T) if level_board else T), spread
+    if level_board:
+        # Level about the marker, not the plate corner: a small tilt of the marker's estimate
+        # would otherwise swing the far corner by tilt × lever arm.
+        T = level(T)
+        T[:3, 3] = centres.mean(axis=0) - T[:3, :3] @ c
+    return T, spread
 
 
 def plate_from_points(p_origin: Sequence[float], p_x: Sequence[float],
