@@ -32,4 +32,5 @@ def _root(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
 ) -> None:
-    """Commands: demo, run, bench, replay, localize, plan, twin, study, dataset, finetune."""
+    """Commands: demo, run, check, calibrate, bench, replay, localize, plan, twin, study,
+    dataset, finetune."""

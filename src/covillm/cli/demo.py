@@ -78,6 +78,10 @@ def demo(
     config: Annotated[
         Path | None, typer.Option("--config", help="Cell TOML (defaults: the paper's setup).")
     ] = None,
+    mount_seed: Annotated[
+        int | None, typer.Option("--mount-seed", help="Mount the twin's camera off its design "
+                                 "pose by this seed's offset (as `calibrate hand-eye --twin`).")
+    ] = None,
 ) -> None:
     from covillm.cell.loop import AssemblyLoop
     from covillm.cell.operator import Operator, TerminalOperator
@@ -95,7 +99,13 @@ def demo(
     console.rule(f"CoViLLM demo · {prod.label}: {', '.join(parts)} · seed {seed}")
     t0 = time.perf_counter()
     with console.status("building the twin cell"):
-        twin = TwinCell(cfg, parts, seed)
+        if mount_seed is None:
+            twin = TwinCell(cfg, parts, seed)
+        else:
+            from covillm.studies.calibration_twin import twin_cell
+
+            twin = twin_cell(mount_seed, cfg, target=False, parts=tuple(parts),
+                             scene_seed=seed)
     console.print(f"[green]✓[/] twin      [dim]{(time.perf_counter() - t0) * 1000:8.1f} ms[/]")
     plan_engine = make_planner(planner, cfg.planner)
     record = RunRecord.create(
@@ -113,6 +123,10 @@ def demo(
     with twin:
         twin.robot.connect()
         cell = twin_loop_cell(twin)
+        if cfg.board.xyz is not None:  # a measured board: the slots follow from it
+            from covillm.calibration.board_pose import slot_pose
+
+            cell.slot_pose = lambda s: slot_pose(s, cfg)
         loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)
         result = loop.run()
         console.print(f"run kept in {record.folder}")

@@ -24,15 +24,17 @@ from covillm.twin.colour import ColourModel
 
 def twin_cell(seed: int, config: CellConfig | None = None, target: bool = True,
               colour_model: ColourModel | None = None, parts: tuple[str, ...] = (),
-              mount: bool = True) -> TwinCell:
+              mount: bool = True, scene_seed: int | None = None) -> TwinCell:
+    """The seed's twin: camera mount off by ``mount_offset(seed)``; parts staged from
+    ``scene_seed`` (default: the same seed)."""
     cfg = config or CellConfig()
     T_target = (table_target_pose(CALIBRATION_TARGET, cfg.robot.scan_xy, cfg.robot.surface_z)
                 if target else None)
     # The physical camera: the design's mount (the default extrinsic) off by the seed's offset,
     # whatever the config believes.
     truth = ExtrinsicSettings().T_flange_camera @ mount_offset(seed) if mount else None
-    return TwinCell(cfg, parts, seed, camera_mount=truth, target=T_target,
-                    colour_model=colour_model)
+    return TwinCell(cfg, parts, seed if scene_seed is None else scene_seed, camera_mount=truth,
+                    target=T_target, colour_model=colour_model)
 
 
 def twin_hand_eye(seed: int, n_poses: int = 15, config: CellConfig | None = None,
