@@ -29,6 +29,7 @@ class RecordingXArm:
         self.codes: dict[str, list[int]] = {}
         self.only_check_result = 0
         self.callback: Any = None
+        self.err_warn = [0, 0]
 
     def __getattr__(self, name: str) -> Any:
         def call(*args: Any, **kwargs: Any) -> Any:
@@ -47,6 +48,10 @@ class RecordingXArm:
     def get_reduced_states(self) -> tuple[int, list[Any]]:
         self.calls.append(("get_reduced_states", (), {}))
         return 0, self.reduced_states
+
+    def get_err_warn_code(self) -> tuple[int, list[int]]:
+        self.calls.append(("get_err_warn_code", (), {}))
+        return 0, list(self.err_warn)
 
     def register_error_warn_changed_callback(self, callback: Any) -> bool:
         self.calls.append(("register_error_warn_changed_callback", (callback,), {}))
@@ -168,4 +173,7 @@ def test_verify_limits_reads_back(factory: Factory) -> None:
     assert "reduced mode on" in robot.verify_limits()
     api.reduced_states = [1, [700, 100, 450, -450, 600, 0], 100, 180.0, [], 1, 0]
     with pytest.raises(XArmLimitsMismatchError, match="TCP boundary"):
+        robot.verify_limits()
+    api.err_warn = [0, 11]
+    with pytest.raises(XArmControllerError, match="W11"):
         robot.verify_limits()

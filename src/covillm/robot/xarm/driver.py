@@ -114,8 +114,15 @@ class XArmRobot(Robot):
         self._motion_enabled = False
 
     def verify_limits(self) -> str:
-        """Read the controller's limits back (:func:`.limits.read_back`)."""
+        """No uncleared error or warning, and the limits read back as configured
+        (:func:`.limits.read_back`)."""
         api = self._require_link("get_reduced_states")
+        code, (err, warn) = api.get_err_warn_code()
+        check(code, "get_err_warn_code", api)
+        if err or warn:
+            text = (f"controller error C{err}: {controller_error_text(err)}" if err
+                    else f"controller warning W{warn}: {controller_warn_text(warn)}")
+            raise XArmControllerError(1, "get_err_warn_code", "the arm holds a fault", text)
         return read_back(api, self.limits)
 
     def disconnect(self) -> None:
