@@ -137,11 +137,13 @@ class FrameRead(Event):
 
 @dataclass(frozen=True, kw_only=True)
 class Captured(Event):
-    """The filtered frame of the burst, taken at flange pose ``T_base_flange`` (4x4, m)."""
+    """The filtered frame of the burst, taken at flange pose ``T_base_flange`` (4x4, m), and the
+    colour image aligned to it when the camera has colour (``colour``: a ColourFrame or None)."""
 
     kind: ClassVar[str] = "captured"
     frame: DepthFrame
     T_base_flange: Any
+    colour: Any = None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -215,7 +215,8 @@ class AssemblyLoop:
             T_base_flange = self.robot.flange_pose()
             chain = FilterChain.from_settings(self.config.filters)
             frame = capture(self.camera, chain, self.config.camera.burst, T_base_flange)
-            self.emit(Captured(frame=frame, T_base_flange=T_base_flange))
+            colour = self.camera.read_colour(aligned=True) if self.config.camera.colour else None
+            self.emit(Captured(frame=frame, T_base_flange=T_base_flange, colour=colour))
         self._p.frame = frame
         return State.LOCALIZE
 

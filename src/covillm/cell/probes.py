@@ -15,7 +15,7 @@ import numpy as np
 import pyrealsense2 as rs
 from numpy.typing import NDArray
 
-from covillm.camera.base import Camera
+from covillm.camera.base import Camera, ColourFrame
 from covillm.cell.events import Command, Event, FrameRead
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.robot.base import Robot
@@ -73,6 +73,12 @@ class EventRobot(Robot):
     def stop(self) -> None:
         self._call("stop", self.inner.stop)
 
+    def check_pose(self, T_base_flange: NDArray[np.float64]) -> object:
+        return self.inner.check_pose(T_base_flange)  # no motion: not a command
+
+    def verify_limits(self) -> str:
+        return self.inner.verify_limits()
+
 
 class EventCamera(Camera):
     """Delegates to ``inner``; emits a :class:`FrameRead` for every raw frame handed out."""
@@ -91,6 +97,9 @@ class EventCamera(Camera):
     @property
     def intrinsics(self) -> Intrinsics:
         return self.inner.intrinsics
+
+    def read_colour(self, aligned: bool = False) -> ColourFrame | None:
+        return self.inner.read_colour(aligned)
 
     def read(self) -> rs.depth_frame:
         frame = self.inner.read()

@@ -6,6 +6,8 @@ as it comes, so a run that ends in any way leaves everything it got to.
 
 from __future__ import annotations
 
+from typing import Any
+
 import cv2
 
 from covillm.cell.events import (
@@ -32,6 +34,7 @@ class RunRecorder:
     def __init__(self, record: RunRecord) -> None:
         self.record = record
         self._writer: object | None = None
+        self._colour: Any = None
         self.frames_recorded = 0
 
     def on_event(self, event: Event) -> None:
@@ -53,8 +56,12 @@ class RunRecorder:
                 raise RecordError(f"cannot write {r.path('depth.png')}")
             r.write_json("intrinsics.json", event.frame.intrinsics.model_dump())
             r.write_json("flange_pose.json", event.T_base_flange)
+            self._colour = None if event.colour is None else event.colour.image
+            if self._colour is not None and not cv2.imwrite(str(r.path("colour.png")),
+                                                            self._colour[:, :, ::-1]):
+                raise RecordError(f"cannot write {r.path('colour.png')}")
         elif isinstance(event, Localized):
-            save_localization(event.localization, r.folder)
+            save_localization(event.localization, r.folder, self._colour)
         elif isinstance(event, Said):
             r.append("words.jsonl", {"role": event.role, "text": event.text})
         elif isinstance(event, Planned):

@@ -8,6 +8,7 @@ A run folder holds what is needed to understand or replay it::
       run.lock            held (``flock``) by the process running it; gone once the run is closed
       events.jsonl        one line per stage: name, state, start, duration, outcome
       depth.png, intrinsics.json, flange_pose.json   the filtered frame the plan was made on
+      colour.png          the colour image aligned to depth (when the camera has colour)
       recording.db3       the raw burst (when the camera backend can record)
       detections.json, overlay.png                  localization
       words.jsonl         every operator message and every question asked back

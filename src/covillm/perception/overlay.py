@@ -153,15 +153,20 @@ def badge_layout(loc: Localization, min_width: int = 1280) -> list[Badge]:
     return _layout(loc, min_width).badges
 
 
-def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8]:
+def render_overlay(loc: Localization, min_width: int = 1280,
+                   colour: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
     """The overlay as a BGR ``uint8`` image, the frame enlarged by a whole factor to at least
     ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible).
+    Drawn on ``colour`` (RGB aligned to the depth image) when given, else on the height map.
     Id badges sit on the table beside their parts (see :func:`place_badges`), never on a part
     or on each other, each joined to its part's centroid by a leader line."""
     lay = _layout(loc, min_width)
     k, unit, line = lay.k, lay.unit, lay.line
     tops = [d.height_m for d in loc.detections]
-    img = colorize_height(loc.height_m, max([0.03, *tops]))
+    if colour is not None and colour.shape[:2] == loc.height_m.shape:
+        img = np.ascontiguousarray(colour[:, :, ::-1])
+    else:
+        img = colorize_height(loc.height_m, max([0.03, *tops]))
     img = np.asarray(cv2.resize(img, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST), np.uint8)
     dim = ~lay.parts
     img[dim] = (img[dim] * 0.55).astype(np.uint8)
@@ -191,9 +196,11 @@ def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8
     return img
 
 
-def write_overlay(loc: Localization, path: str | Path) -> Path:
+def write_overlay(loc: Localization, path: str | Path,
+                  colour: NDArray[np.uint8] | None = None) -> Path:
     """Render :func:`render_overlay` to a PNG file."""
     path = Path(path)
-    if not cv2.imwrite(str(path), render_overlay(loc), [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+    img = render_overlay(loc, colour=colour)
+    if not cv2.imwrite(str(path), img, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise PerceptionError(f"cannot write overlay image {path}")
     return path
