@@ -70,14 +70,25 @@ class Planner(ABC):
         """Plan for ``detections`` from everything the operator said so far."""
 
 
+MAX_MESSAGE_CHARS = 4000
+"""Longest operator message planned (about 600 words); longer ones are refused at once, since
+grounding time grows with length and no instruction to the cell needs more."""
+
+
 def _check_messages(messages: Sequence[str]) -> list[str]:
+    from covillm.grounding.cues import GroundingError
+
     if isinstance(messages, str):
         messages = [messages]
     out = [m for m in messages if m.strip()]
     if not out:
-        from covillm.grounding.cues import GroundingError
-
         raise GroundingError("no operator message given: say which part is which and what to do")
+    for m in out:
+        if len(m) > MAX_MESSAGE_CHARS:
+            raise GroundingError(
+                f"an operator message is {len(m)} characters long; say it in at most "
+                f"{MAX_MESSAGE_CHARS}"
+            )
     return out
 
 

@@ -81,6 +81,8 @@ def parse_reply(reply: PlannerReply | Mapping[str, Any] | str) -> PlannerReply:
             data = json.loads(reply)
         except json.JSONDecodeError as exc:
             raise ValueError(f"your reply is not valid JSON ({exc.msg} at char {exc.pos})") from exc
+        except RecursionError:
+            raise ValueError("your reply nests arrays or objects too deeply to read") from None
     try:
         return PlannerReply.model_validate(data)
     except ValidationError as exc:

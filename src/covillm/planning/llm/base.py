@@ -59,14 +59,15 @@ class LLMCall:
 
 
 def parse_json(text: str) -> Any:
-    """Decode ``text`` as one JSON value; tolerate a Markdown code fence; ``None`` if not JSON."""
+    """Decode ``text`` as one JSON value; tolerate a Markdown code fence; ``None`` if not JSON
+    (or nested too deep to decode)."""
     body = text.strip()
     if body.startswith("```"):
         body = body.strip("`")
         body = body.removeprefix("json").strip()
     try:
         return json.loads(body)
-    except (json.JSONDecodeError, ValueError):
+    except (ValueError, RecursionError):  # RecursionError: nested deeper than Python recurses
         return None
 
 
