@@ -51,41 +51,70 @@ def bench(
         "runs"
     ),
     config: Annotated[Path | None, typer.Option("--config", help="Cell TOML.")] = None,
+    workers: Annotated[
+        int, typer.Option("--workers", min=1, help="Trials in parallel processes (1: serial).")
+    ] = 1,
+    ray: Annotated[
+        str | None,
+        typer.Option(
+            "--ray",
+            help="Run trials as Ray tasks: 'local' (a Ray on this machine, --workers CPUs) or "
+            "a cluster address (auto, ray://head:10001). Needs the 'ray' extra.",
+        ),
+    ] = None,
+    fresh: Annotated[
+        bool, typer.Option("--fresh", help="Discard OUT/trials.jsonl instead of resuming it.")
+    ] = False,
 ) -> None:
     """Cases × products × trials in the twin for every planner: the paper's Table 2 and more.
 
     Each trial stages a new random layout and generates new operator words. Prints Table 2
     (correct plans / trials per case and planner), detection recall, localization error,
     end-to-end assembly success (from the physics) and latency per stage; writes JSON, CSV, PNG.
+    Every finished trial is appended to OUT/trials.jsonl at once; running the same sweep again
+    skips the trials already there (an interrupted sweep resumes). A trial's result does not
+    depend on --workers or --ray.
     """
-    from rich.progress import Progress
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     from covillm.planning.planner import PlanningError, make_planner
-    from covillm.studies.table2 import run_trial, summary, table2, write_results
+    from covillm.studies.sweep import ResultStream, run_sweep, specs, use_planners
+    from covillm.studies.table2 import summary, table2, write_results
 
     console = Console()
     cfg = load_config(config)
     names = [p.strip() for p in planners.split(",") if p.strip()]
     if not names:
         raise InputError("--planners is empty")
-    built = []
+    built, kept = [], []
     for name in names:
         try:
             built.append(make_planner(name, cfg.planner))
+            kept.append(name)
         except PlanningError as exc:
             if not built:
                 raise
             console.print(f"[yellow]skipping planner {name}: {exc}[/]")
+    use_planners(kept, built)
     chosen = _products(cases, products)
-    results = []
-    with Progress(console=console) as progress:
-        task = progress.add_task("trials", total=len(chosen) * trials)
-        for prod in chosen:
-            for t in range(1, trials + 1):
-                results.append(
-                    run_trial(prod, t, built[0], built[1:], cfg, runs, execute, seed)  # type: ignore[arg-type]
-                )
-                progress.advance(task)
+    todo = specs([(p.case, p.product) for p in chosen], trials, seed,  # type: ignore[attr-defined]
+                 kept, execute, runs, cfg)
+    settings = {"planners": kept, "execute": execute, "config": cfg.model_dump(mode="json")}
+    stream = ResultStream(out / "trials.jsonl", settings, fresh)
+    resumed = sum(1 for s in todo if s.key in stream.done)
+    if resumed:
+        console.print(f"resuming: {resumed} of {len(todo)} trials already in {stream.path}")
+    columns = (*Progress.get_default_columns()[:1], BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    try:
+        with Progress(*columns, console=console) as progress:
+            task = progress.add_task("trials", total=len(todo), completed=resumed)
+            results = run_sweep(todo, stream, workers, ray,
+                                on_trial=lambda spec, r: progress.advance(task))
+    except KeyboardInterrupt:
+        console.print(f"interrupted: {len(stream.done)} of {len(todo)} trials kept in "
+                      f"{stream.path}; run the same command again to resume")
+        raise typer.Exit(130) from None
     t2 = table2(results)
     table = Table(title=f"Correct plans / trials ({trials} per product)")
     table.add_column("Case")
