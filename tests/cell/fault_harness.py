@@ -11,7 +11,7 @@ gets. A :class:`Faults` object fires one fault, once, at one stage:
 - ``interrupt``: ``KeyboardInterrupt``;
 - ``kill``: the loop runs in a child process that the parent SIGKILLs at the fault point.
 
-``python -m tests.cell.fault_harness`` runs the whole matrix and prints it as a markdown table
+``bench/fault_matrix.py`` runs the whole matrix and prints it as a markdown table
 (that is the table in ``docs/reliability.md``).
 """
 
@@ -23,7 +23,6 @@ import os
 import random
 import signal
 import sqlite3
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -417,15 +416,3 @@ def markdown(matrix: dict[tuple[str, str], tuple[str, list[str]]]) -> str:
         lines.append(f"| {stage} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
-
-if __name__ == "__main__":
-    import tempfile
-
-    t0 = time.perf_counter()
-    sc = render_scene()
-    m = run_matrix(sc, Path(tempfile.mkdtemp(prefix="covillm-faults-")))
-    print(markdown(m))
-    bad_cells = sum(1 for _, b in m.values() if b)
-    took = time.perf_counter() - t0
-    print(f"\n{len(m)} cells, {bad_cells} failing, {took:.1f} s", file=sys.stderr)
-    sys.exit(1 if bad_cells else 0)

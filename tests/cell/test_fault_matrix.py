@@ -1,7 +1,7 @@
 """Every stage × every fault kind: the arm stops, nothing moves after, the run is closed (or
 marked interrupted on the next start) with its finished steps, and nothing recorded is lost.
 
-The harness is :mod:`tests.cell.fault_harness`; ``python -m tests.cell.fault_harness`` prints this
+The harness is :mod:`tests.cell.fault_harness`; ``bench/fault_matrix.py`` prints this
 matrix as the table of ``docs/reliability.md``.
 """
 
