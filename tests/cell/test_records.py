@@ -105,3 +105,11 @@ def test_runs_command_lists_and_recovers(tmp_path: Path, capsys: pytest.CaptureF
     assert row["run_id"] == run.run_id and row["status"] == "interrupted"
     runs_cmd(runs=tmp_path, limit=5, as_json=False)
     assert "interrupted" in capsys.readouterr().out
+
+
+def test_a_corrupt_index_is_one_typed_error(tmp_path: Path) -> None:
+    (tmp_path / "index.sqlite").write_bytes(b"not a database" * 100)
+    with pytest.raises(RecordError, match="index"):
+        list_runs(tmp_path)
+    with pytest.raises(RecordError):
+        RunRecord.create(tmp_path, kind="test")

@@ -354,14 +354,21 @@ def _mark_interrupted(root: Path, folder: Path, row: dict[str, Any]) -> dict[str
 
 @contextmanager
 def _index(root: Path) -> Iterator[sqlite3.Connection]:
+    """The index, in WAL mode; any SQLite failure (a corrupt or foreign file) is a
+    :class:`RecordError`."""
     root.mkdir(parents=True, exist_ok=True)
-    db = sqlite3.connect(root / INDEX_NAME, timeout=10)
+    try:
+        db = sqlite3.connect(root / INDEX_NAME, timeout=10)
+    except sqlite3.Error as exc:
+        raise RecordError(f"cannot open the run index {root / INDEX_NAME}: {exc}") from exc
     try:
         db.execute("PRAGMA journal_mode=WAL")
         db.execute("PRAGMA synchronous=NORMAL")
         db.execute(_SCHEMA)
         yield db
         db.commit()
+    except sqlite3.Error as exc:
+        raise RecordError(f"the run index {root / INDEX_NAME} is unusable: {exc}") from exc
     finally:
         db.close()
 
