@@ -9,7 +9,8 @@
 #                                      built for this CPU, a few minutes)
 #   scripts/setup.sh --extras finetune   + local LoRA fine-tuning (requirements-finetune.lock: torch,
 #                                      transformers, peft; about 1 GB)
-#   scripts/setup.sh --all           core + llm + finetune + Debian's chromium for the browser tests
+#   scripts/setup.sh --extras ray    + Ray, for bench sweeps on a cluster (requirements-ray.lock)
+#   scripts/setup.sh --all           core + llm + finetune + ray + Debian's chromium for the browser tests
 set -euo pipefail
 cd "$(dirname "$0")/.."
 extras=()
@@ -17,13 +18,13 @@ browser=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --extras) IFS=, read -r -a more <<< "${2:?--extras needs a list, e.g. llm,finetune}"; extras+=("${more[@]}"); shift 2 ;;
-    --all) extras+=(llm finetune); browser=1; shift ;;
-    -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --all) extras+=(llm finetune ray); browser=1; shift ;;
+    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "[setup] unknown argument: $1 (see scripts/setup.sh --help)" >&2; exit 2 ;;
   esac
 done
 for e in "${extras[@]}"; do
-  [ -f "requirements-$e.lock" ] || { echo "[setup] unknown extra: $e (llm, finetune)" >&2; exit 2; }
+  [ -f "requirements-$e.lock" ] || { echo "[setup] unknown extra: $e (llm, finetune, ray)" >&2; exit 2; }
 done
 ROOT=$(pwd)
 VENV="$ROOT/.venv"
