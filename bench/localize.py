@@ -1,6 +1,6 @@
 """Cost of localization against the bare librealsense filter chain, per 640x480 frame, one core.
 
-Usage: ``.venv/bin/python bench/localize.py [--frames 200] [--profile 50]``
+Usage: ``.venv/bin/python bench/localize.py [--frames 200] [--profile 50] [--platform]``
 
 A synthetic D435 scene (table 0.40 m below the camera, tilted 1°, raised blocks, per-pixel noise
 σ = z² · 0.08 / (fx · B) ≈ 0.67 mm, 1 % dropouts) is streamed through a software device. For every
@@ -51,14 +51,20 @@ BLOCKS = [  # u0, v0, width, height (px), top above the table (m)
     (330, 280, 55, 55, 0.012),
     (500, 330, 40, 40, 0.025),
 ]
+PLATFORM = [  # --platform: a 40 mm platform (~0.2 x 0.1 m) with two parts on it
+    (180, 380, 200, 95, 0.040),
+    (220, 400, 30, 30, 0.020),
+    (300, 410, 40, 25, 0.030),
+]
 
 
-def scene_frames(n: int, seed: int = 0) -> list[np.ndarray]:
-    """``n`` noisy uint16 (1 mm) frames of one static scene."""
+def scene_frames(n: int, seed: int = 0, platform: bool = False) -> list[np.ndarray]:
+    """``n`` noisy uint16 (1 mm) frames of one static scene (with ``platform``: and a raised
+    platform with two parts on it, heights added up)."""
     rng = np.random.default_rng(seed)
     v, _ = np.mgrid[0 : INTR.height, 0 : INTR.width].astype(float)
     z = 0.40 + np.tan(np.radians(1.0)) * (v - INTR.ppy) / INTR.fy * 0.40
-    for u0, v0, w, h, top in BLOCKS:
+    for u0, v0, w, h, top in BLOCKS + (PLATFORM if platform else []):
         z[v0 : v0 + h, u0 : u0 + w] -= top
     sigma = z**2 * 0.08 / (INTR.fx * D435_BASELINE_M)
     frames = []
@@ -106,9 +112,9 @@ def _whole(
 
 
 def run(
-    n_frames: int, settings: LocalizationSettings, warmup: int = 10
+    n_frames: int, settings: LocalizationSettings, warmup: int = 10, platform: bool = False
 ) -> tuple[list[float], list[float], DepthFrame, dict[str, list[float]]]:
-    frames = scene_frames(n_frames + warmup)
+    frames = scene_frames(n_frames + warmup, platform=platform)
     T = T_from_xyz_rpy([0.4, 0.0, 0.45], [np.pi, 0.0, 0.0]), np.eye(4)  # base←flange←camera
     chain_only = FilterChain.from_settings(FilterSettings())
     chain_whole = FilterChain.from_settings(FilterSettings())
@@ -132,7 +138,11 @@ def run(
                 for name, dt in timings.items():
                     stages[name].append(dt)
     assert last is not None
-    print(f"parts found in the last frame: {len(result.detections)} (scene has {len(BLOCKS)})")
+    n_parts = len(BLOCKS) + (len(PLATFORM) - 1 if platform else 0)
+    print(
+        f"parts found in the last frame: {len(result.detections)} (scene has {n_parts}); "
+        f"supports: {len(result.supports)}"
+    )
     return t_chain, t_whole, last, stages
 
 
@@ -163,15 +173,21 @@ def main() -> None:
         "--surface", choices=["plane", "mode"], default=LocalizationSettings().surface,
         help="surface model: plane (RANSAC, the config default) or mode (the paper's d_s)",
     )
+    parser.add_argument(
+        "--platform", action="store_true",
+        help="add a 40 mm platform with two parts on it (the support detection's full path)",
+    )
+    parser.add_argument("--no-supports", action="store_true", help="supports = false")
     args = parser.parse_args()
-    settings = LocalizationSettings(surface=args.surface)
+    settings = LocalizationSettings(surface=args.surface, supports=not args.no_supports)
     core = pin_one_core()
-    t_chain, t_whole, last, stages = run(args.frames, settings)
+    t_chain, t_whole, last, stages = run(args.frames, settings, platform=args.platform)
     chain_ms = 1000 * float(np.median(t_chain))
     whole_ms = 1000 * float(np.median(t_whole))
     ratio = whole_ms / chain_ms
     print(
-        f"{args.frames} frames 640x480, surface={args.surface}, one core (cpu {core}), "
+        f"{args.frames} frames 640x480, surface={args.surface}, supports={settings.supports}, "
+        f"platform={args.platform}, one core (cpu {core}), "
         f"cv2 threads {cv2.getNumThreads()}"
     )
     print(f"filter chain          median {chain_ms:7.2f} ms   p90 "

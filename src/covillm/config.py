@@ -101,6 +101,25 @@ class LocalizationSettings(_Section):
     top_band_m: float = Field(
         0.002, gt=0.0, le=0.1, description="top face = pixels within this of the object's top"
     )
+    supports: bool = Field(
+        True, description="find raised supports (platforms, trays) and measure parts from them"
+    )
+    support_min_area_m2: float = Field(
+        0.012, gt=0.0, le=10.0, description="a support's flat top covers at least this (m²)"
+    )
+    support_inlier_m: float = Field(
+        0.004, gt=0.0, le=0.05, description="a support pixel lies within this of its plane (m)"
+    )
+    support_max_tilt: float = Field(
+        0.26, ge=0.0, le=1.571, description="a support is tilted at most this from the table (rad)"
+    )
+    shape_split: bool = Field(
+        True, description="separate touching parts by shape (watershed on the distance transform)"
+    )
+    shape_neck_ratio: float = Field(
+        0.55, gt=0.0, le=1.0,
+        description="split where the neck's half-width is below this share of the smaller part's",
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> LocalizationSettings:
@@ -178,6 +197,9 @@ class PlannerSettings(_Section):
         2.5, ge=0, le=50,
         description="local-ft: nats by which asking back must beat planning at the reply's "
         "opening (2.5: no solvable tuning scene asked, for the README's adapter recipe)",
+    )
+    trust_memory: bool = Field(
+        False, description="classify from the memory of components without the operator's yes"
     )
 
 

@@ -64,3 +64,21 @@ def test_bad_files(tmp_path: Path) -> None:
     p.write_text(json.dumps(raw))
     with pytest.raises(InputError, match="rotation"):
         read_detections(p)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "says"),
+    [("pixel", "[NaN, 200.0]", "pixel"), ("pixel", "[9000.0, 200.0]", "outside the 640x480"),
+     ("depth_m", "Infinity", "depth_m"), ("pixel", "[100.0, -1.0]", "outside")],
+)
+def test_non_finite_numbers_and_pixels_outside_the_frame_are_refused(
+    tmp_path: Path, field: str, value: str, says: str
+) -> None:
+    path = write_detections(_file(False), tmp_path / "d.json")
+    data = json.loads(path.read_text())
+    text = json.dumps(data)
+    key = f'"{field}": ' + json.dumps(data["detections"][0][field])
+    assert key in text
+    path.write_text(text.replace(key, f'"{field}": {value}', 1))
+    with pytest.raises(InputError, match=says):
+        read_detections(path)

@@ -163,7 +163,8 @@ def test_the_roi_limits_where_parts_are_looked_for(tilted) -> None:
 
 def test_the_papers_algorithm_is_one_setting_away(level) -> None:
     paper = LocalizationSettings(
-        surface="mode", step_split_m=0.0, border_max_fraction=1.0, centroid="contour"
+        surface="mode", step_split_m=0.0, border_max_fraction=1.0, centroid="contour",
+        supports=False, shape_split=False,
     )
     loc = localize(level.frame, paper, level.T_flange_camera)
     assert len(loc.detections) == 9
@@ -174,7 +175,8 @@ def test_timings_get_every_stage_and_change_nothing(level: Scene) -> None:
     timings: dict[str, float] = {}
     timed = localize(level.frame, LocalizationSettings(), level.T_flange_camera, timings=timings)
     plain = localize(level.frame, LocalizationSettings(), level.T_flange_camera)
-    stages = {"valid", "surface", "height", "mask", "split", "border", "extract", "eye2hand"}
+    stages = {"valid", "surface", "height", "mask", "supports", "split", "border", "shape",
+              "extract", "eye2hand"}
     assert set(timings) == stages and all(t >= 0.0 for t in timings.values())
     assert [d.to_detection() for d in timed.detections] == [
         d.to_detection() for d in plain.detections

@@ -24,12 +24,15 @@ from rich.table import Table
 
 from covillm.camera.base import Camera, CameraError
 from covillm.catalog import Catalog, load_catalog
+from covillm.cell import memory_hooks
 from covillm.cell.logged_robot import LoggedRobot
 from covillm.cell.operator import Operator
 from covillm.cell.recorded_camera import RecordedCamera
 from covillm.cell.records import RunRecord
 from covillm.config import CellConfig
 from covillm.errors import CovillmError
+from covillm.memory.signature import Signature
+from covillm.memory.store import ComponentMemory
 from covillm.perception.capture import capture
 from covillm.perception.denoise import FilterChain
 from covillm.perception.detections import DetectionsFile
@@ -101,6 +104,7 @@ class AssemblyLoop:
         console: Console | None = None,
         catalog: Catalog | None = None,
         max_questions: int = 3,
+        memory: ComponentMemory | None = None,
     ) -> None:
         self.cell = cell
         self.robot = LoggedRobot(cell.robot, record)
@@ -113,6 +117,9 @@ class AssemblyLoop:
         self.catalog = catalog or load_catalog()
         self.max_questions = max_questions
         self.timings: dict[str, float] = {}
+        self.memory = memory  # the memory of components (cell.memory_hooks), if kept
+        self.signatures: dict[int, Signature] = {}
+        self.memory_taken = False
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
@@ -145,8 +152,12 @@ class AssemblyLoop:
             self.record.write_json("flange_pose.json", T_base_flange)
         with self.stage("localize"):
             loc = localize(frame, self.config.localization, self.config.extrinsic.T_flange_camera)
-            save_localization(loc, self.record.folder)
             detections = loc.to_file()
+            if self.memory is not None:
+                detections, self.signatures = memory_hooks.annotate(
+                    self.memory, loc, self.config.localization.top_band_m
+                )
+            save_localization(loc, self.record.folder, detections)
         self.console.print(
             f"  {len(detections.detections)} parts localized; overlay: "
             f"{self.record.path('overlay.png')}"
@@ -154,8 +165,13 @@ class AssemblyLoop:
         return detections
 
     def plan(self, detections: DetectionsFile, questions: list[str]) -> Plan:
-        messages = [self.operator.words(detections)]
-        self.record.append("words.jsonl", {"role": "operator", "text": messages[0]})
+        first = self.operator.words(detections)
+        self.record.append("words.jsonl", {"role": "operator", "text": first})
+        messages, self.memory_taken = memory_hooks.planner_messages(
+            first, detections, self.config.planner.trust_memory
+        )
+        if self.memory_taken:
+            self.record.append("words.jsonl", {"role": "memory", "text": messages[0]})
         for _ in range(self.max_questions + 1):
             with self.stage("plan"):
                 outcome = self.planner.plan(detections, messages)
@@ -240,6 +256,8 @@ class AssemblyLoop:
             self.execute(plan, reports)
             if any(r.verified is False for r in reports):
                 status, message = "failed", "a step failed its check"
+            elif self.memory is not None:
+                memory_hooks.remember(self.memory, plan, self.signatures, self.record.run_id)
         except StopLoop as exc:
             status, message = exc.status, str(exc)
         except (CameraError, RobotError) as exc:

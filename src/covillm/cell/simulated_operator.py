@@ -101,3 +101,38 @@ class SimulatedOperator(Operator):
 
     def approve(self, plan: Plan) -> bool:
         return True
+
+
+def confirming_words(
+    detections: DetectionsFile,
+    truth: Sequence[tuple[str, Sequence[float]]],
+    order: Sequence[str],
+) -> str | None:
+    """What an operator who sees that every suggestion of the memory is right says: "yes, as
+    suggested" and the order by name; ``None`` when a part of ``order`` has no suggestion or a
+    wrong one (the operator then names the parts again)."""
+    labels = match_truth(detections, truth)
+    suggested = {
+        d.id: d.suggestion.name for d in detections.detections if d.suggestion is not None
+    }
+    for det_id, name in suggested.items():
+        if labels.get(det_id) != name:
+            return None
+    if not set(order) <= set(suggested.values()):
+        return None
+    names = [f"the {n}" for n in order]
+    if len(names) == 1:
+        return f"Yes, as suggested. Assemble {names[0]}."
+    return f"Yes, as suggested. Assemble {', then '.join(names)}, in that order."
+
+
+class ConfirmingOperator(SimulatedOperator):
+    """A :class:`SimulatedOperator` on a repeat product: confirms the memory's suggestions when
+    they are all right (:func:`confirming_words`), else names the parts as before."""
+
+    def words(self, detections: DetectionsFile) -> str:
+        said = confirming_words(detections, self.truth(), self.order)
+        if said is None:
+            return super().words(detections)
+        self._later = []
+        return said

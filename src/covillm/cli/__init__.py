@@ -14,6 +14,7 @@ from covillm.cli import bench as _bench  # noqa: F401  (registers commands)
 from covillm.cli import demo as _demo  # noqa: F401
 from covillm.cli import finetune as _finetune  # noqa: F401
 from covillm.cli import localize as _localize  # noqa: F401
+from covillm.cli import memory as _memory  # noqa: F401
 from covillm.cli import plan as _plan  # noqa: F401
 from covillm.cli import run as _run  # noqa: F401
 from covillm.cli import twin as _twin  # noqa: F401

@@ -6,6 +6,7 @@ Both build a :class:`~covillm.cell.loop.Cell` from a backend and hand it to the 
 
 from __future__ import annotations
 
+import json
 import random
 import time
 from pathlib import Path
@@ -17,9 +18,10 @@ from rich.console import Console
 from rich.table import Table
 
 from covillm.cli.app import app
-from covillm.config import load_config
+from covillm.config import CellConfig, load_config
 
 if TYPE_CHECKING:
+    from covillm.memory.store import ComponentMemory
     from covillm.twin.cell import TwinCell
 
 EXIT_FAILED = 1
@@ -78,34 +80,78 @@ def demo(
     config: Annotated[
         Path | None, typer.Option("--config", help="Cell TOML (defaults: the paper's setup).")
     ] = None,
+    repeat: Annotated[
+        int,
+        typer.Option(
+            "--repeat",
+            min=1,
+            max=20,
+            help="Assemble the product this many times, each on a fresh layout (seed, seed+1, "
+            "…). Parts named in a successful run are remembered (RUNS/memory.sqlite); on later "
+            "runs the memory suggests names and the simulated operator only confirms them.",
+        ),
+    ] = 1,
 ) -> None:
-    from covillm.cell.loop import AssemblyLoop
-    from covillm.cell.operator import Operator, TerminalOperator
-    from covillm.cell.records import RunRecord
-    from covillm.cell.simulated_operator import SimulatedOperator
-    from covillm.cell.twin_adapter import twin_loop_cell
-    from covillm.planning.planner import make_planner
+    from covillm.memory.store import ComponentMemory
     from covillm.products import get_product
-    from covillm.twin.cell import TwinCell
 
     console = Console()
     cfg = load_config(config)
     prod = get_product(case, product)
     parts = list(prod.parts)
-    console.rule(f"CoViLLM demo · {prod.label}: {', '.join(parts)} · seed {seed}")
+    memory = ComponentMemory.beside(runs)
+    words: list[int] = []
+    for k in range(repeat):
+        code, n_words = _one_run(
+            console, cfg, prod.label, parts, seed + k, planner, interactive, runs, memory,
+            confirm=k > 0,
+        )
+        words.append(n_words)
+        if code:
+            raise typer.Exit(code)
+    if repeat > 1:
+        console.print(
+            "operator words per run: " + ", ".join(str(n) for n in words)
+            + f" (saved on the repeats: {words[0] - min(words[1:])} words or more)"
+        )
+
+
+def _one_run(
+    console: Console,
+    cfg: CellConfig,
+    label: str,
+    parts: list[str],
+    seed: int,
+    planner: str,
+    interactive: bool,
+    runs: Path,
+    memory: ComponentMemory,
+    confirm: bool,
+) -> tuple[int, int]:
+    """One loop in the twin; (exit code, the operator's words in it)."""
+    from covillm.cell.loop import AssemblyLoop
+    from covillm.cell.operator import Operator, TerminalOperator
+    from covillm.cell.records import RunRecord
+    from covillm.cell.simulated_operator import ConfirmingOperator, SimulatedOperator
+    from covillm.cell.twin_adapter import twin_loop_cell
+    from covillm.planning.planner import make_planner
+    from covillm.twin.cell import TwinCell
+
+    console.rule(f"CoViLLM demo · {label}: {', '.join(parts)} · seed {seed}")
     t0 = time.perf_counter()
     with console.status("building the twin cell"):
         twin = TwinCell(cfg, parts, seed)
     console.print(f"[green]✓[/] twin      [dim]{(time.perf_counter() - t0) * 1000:8.1f} ms[/]")
     plan_engine = make_planner(planner, cfg.planner)
     record = RunRecord.create(
-        runs, kind="demo", product=prod.label, planner=planner, seed=seed, parts=parts
+        runs, kind="demo", product=label, planner=planner, seed=seed, parts=parts
     )
     operator: Operator
     if interactive:
         operator = TerminalOperator(console)
     else:
-        operator = SimulatedOperator(
+        kind = ConfirmingOperator if confirm else SimulatedOperator
+        operator = kind(
             lambda: [(t.name, t.top_center) for t in twin.ground_truth()],
             parts,
             random.Random(seed),
@@ -113,19 +159,25 @@ def demo(
     with twin:
         twin.robot.connect()
         cell = twin_loop_cell(twin)
-        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)
+        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console, memory=memory)
         result = loop.run()
-        console.print(f"run kept in {record.folder}")
+        said = [m for m in record.path("words.jsonl").read_text().splitlines() if m]
+        n_words = sum(
+            len(json.loads(m)["text"].split())
+            for m in said
+            if json.loads(m)["role"] == "operator"
+        )
+        console.print(f"run kept in {record.folder} · the operator said {n_words} words")
         if result.status in ("clarify", "rejected"):
             console.print(f"[yellow]{result.message}[/]")
-            raise typer.Exit(3)
+            return 3, n_words
         assembled = _final_table(console, twin, parts) if result.plan else False
     ok = result.status == "success" and assembled and result.steps_done == len(parts)
     if ok:
-        console.print(f"[bold green]assembled {prod.label} in order: {', '.join(parts)}[/]")
-        return
+        console.print(f"[bold green]assembled {label} in order: {', '.join(parts)}[/]")
+        return 0, n_words
     console.print(f"[bold red]not assembled:[/] {result.message}")
-    raise typer.Exit(EXIT_FAILED)
+    return EXIT_FAILED, n_words
 
 
 __all__ = ["demo"]

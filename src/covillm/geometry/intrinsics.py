@@ -25,7 +25,7 @@ from covillm.errors import InputError, describe_validation
 class Intrinsics(BaseModel):
     """Image size, focal lengths and principal point in pixels, depth units, distortion."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     width: int = Field(gt=0, le=8192)
     height: int = Field(gt=0, le=8192)

@@ -3,12 +3,15 @@
     valid   = ROI ∧ (d_min < D < d_max)                          (mask.valid_mask_raw)
     surface = mode d_s | table plane (+ bin walls, + bowl)        (surface.fit_surface)
     M_b     = valid ∧ height > h_m, opened                        (mask.binary_mask)
+    supports: large flat regions; heights from them, rims removed (supports.find_supports)
     pieces  = M_b split at depth steps, edge background dropped   (mask.split_at_steps,
                                                                    mask.drop_border_regions)
+    touching parts separated by shape (watershed)                 (separate.separate_touching)
     parts   = contours through the area / aspect gates, centroid  (extract.extract_objects)
     p_base  = T_base_flange · T_flange_camera · deproject(u, v, z)    (geometry.pixel_to_base)
 
-With ``surface="mode"``, ``step_split_m=0``, ``border_max_fraction=1``, ``centroid="contour"``
+With ``surface="mode"``, ``step_split_m=0``, ``border_max_fraction=1``, ``centroid="contour"``,
+``supports=false``, ``shape_split=false``
 this is exactly the paper's Algorithm 1. Ids count from 1 in reading order across the image: by
 the centroid's column ``u``, then its row ``v`` (left to right as the operator looks at the
 overlay). ``base_m`` is filled only when the frame carries the flange pose and the caller gives
@@ -23,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -34,7 +37,13 @@ from covillm.camera.base import DepthFrame
 from covillm.config import LocalizationSettings
 from covillm.geometry.eye2hand import pixel_to_base
 from covillm.geometry.transforms import as_T
-from covillm.perception.detections import Detection, DetectionsFile, FrameInfo, write_detections
+from covillm.perception.detections import (
+    Detection,
+    DetectionsFile,
+    FrameInfo,
+    SupportInfo,
+    write_detections,
+)
 from covillm.perception.errors import PerceptionError
 from covillm.perception.extract import ObjectRegion, area_scale, contour_mask, extract_objects
 from covillm.perception.mask import (
@@ -45,6 +54,8 @@ from covillm.perception.mask import (
     split_at_steps,
     valid_mask_raw,
 )
+from covillm.perception.separate import separate_touching
+from covillm.perception.supports import Support, find_supports
 from covillm.perception.surface import Surface, fit_surface, histogram_mode_raw
 
 _PLANE_MODE_STEP = 4
@@ -63,7 +74,9 @@ class DetectionResult:
     base_m: tuple[float, float, float] | None
     contour: NDArray[np.int32]
     height_m: float
-    """Top of the object above the surface (m)."""
+    """Top of the object above the surface, or above the support it lies on (m)."""
+    support: int | None = None
+    """Id of the support it lies on (None: the table)."""
 
     def mask(self, shape: tuple[int, int]) -> NDArray[np.bool_]:
         """``M_obj``, the filled contour, as a boolean image of ``shape``."""
@@ -77,6 +90,7 @@ class DetectionResult:
             area_px=self.area_px,
             bbox_px=self.bbox_px,
             base_m=self.base_m,
+            support_id=self.support,
         )
 
 
@@ -94,7 +108,10 @@ class Localization:
     """``M_b`` after the opening (0/255)."""
     height_m: NDArray[np.floating]
     """Height of every pixel above the surface (m); NaN where the depth is invalid (float32 with
-    the plane surface, float64 with the paper's mode)."""
+    the plane surface, float64 with the paper's mode); inside a support's footprint, above the
+    support."""
+    supports: list[Support] = field(default_factory=list)
+    """Raised supports (platforms, trays) found; never detections."""
 
     def to_file(self) -> DetectionsFile:
         T = self.frame.T_base_flange
@@ -106,6 +123,7 @@ class Localization:
                 T_base_flange=None if T is None else np.asarray(T, dtype=float).tolist(),
             ),
             detections=[d.to_detection() for d in self.detections],
+            supports=[support_info(s) for s in self.supports],
         )
 
 
@@ -170,7 +188,8 @@ def localize(
     """Find the parts in ``frame`` and, given the hand-eye pose, their base-frame positions.
 
     ``timings``, if given, gets the seconds spent in each step added to it (keys ``valid``,
-    ``surface``, ``height``, ``mask``, ``split``, ``border``, ``extract``, ``eye2hand``).
+    ``surface``, ``height``, ``mask``, ``supports``, ``split``, ``border``, ``shape``,
+    ``extract``, ``eye2hand``).
     """
     stage = _Stages(timings)
     T_base_flange = _check_T(frame.T_base_flange, "T_base_flange")
@@ -191,9 +210,14 @@ def localize(
     focal = float(np.sqrt(intr.fx * intr.fy))
     above = surface.raw_above(raw, scale, settings.h_m)  # mode: from the raw image
     regions = binary_mask(height, valid, settings, focal, above)
-    stage("mask")
-    marker_min = settings.split_min_px * area_scale(intr, settings)
     outlines = outer_contours(regions)  # shared: the mask is mostly left as it is
+    stage("mask")
+    found_supports = find_supports(
+        regions, outlines, raw, valid, height, intr, surface, settings, scale
+    )
+    regions, outlines = found_supports.mask, found_supports.outlines
+    stage("supports")
+    marker_min = settings.split_min_px * area_scale(intr, settings)
     pieces = split_at_steps(
         regions, raw, valid, settings, focal, marker_min, height, scale, outlines
     )
@@ -201,6 +225,8 @@ def localize(
     mask = drop_border_regions(pieces, regions, height, roi, settings, outlines)
     stage("border")
     same = outlines if mask is regions else None
+    mask, same = separate_touching(mask, settings, area_scale(intr, settings), same)
+    stage("shape")
     found = extract_objects(mask, raw, valid, height, intr, settings, roi, scale, same)
     found.sort(key=lambda r: (r.pixel[0], r.pixel[1]))
     stage("extract")
@@ -215,7 +241,10 @@ def localize(
             T_flange_camera,
         )
         bases = [(float(x), float(y), float(z)) for x, y, z in p]
-    detections = [_result(k + 1, r, b) for k, (r, b) in enumerate(zip(found, bases, strict=True))]
+    detections = [
+        _result(k + 1, r, b, found_supports.support_at(r.pixel))
+        for k, (r, b) in enumerate(zip(found, bases, strict=True))
+    ]
     stage("eye2hand")
     return Localization(
         frame=frame,
@@ -224,6 +253,21 @@ def localize(
         surface=surface,
         mask=mask,
         height_m=height,
+        supports=found_supports.supports,
+    )
+
+
+def support_info(s: Support) -> SupportInfo:
+    """A support as ``detections.json`` lists it."""
+    return SupportInfo(
+        id=s.id,
+        kind=s.kind,
+        pixel=s.pixel,
+        bbox_px=s.bbox_px,
+        area_m2=s.area_m2,
+        height_m=s.height_m,
+        tilt_deg=float(np.degrees(s.tilt_rad)),
+        plane=(*s.normal, s.offset),
     )
 
 
@@ -249,7 +293,7 @@ def _surface_depth(
 
 
 def _result(
-    id_: int, r: ObjectRegion, base: tuple[float, float, float] | None
+    id_: int, r: ObjectRegion, base: tuple[float, float, float] | None, support: int | None
 ) -> DetectionResult:
     return DetectionResult(
         id=id_,
@@ -260,11 +304,16 @@ def _result(
         base_m=base,
         contour=r.contour,
         height_m=r.height_m,
+        support=support,
     )
 
 
-def save_localization(loc: Localization, out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``out_dir/detections.json`` and ``out_dir/overlay.png``; return both paths."""
+def save_localization(
+    loc: Localization, out_dir: str | Path, data: DetectionsFile | None = None
+) -> tuple[Path, Path]:
+    """Write ``out_dir/detections.json`` and ``out_dir/overlay.png``; return both paths.
+    ``data``, the file to write (e.g. with the memory's suggestions), is ``loc.to_file()``
+    unless given; its suggestions are drawn on the overlay."""
     from covillm.perception.overlay import write_overlay
 
     out = Path(out_dir)
@@ -272,6 +321,12 @@ def save_localization(loc: Localization, out_dir: str | Path) -> tuple[Path, Pat
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise PerceptionError(f"cannot create output folder {out}: {exc}") from exc
-    json_path = write_detections(loc.to_file(), out / "detections.json")
-    png_path = write_overlay(loc, out / "overlay.png")
+    data = loc.to_file() if data is None else data
+    json_path = write_detections(data, out / "detections.json")
+    guesses = {
+        d.id: f"{d.suggestion.name} {d.suggestion.confidence:.2f}"
+        for d in data.detections
+        if d.suggestion is not None
+    }
+    png_path = write_overlay(loc, out / "overlay.png", guesses)
     return json_path, png_path

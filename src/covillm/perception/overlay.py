@@ -5,6 +5,9 @@ to the tallest part) and coloured with :data:`cv2.COLORMAP_TURBO`, surface = blu
 tilted table is then one colour and the parts stand out. Invalid pixels are black and everything
 outside the parts is dimmed. Each part gets its outline, a dot at its centroid and its id
 in a round badge beside it, sized with the image (readable at a glance on a laptop screen).
+Supports (platforms, trays: never parts) are tinted and outlined in :data:`SUPPORT_BGR`
+(magenta) with their own "S1" tags; a part's suggestion from the memory of components, if any,
+is written beside its badge ("small gear 0.97?": a guess until the operator confirms it).
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ _FONT = cv2.FONT_HERSHEY_DUPLEX
 _WHITE = (255, 255, 255)
 _BLACK = (0, 0, 0)
 _BADGE = (40, 40, 40)
+SUPPORT_BGR = (200, 40, 220)
+"""Colour of the supports on the overlay (magenta: no height colour is magenta)."""
 
 
 def colorize_height(height_m: NDArray[np.floating], top_m: float) -> NDArray[np.uint8]:
@@ -75,12 +80,19 @@ def legend(loc: Localization) -> str:
     else:
         model = "constant surface (histogram mode)"
     n = len(loc.detections)
-    return f"d_s {loc.surface_depth_m * 1000:.0f} mm | {model} | {n} part{'s' if n != 1 else ''}"
+    text = f"d_s {loc.surface_depth_m * 1000:.0f} mm | {model} | {n} part{'s' if n != 1 else ''}"
+    if loc.supports:
+        m = len(loc.supports)
+        text += f" | {m} support{'s' if m != 1 else ''}"
+    return text
 
 
-def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8]:
+def render_overlay(
+    loc: Localization, min_width: int = 1280, suggestions: dict[int, str] | None = None
+) -> NDArray[np.uint8]:
     """The overlay as a BGR ``uint8`` image, the frame enlarged by a whole factor to at least
-    ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible)."""
+    ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible);
+    ``suggestions``: detection id → the memory's guess, written beside its badge."""
     height = loc.height_m
     k = max(1, -(-min_width // height.shape[1]))
     tops = [d.height_m for d in loc.detections]
@@ -90,6 +102,11 @@ def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8
         cv2.drawContours(parts, [det.contour.reshape(-1, 1, 2)], -1, 1, thickness=cv2.FILLED)
     dim = parts == 0
     img[dim] = (img[dim] * 0.55).astype(np.uint8)
+    for sup in loc.supports:
+        tint = np.zeros(height.shape, dtype=np.uint8)
+        cv2.drawContours(tint, [sup.contour.reshape(-1, 1, 2)], -1, 1, thickness=cv2.FILLED)
+        on = (tint > 0) & dim
+        img[on] = (0.6 * img[on] + 0.4 * np.array(SUPPORT_BGR)).astype(np.uint8)
     img = np.asarray(cv2.resize(img, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST), np.uint8)
     h_img, w_img = img.shape[:2]
 
@@ -99,6 +116,12 @@ def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8
         c = det.contour.reshape(-1, 1, 2) * k + k // 2
         cv2.drawContours(img, [c], -1, _BLACK, line + 2, cv2.LINE_AA)
         cv2.drawContours(img, [c], -1, _WHITE, line, cv2.LINE_AA)
+    for sup in loc.supports:
+        c = sup.contour.reshape(-1, 1, 2) * k + k // 2
+        cv2.drawContours(img, [c], -1, SUPPORT_BGR, line + 1, cv2.LINE_AA)
+        x, y, _, _ = sup.bbox_px
+        org = (round((x + 4) * k), round((y + 4) * k + 24 * unit))
+        _text(img, f"S{sup.id} {sup.kind} {sup.height_m * 1000:.0f} mm", org, 0.6 * unit, 1)
     scale, thick = 0.95 * unit, max(1, round(2 * unit))
     radius = round(17 * unit)
     taken: list[tuple[int, int]] = []
@@ -120,6 +143,9 @@ def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8
         s = scale if len(label) < 2 else 0.75 * scale
         (tw, th), _ = cv2.getTextSize(label, _FONT, s, thick)
         cv2.putText(img, label, (bx - tw // 2, by + th // 2), _FONT, s, _WHITE, thick, cv2.LINE_AA)
+        guess = (suggestions or {}).get(det.id)
+        if guess:
+            _text(img, f"{guess}?", (bx + radius + 4, by + th // 2), 0.5 * unit, 1)
 
     banner = round(30 * unit)
     img[:banner] = (img[:banner] * 0.3).astype(np.uint8)
@@ -127,9 +153,12 @@ def render_overlay(loc: Localization, min_width: int = 1280) -> NDArray[np.uint8
     return img
 
 
-def write_overlay(loc: Localization, path: str | Path) -> Path:
+def write_overlay(
+    loc: Localization, path: str | Path, suggestions: dict[int, str] | None = None
+) -> Path:
     """Render :func:`render_overlay` to a PNG file."""
     path = Path(path)
-    if not cv2.imwrite(str(path), render_overlay(loc), [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+    img = render_overlay(loc, suggestions=suggestions)
+    if not cv2.imwrite(str(path), img, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise PerceptionError(f"cannot write overlay image {path}")
     return path

@@ -27,7 +27,7 @@ from typing import Any
 
 from covillm.catalog import Catalog, Part
 from covillm.grounding.spatial import DetectionFacts, facts, ordinal, points_of, singled_out
-from covillm.perception.detections import Detection, DetectionsFile
+from covillm.perception.detections import Detection, DetectionsFile, suggestion_text
 
 RULES = """\
 You plan a robot that assembles parts into a task board. A camera localized the parts; the
@@ -96,6 +96,8 @@ def detection_line(det: Detection, fact: DetectionFacts, detections: DetectionsF
         f"- id {det.id}: pixel ({det.pixel[0]:.0f}, {det.pixel[1]:.0f}), "
         f"{ordinal(fact.size_rank)} largest, {w_mm:.0f} x {h_mm:.0f} mm, {top_mm:.0f} mm tall"
     )
+    if det.suggestion is not None:  # the memory of components: a guess, not a classification
+        line += f", looks like the {suggestion_text(det)} (memory, unconfirmed)"
     return f"{line}; {', '.join(where)}" if where else line
 
 

@@ -67,10 +67,12 @@ class TwinCell:
         parts: Sequence[str] = (),
         seed: int = 0,
         error: D435ErrorModel | None = None,
+        scene: TwinScene | None = None,
     ) -> None:
         self.config = config or CellConfig()
         self.seed = int(seed)
-        self.scene: TwinScene = build_scene(parts, self.seed, self.config)
+        # a scene built elsewhere (e.g. twin.supports: a platform or tray) replaces the staging
+        self.scene: TwinScene = scene or build_scene(parts, self.seed, self.config)
         self.arm = TwinArm(self.scene, self.config)
         self.sensor = SimulatedD435(
             self.scene.model,

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import itertools
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
@@ -368,8 +368,15 @@ class TwinScene:
         return T_base_plate(self.config, self.layout)
 
 
-def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None) -> mujoco.MjSpec:
-    """The uncompiled scene (see :func:`build_scene`)."""
+PartPose = tuple[Sequence[float], Sequence[float]]
+"""A part's start pose: bottom-face centre ``(x, y, z)`` (m) and quaternion ``(w, x, y, z)``."""
+
+
+def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None,
+               poses: Sequence[PartPose] | None = None,
+               extras: Callable[[mujoco.MjSpec], None] | None = None) -> mujoco.MjSpec:
+    """The uncompiled scene (see :func:`build_scene`); ``poses`` (one per part) replace the
+    staging drawn from ``seed``, ``extras`` adds fixtures (a platform, a tray) to the spec."""
     config = config or CellConfig()
     catalog = load_catalog()
     layout = load_cell_layout()
@@ -405,10 +412,17 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
                             contype=ENV_CONTYPE, conaffinity=ENV_CONAFFINITY, group=0,
                             friction=[0.8, 0.01, 0.001], rgba=[0.93, 0.93, 0.9, 1])
     _add_board(spec, config, layout, catalog)
+    if extras is not None:
+        extras(spec)
+    if poses is None:
+        poses = [([x, y, zs], _quat(rotation_from_rpy(0, 0, yaw)))
+                 for x, y, yaw in _stage(chosen, seed, layout)]
+    if len(poses) != len(chosen):
+        raise TwinError(f"{len(poses)} poses given for {len(chosen)} parts")
 
-    for part, (x, y, yaw) in zip(chosen, _stage(chosen, seed, layout), strict=True):
-        body = spec.worldbody.add_body(name=body_name(part.name), pos=[x, y, zs + DROP],
-                                       quat=_quat(rotation_from_rpy(0, 0, yaw)))
+    for part, (pos, quat) in zip(chosen, poses, strict=True):
+        body = spec.worldbody.add_body(name=body_name(part.name),
+                                       pos=[pos[0], pos[1], pos[2] + DROP], quat=list(quat))
         body.add_freejoint(name=f"{body_name(part.name)}_free")
         if part.category == "gear":
             _add_gear(body, part, layout)
@@ -437,10 +451,13 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
     return spec
 
 
-def build_scene(parts: Sequence[str], seed: int, config: CellConfig | None = None) -> TwinScene:
-    """Compile the cell with ``parts`` staged from ``seed``; the arm starts at :data:`HOME_Q`."""
+def build_scene(parts: Sequence[str], seed: int, config: CellConfig | None = None,
+                poses: Sequence[PartPose] | None = None,
+                extras: Callable[[mujoco.MjSpec], None] | None = None) -> TwinScene:
+    """Compile the cell with ``parts`` staged from ``seed`` (or at ``poses``, with ``extras``,
+    see :func:`build_spec`); the arm starts at :data:`HOME_Q`."""
     config = config or CellConfig()
-    spec = build_spec(parts, seed, config)
+    spec = build_spec(parts, seed, config, poses, extras)
     try:
         model = spec.compile()
     except ValueError as exc:

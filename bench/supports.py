@@ -1,0 +1,287 @@
+"""Supports, touching parts and the memory of components, in the twin.
+
+    .venv/bin/python bench/supports.py [--seeds 20] [--first-seed 0] [--kinds platform,tray,touching]
+                                       [--memory] [--json docs/bench/supports.json]
+
+Every seed builds a fresh twin scene of the nine catalog parts (:mod:`covillm.twin.supports`),
+moves the arm to the scan pose, takes an 8-frame burst through the librealsense filter chain and
+localizes it with the default configuration. A detection *finds* a part when it is the nearest,
+within 15 mm in the base frame, to the part's top-face centre (one detection per part).
+
+- platform / tray: parts found (on the support and beside it), false detections (matched to no
+  part), of them the detections on a support's footprint, and whether the support was found;
+- touching: pairs separated (both parts of the pair found, each by its own detection), with and
+  without the shape split (``shape_split=false``), and splits (an unmatched detection within
+  a part's footprint radius + 5 mm of its centre);
+- ``--memory``: one named scan per product of Table 1 (seeds 1000 + k, the loop's
+  "remember" step, no motion), then on every seed of the touching-free default layout (the
+  standard staging, seeds as given) the memory's top-1 suggestion for each part; then for each
+  part, with that part forgotten, whether anything suggested its name (it must not); and the
+  operator's words on the first run of each product against a repeat that only confirms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.progress import track
+from rich.table import Table
+
+ROOT = Path(__file__).resolve().parents[1]
+for _p in (ROOT / "src", ROOT):
+    if str(_p) not in sys.path:
+        sys.path.insert(0, str(_p))
+
+from covillm.catalog import load_catalog  # noqa: E402
+from covillm.cell.simulated_operator import (  # noqa: E402
+    confirming_words,
+    match_truth,
+    operator_request,
+)
+from covillm.config import CellConfig  # noqa: E402
+from covillm.memory.signature import Signature, signatures  # noqa: E402
+from covillm.memory.store import ComponentMemory  # noqa: E402
+from covillm.perception.capture import capture  # noqa: E402
+from covillm.perception.denoise import FilterChain  # noqa: E402
+from covillm.perception.localize import Localization, localize  # noqa: E402
+from covillm.products import load_products  # noqa: E402
+from covillm.robot.skills import go_to_scan_pose  # noqa: E402
+from covillm.twin.cell import TwinCell  # noqa: E402
+from covillm.twin.supports import SceneKind, support_scene  # noqa: E402
+
+MATCH_M = 0.015
+
+
+def scan(cell: TwinCell, config: CellConfig) -> Localization:
+    cell.robot.connect()
+    go_to_scan_pose(cell.robot, config)
+    T = cell.robot.flange_pose()
+    with cell.camera:
+        frame = capture(cell.camera, FilterChain.from_settings(config.filters),
+                        config.camera.burst, T)
+    return localize(frame, config.localization, config.extrinsic.T_flange_camera)
+
+
+def truth_of(cell: TwinCell) -> list[tuple[str, tuple[float, float, float]]]:
+    return [(t.name, t.top_center) for t in cell.ground_truth()]
+
+
+def _in_contour(pixel: tuple[float, float], contour: np.ndarray) -> bool:
+    import cv2
+
+    c = contour.reshape(-1, 1, 2).astype(np.int32)
+    return cv2.pointPolygonTest(c, (float(pixel[0]), float(pixel[1])), False) >= 0
+
+
+def support_seed(kind: SceneKind, seed: int, config: CellConfig) -> dict[str, object]:
+    scene = support_scene(kind, seed, config=config)
+    with TwinCell(config, scene.parts, seed, scene=scene.build(seed, config)) as cell:
+        loc = scan(cell, config)
+        truth = truth_of(cell)
+    data = loc.to_file()
+    labels = match_truth(data, truth, MATCH_M)
+    found = set(labels.values())
+    false_ids = [d.id for d in data.detections if d.id not in labels]
+    on_support = [
+        i for i in false_ids
+        if any(_in_contour(loc.detections[i - 1].pixel, s.contour) for s in loc.supports)
+    ]
+    out: dict[str, object] = {
+        "kind": kind, "seed": seed, "parts": len(truth), "found": len(found),
+        "missed": sorted(set(scene.parts) - found), "false": len(false_ids),
+        "false_on_support": len(on_support),
+        "supports": [s.kind for s in loc.supports],
+    }
+    if scene.support is not None:
+        out["support_height_mm"] = round(scene.support.height * 1000, 1)
+        out["support_tilt_deg"] = round(float(np.degrees(scene.support.tilt)), 2)
+        out["on_support"] = sorted(scene.on_support)
+        out["found_on_support"] = len(found & scene.on_support)
+    return out
+
+
+def touching_seed(seed: int, config: CellConfig) -> dict[str, object]:
+    scene = support_scene("touching", seed, config=config)
+    catalog = load_catalog()
+    result: dict[str, object] = {"kind": "touching", "seed": seed, "pairs": len(scene.touching)}
+    off = config.model_copy(deep=True)
+    off.localization.shape_split = False
+    with TwinCell(config, scene.parts, seed, scene=scene.build(seed, config)) as cell:
+        truth = truth_of(cell)
+        for name, cfg in (("shape", config), ("no_shape", off)):
+            loc = scan(cell, cfg)
+            data = loc.to_file()
+            labels = match_truth(data, truth, MATCH_M)
+            found = set(labels.values())
+            sep = sum(a in found and b in found for a, b in scene.touching)
+            splits = 0
+            for d in data.detections:
+                if d.id in labels or d.base_m is None:
+                    continue
+                for part, pos in truth:
+                    r = max(catalog.get(part).footprint) / 2 + 0.005
+                    if np.hypot(d.base_m[0] - pos[0], d.base_m[1] - pos[1]) < r:
+                        splits += 1
+                        break
+            result[name] = {"separated": sep, "found": len(found), "splits": splits,
+                            "false": sum(d.id not in labels for d in data.detections)}
+    return result
+
+
+def named_scan(seed: int, parts: list[str], config: CellConfig
+               ) -> tuple[dict[int, Signature], dict[int, str], Localization]:
+    with TwinCell(config, parts, seed) as cell:
+        loc = scan(cell, config)
+        truth = truth_of(cell)
+    labels = match_truth(loc.to_file(), truth, MATCH_M)
+    return signatures(loc, config.localization.top_band_m), labels, loc
+
+
+def memory_bench(seeds: list[int], config: CellConfig, tmp: Path) -> dict[str, object]:
+    products = load_products()
+    catalog = load_catalog()
+    path = tmp / "memory.sqlite"
+    path.unlink(missing_ok=True)
+    memory = ComponentMemory(path)
+    for k, prod in enumerate(track(products, description="named runs")):
+        sigs, labels, _ = named_scan(1000 + k, list(prod.parts), config)
+        truth_names = {v: i for i, v in labels.items()}
+        for name in prod.parts:  # what a successful run remembers: each part the plan named
+            memory.remember(name, sigs[truth_names[name]], f"bench-{prod.label}")
+    entries = memory.entries()
+    names = catalog.names()
+    correct = total = 0
+    confusions: Counter[tuple[str, str]] = Counter()
+    none = 0
+    unnamed_suggested = unnamed_total = 0
+    per_part: Counter[str] = Counter()
+    for seed in track(seeds, description="fresh layouts"):
+        sigs, labels, _ = named_scan(seed, names, config)
+        sugg = memory.suggest(sigs)
+        for det_id, name in labels.items():
+            total += 1
+            got = sugg.get(det_id)
+            if got is None:
+                none += 1
+            elif got[0] == name:
+                correct += 1
+                per_part[name] += 1
+            else:
+                confusions[(name, got[0])] += 1
+        for name in names:  # leave one out: the part was never named
+            rest = [e for e in entries if e.name != name]
+            det = next((i for i, n in labels.items() if n == name), None)
+            if det is None:
+                continue
+            unnamed_total += 1
+            scores = memory.scores(sigs[det], rest)
+            if any(c >= memory.min_confidence for c in scores.values()):
+                unnamed_suggested += 1
+    return {
+        "named_runs": len(products), "entries": len(entries), "parts_scored": total,
+        "top1_correct": correct, "no_suggestion": none,
+        "confusions": [{"truth": a, "suggested": b, "n": n} for (a, b), n in confusions.items()],
+        "per_part_correct": dict(per_part),
+        "never_named_checks": unnamed_total, "never_named_suggested": unnamed_suggested,
+    }
+
+
+def words_bench(config: CellConfig) -> list[dict[str, object]]:
+    """Words of a first run's generated request against a repeat's confirmation, per product,
+    on one layout each (seed 2000 + k), after a named scan of that same product."""
+    out = []
+    for k, prod in enumerate(load_products()):
+        parts = list(prod.parts)
+        with TwinCell(config, parts, 2000 + k) as cell:
+            loc = scan(cell, config)
+            truth = truth_of(cell)
+        data = loc.to_file()
+        req = operator_request(data, truth, parts, random.Random(k))
+        first = sum(len(m.split()) for m in req.messages)
+        labels = match_truth(data, truth, MATCH_M)
+        from covillm.perception.detections import Suggestion
+
+        confirmed = data.model_copy(update={"detections": [
+            d.model_copy(update={"suggestion": Suggestion(name=labels[d.id], confidence=0.9)})
+            if d.id in labels else d for d in data.detections]})
+        said = confirming_words(confirmed, truth, parts)
+        out.append({"product": prod.label, "first_words": first,
+                    "repeat_words": len(said.split()) if said else None, "repeat": said})
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--kinds", default="platform,tray,touching")
+    ap.add_argument("--memory", action="store_true")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    config = CellConfig()
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    console = Console()
+    results: dict[str, object] = {"seeds": seeds}
+    t0 = time.perf_counter()
+    for kind in [k for k in args.kinds.split(",") if k]:
+        rows = []
+        for seed in track(seeds, description=kind):
+            rows.append(touching_seed(seed, config) if kind == "touching"
+                        else support_seed(kind, seed, config))  # type: ignore[arg-type]
+        results[kind] = rows
+        table = Table(title=f"{kind}: {len(rows)} seeds")
+        if kind == "touching":
+            for col in ("split", "pairs separated", "seeds all separated", "found", "splits",
+                        "false"):
+                table.add_column(col)
+            for name in ("shape", "no_shape"):
+                r = [row[name] for row in rows]  # type: ignore[index]
+                pairs = sum(int(row["pairs"]) for row in rows)  # type: ignore[arg-type]
+                table.add_row(
+                    "shape + steps" if name == "shape" else "steps only",
+                    f"{sum(x['separated'] for x in r)}/{pairs}",
+                    f"{sum(x['separated'] == row['pairs'] for x, row in zip(r, rows))}/{len(rows)}",
+                    f"{sum(x['found'] for x in r)}/{9 * len(rows)}",
+                    str(sum(x["splits"] for x in r)), str(sum(x["false"] for x in r)))
+        else:
+            for col in ("parts found", "on support found", "seeds all found", "false",
+                        "on the support", "support found"):
+                table.add_column(col)
+            table.add_row(
+                f"{sum(r['found'] for r in rows)}/{sum(r['parts'] for r in rows)}",
+                f"{sum(r['found_on_support'] for r in rows)}/"
+                f"{sum(len(r['on_support']) for r in rows)}",
+                f"{sum(r['found'] == r['parts'] for r in rows)}/{len(rows)}",
+                str(sum(r["false"] for r in rows)), str(sum(r["false_on_support"] for r in rows)),
+                f"{sum(bool(r['supports']) for r in rows)}/{len(rows)}")
+            misses = [(r["seed"], r["missed"]) for r in rows if r["missed"]]
+            if misses:
+                console.print(f"  {kind} misses: {misses}")
+        console.print(table)
+    if args.memory:
+        tmp = ROOT / "runs" / "bench-memory"
+        tmp.mkdir(parents=True, exist_ok=True)
+        mem = memory_bench(seeds, config, tmp)
+        results["memory"] = mem
+        console.print(mem)
+        words = words_bench(config)
+        results["words"] = words
+        for w in words:
+            console.print(f"  {w['product']}: first {w['first_words']} words, "
+                          f"repeat {w['repeat_words']}: {w['repeat']}")
+    console.print(f"total {time.perf_counter() - t0:.0f} s")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

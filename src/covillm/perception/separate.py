@@ -1,0 +1,181 @@
+"""Touching parts separated by shape: a watershed on the distance transform of each region.
+
+Two parts of one height that touch (two pins side by side, a gear against a gear) leave no depth
+step between them (:func:`~covillm.perception.mask.split_at_steps` keeps them whole), but their
+union has a *neck*. For each region ``R`` of the mask (its outer contour filled, so that a gear's
+bore or any other hole is no boundary):
+
+    d(p)     = Euclidean distance from p ∈ R to the nearest pixel outside R
+    peaks    = plateaus of local maxima of d (3x3), d ≥ r_min
+    s(a, b)  = the pass between peaks a and b: the highest level t at which a and b lie in one
+               connected component of {d ≥ t}
+
+Basins are merged, highest pass first, while ``s(a, b) ≥ shape_neck_ratio · min(peak_a,
+peak_b)``: the pass of a convex part (a disc, a rectangle, a pin seen with its chamfer and side)
+is as high as its smaller peak, so a single part is never split; two discs that touch meet at a
+pass far below either radius. Basins left with less than ``area_min_px`` (scaled) rejoin their
+neighbour. A pixel goes to the group ``g`` with the least ``|p − M_g| − r_g`` (distance to the
+group's peak pixels less its radius: for touching discs the tangency). Between the groups that
+remain a seam is cut from the mask, so each part keeps its own outline. ``r_min`` is 1.5 px: smaller peaks are outline noise.
+
+Cost: only regions whose outline is not convex (a convexity defect deeper than 1 px) are looked
+at; the distance transform and the level sweep run in each such region's bounding box.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from covillm.config import LocalizationSettings
+from covillm.perception.mask import outer_contours
+
+_R_MIN_PX = 1.5
+_DEFECT_MIN_PX = 1.0
+_LEVELS = 4
+"""Levels per pixel of distance in the sweep for the passes."""
+
+
+def _concave(contour: NDArray[np.int32]) -> bool:
+    """Whether the outline has a convexity defect deeper than ``_DEFECT_MIN_PX``."""
+    c = contour.reshape(-1, 1, 2)
+    if len(c) < 5:
+        return False
+    hull = cv2.convexHull(c, returnPoints=False)
+    if hull is None or len(hull) < 3:
+        return False
+    try:
+        defects = cv2.convexityDefects(c, hull)
+    except cv2.error:  # a self-touching outline: look at it
+        return True
+    if defects is None or len(defects) == 0:
+        return False
+    return float(np.asarray(defects).reshape(-1, 4)[:, 3].max()) / 256.0 > _DEFECT_MIN_PX
+
+
+def _passes(dist: NDArray[np.float32], seeds: list[tuple[int, int]]) -> dict[tuple[int, int], float]:
+    """``s(i, j)`` for every pair of peaks (one pixel ``(row, col)`` each): the highest level
+    ``t`` (in steps of ``1 / _LEVELS`` px) at which both lie in one 8-connected component of
+    ``d ≥ t``."""
+    out: dict[tuple[int, int], float] = {}
+    rows = np.array([r for r, _ in seeds])
+    cols = np.array([c for _, c in seeds])
+    n = len(seeds)
+    top = float(dist.max())
+    for t in np.arange(np.floor(top * _LEVELS) / _LEVELS, 0.0, -1.0 / _LEVELS):
+        level = (dist >= t).view(np.uint8)
+        comp = cv2.connectedComponents(level, connectivity=8)[1][rows, cols]
+        for i in range(n):
+            for j in range(i + 1, n):
+                if (i, j) not in out and comp[i] == comp[j] and comp[i] > 0:
+                    out[(i, j)] = float(t)
+        if len(out) == n * (n - 1) // 2:
+            break
+    return out
+
+
+def _assign(
+    inside: NDArray[np.bool_], markers: NDArray[np.int32], groups: list[list[int]],
+    peaks: list[float],
+) -> NDArray[np.int32]:
+    """Each pixel of ``inside`` to the group ``g`` with the least ``|p − M_g| − r_g`` (``M_g``
+    its peaks' pixels, ``r_g`` its highest peak): the boundary of two touching discs falls on
+    their tangency, not half-way between their centres."""
+    best = np.full(inside.shape, np.inf, dtype=np.float32)
+    out = np.zeros(inside.shape, dtype=np.int32)
+    for k, members in enumerate(groups, start=1):
+        seed = np.isin(markers, members)
+        d = cv2.distanceTransform((~seed).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        d = d - max(peaks[m] for m in members)
+        closer = d < best
+        best[closer] = d[closer]
+        out[closer] = k
+    out[~inside] = 0
+    return out
+
+
+def basins(filled: NDArray[np.uint8], ratio: float, min_area: float) -> NDArray[np.int32]:
+    """Labels 1..k of the parts in one filled region (0/1 image, see module docs); 1 everywhere
+    in the region when it is one part."""
+    inside = filled > 0
+    one = inside.astype(np.int32)
+    pad = np.pad(filled, 1)
+    dist = cv2.distanceTransform(pad, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    peak = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist >= _R_MIN_PX) & inside
+    n, markers = cv2.connectedComponents(peak.view(np.uint8), connectivity=8)
+    if n <= 2:
+        return one
+    seeds, peaks = [], []
+    for m in range(1, n):
+        r, c = np.argwhere(markers == m)[0]
+        seeds.append((int(r), int(c)))
+        peaks.append(float(dist[r, c]))
+    passes = _passes(dist, seeds)
+    parent = list(range(n - 1))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    top = list(peaks)
+    for (i, j), s in sorted(passes.items(), key=lambda kv: -kv[1]):
+        ri, rj = find(i), find(j)
+        if ri != rj and s >= ratio * min(top[ri], top[rj]):
+            parent[rj] = ri
+            top[ri] = max(top[ri], top[rj])
+    while True:
+        roots = sorted({find(i) for i in range(n - 1)})
+        if len(roots) <= 1:
+            return one
+        groups = [[i + 1 for i in range(n - 1) if find(i) == r] for r in roots]
+        lab = _assign(inside, markers, groups, [0.0, *peaks])
+        areas = np.bincount(lab[inside], minlength=len(groups) + 1)[1:]
+        k = int(np.argmin(areas))
+        if areas[k] >= min_area:
+            return lab
+        small = roots[k]  # rejoins the group it shares the highest pass with
+        links = [(s, find(j) if find(i) == small else find(i))
+                 for (i, j), s in passes.items() if small in (find(i), find(j))
+                 and find(i) != find(j)]
+        if not links:
+            return one
+        parent[small] = max(links)[1]
+
+
+def separate_touching(
+    mask: NDArray[np.uint8],
+    settings: LocalizationSettings,
+    area_scale: float,
+    outlines: Sequence[NDArray[np.int32]] | None = None,
+) -> tuple[NDArray[np.uint8], Sequence[NDArray[np.int32]] | None]:
+    """``mask`` with a seam cut between touching parts of each region (see module docs), and
+    its outer contours (``outlines`` unchanged, or ``None`` to be found again, when cut)."""
+    if not settings.shape_split:
+        return mask, outlines
+    contours = outer_contours(mask) if outlines is None else outlines
+    a_min = settings.area_min_px * area_scale
+    out: NDArray[np.uint8] | None = None
+    for c in contours:
+        if cv2.contourArea(c) < 2 * a_min or not _concave(c):
+            continue
+        x, y, w, h = cv2.boundingRect(c)
+        filled = np.zeros((h, w), dtype=np.uint8)
+        cv2.drawContours(filled, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
+        lab = basins(filled, settings.shape_neck_ratio, a_min)
+        if lab.max() <= 1:
+            continue
+        ring = np.ones((3, 3), np.uint8)
+        hi = cv2.dilate(lab.astype(np.float32), ring)
+        lo = cv2.erode(np.where(lab > 0, lab, np.inf).astype(np.float32), ring)
+        seam = (lab > 0) & ((hi != lab) | (lo != lab))
+        if out is None:
+            out = mask.copy()
+        out[y : y + h, x : x + w][seam] = 0
+    if out is None:
+        return mask, outlines
+    return out, None

@@ -1,0 +1,277 @@
+"""Raised supports: platforms, fixture plates and kitting trays the parts lie on.
+
+A support is a region standing above the table (or the paper's constant surface) whose top is a
+plane and which is far larger than any catalog part. It is found among the regions of the binary
+mask ``M_b`` (:func:`find_supports`):
+
+1. *Candidates*: outer contours of ``M_b`` whose filled footprint ``F`` covers at least
+   ``support_min_area_m2`` on the support's own depth, ``A_px · (z / f_x)(z / f_y)`` with ``z``
+   the median depth on the outline.
+2. *Plane*: the valid pixels of ``F`` on a regular grid (about ``_SAMPLE`` of them) are
+   deprojected, ``P = (x_n·D, y_n·D, D)``, and a plane ``n·P + c = 0`` (unit ``n`` toward the
+   camera, ``c > 0``) is found by RANSAC and refined by least squares on its inliers
+   (``|n·P + c| < support_inlier_m``). It is a support when its inliers cover
+   ``support_min_area_m2`` and its normal is within ``support_max_tilt`` of the table's (the
+   optical axis for the mode surface). A tray's floor, even when lower than ``h_m`` and so outside
+   ``M_b``, lies inside the walls' footprint and is found the same way.
+3. *Heights*: inside ``F`` a pixel's height becomes its height above the support plane,
+   ``h_s = n·P + c``, where ``h_s ≥ −support_inlier_m``; below the plane (a part beside the
+   platform that touches it, the platform's own side faces) the table height stays.
+4. *Rims*: inside ``F`` the mask is recomputed from the new heights (and opened). A piece of it
+   that reaches ``F``'s outline and has most of its pixels within ``_RIM_M`` of that outline is a
+   rim (a tray's walls, a platform's side faces seen at an angle) and is removed: a support is
+   never a detection.
+
+The supports go to ``detections.json`` as the optional ``supports`` list, and each part's height
+is measured from the support under it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from covillm.config import LocalizationSettings
+from covillm.geometry.intrinsics import Intrinsics
+from covillm.perception.mask import kernel_px, metres, outer_contours
+from covillm.perception.surface import Surface, ray_axes
+
+_SAMPLE = 1_500
+"""About this many footprint pixels are used to fit a support's plane."""
+_ITERATIONS = 120
+"""RANSAC triples per candidate."""
+_RIM_M = 0.012
+"""Width of the band along a support's outline in which wall and side pieces lie (m)."""
+_RIM_SHARE = 0.5
+"""A piece with more than this share of its pixels in the band is a rim."""
+_SEED = 0
+
+
+@dataclass(frozen=True)
+class Support:
+    """One raised support: its plane in the camera frame and where it lies in the image."""
+
+    id: int
+    kind: Literal["platform", "tray"]
+    normal: tuple[float, float, float]
+    offset: float
+    """``normal · P + offset = 0`` (m, camera frame); ``normal`` toward the camera."""
+    height_m: float
+    """Median height of its top above the table (m)."""
+    tilt_rad: float
+    """Angle between its normal and the table's."""
+    area_m2: float
+    """Area of its flat top (inliers), on its own depth (m²)."""
+    pixel: tuple[float, float]
+    bbox_px: tuple[int, int, int, int]
+    """``x, y, w, h`` of the footprint."""
+    contour: NDArray[np.int32]
+    """Outline of the footprint, (N, 2)."""
+
+
+@dataclass
+class SupportResult:
+    """The supports, the mask with them removed, and the heights measured from them."""
+
+    supports: list[Support]
+    mask: NDArray[np.uint8]
+    outlines: Sequence[NDArray[np.int32]]
+    support_of: NDArray[np.uint8] | None
+    """Per pixel, the id of the support its height is measured from (0: the table)."""
+
+    def support_at(self, pixel: tuple[float, float]) -> int | None:
+        if self.support_of is None:
+            return None
+        h, w = self.support_of.shape
+        u = min(max(int(round(pixel[0])), 0), w - 1)
+        v = min(max(int(round(pixel[1])), 0), h - 1)
+        k = int(self.support_of[v, u])
+        return k or None
+
+
+def _table_normal(surface: Surface) -> NDArray[np.float64]:
+    if surface.kind == "plane" and surface.planes:
+        return np.asarray(surface.planes[0].normal, dtype=np.float64)
+    return np.array([0.0, 0.0, -1.0])
+
+
+def _fit_plane(
+    pts: NDArray[np.float64], tol: float, rng: np.random.Generator
+) -> tuple[NDArray[np.float64], float, NDArray[np.bool_]] | None:
+    """RANSAC plane of ``pts`` (N, 3), refined by least squares on its inliers (twice)."""
+    if len(pts) < 3:
+        return None
+    tri = pts[rng.integers(0, len(pts), size=(_ITERATIONS, 3))]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    ok = norm > 1e-12
+    if not ok.any():
+        return None
+    n = n[ok] / norm[ok, None]
+    c = -np.einsum("ij,ij->i", n, tri[ok, 0])
+    sub = pts[:: max(1, len(pts) // 400)]
+    score = (np.abs(n @ sub.T + c[:, None]) < tol).sum(axis=1)
+    best = int(np.argmax(score))
+    normal, offset = n[best], float(c[best])
+    inl = np.abs(pts @ normal + offset) < tol
+    for _ in range(2):
+        if inl.sum() < 3:
+            return None
+        q = pts[inl]
+        centre = q.mean(axis=0)
+        normal = np.linalg.eigh((q - centre).T @ (q - centre))[1][:, 0]
+        offset = -float(normal @ centre)
+        inl = np.abs(pts @ normal + offset) < tol
+    if offset < 0:
+        normal, offset = -normal, -offset
+    return normal, offset, inl
+
+
+def find_supports(
+    mask: NDArray[np.uint8],
+    outlines: Sequence[NDArray[np.int32]],
+    depth: NDArray[Any],
+    valid: NDArray[np.bool_],
+    height_m: NDArray[np.floating],
+    intrinsics: Intrinsics,
+    surface: Surface,
+    settings: LocalizationSettings,
+    depth_scale: float = 1.0,
+) -> SupportResult:
+    """The supports among the regions of ``mask`` (see module docs). ``height_m`` is changed in
+    place inside each support's footprint; the returned mask and outlines are ``mask`` and
+    ``outlines`` themselves when there is no support."""
+    none = SupportResult([], mask, outlines, None)
+    if not settings.supports:
+        return none
+    fx, fy = intrinsics.fx, intrinsics.fy
+    candidates = []
+    for c in outlines:
+        area_px = float(cv2.contourArea(c))
+        if area_px * (settings.d_max / fx) * (settings.d_max / fy) < settings.support_min_area_m2:
+            continue  # cannot be large enough even at the farthest depth
+        pts = c.reshape(-1, 2)
+        d = depth[pts[:, 1], pts[:, 0]]
+        d = d[valid[pts[:, 1], pts[:, 0]]]
+        if d.size == 0:
+            continue
+        z = float(np.median(d)) * depth_scale
+        if area_px * (z / fx) * (z / fy) >= settings.support_min_area_m2:
+            candidates.append((c, z))
+    if not candidates:
+        return none
+
+    xn_axis, yn_axis = ray_axes(intrinsics)
+    shape = (mask.shape[0], mask.shape[1])
+    xn_full = np.broadcast_to(xn_axis, shape)
+    yn_full = np.broadcast_to(yn_axis, shape)
+    table_n = _table_normal(surface)
+    rng = np.random.default_rng(_SEED)
+    tol = settings.support_inlier_m
+    out = mask.copy()
+    support_of = np.zeros(shape, dtype=np.uint8)
+    supports: list[Support] = []
+    focal = float(np.sqrt(fx * fy))
+    k_open = kernel_px(settings.morph_open_px, focal, settings) if settings.morph_open_px else 0
+    for c, z_outline in candidates:
+        x, y, w, h = cv2.boundingRect(c)
+        foot = np.zeros((h, w), dtype=np.uint8)
+        cv2.drawContours(foot, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
+        inside = foot.view(np.bool_) & valid[y : y + h, x : x + w]
+        n_in = int(np.count_nonzero(inside))
+        if n_in < 3:
+            continue
+        D = metres(depth[y : y + h, x : x + w], depth_scale)
+        xn, yn = xn_full[y : y + h, x : x + w], yn_full[y : y + h, x : x + w]
+        step = max(1, int(np.sqrt(n_in / _SAMPLE)))
+        grid = np.zeros_like(inside)
+        grid[::step, ::step] = True
+        sel = inside & grid
+        z = D[sel]
+        pts = np.column_stack((xn[sel] * z, yn[sel] * z, z))
+        fit = _fit_plane(pts, tol, rng)
+        if fit is None:
+            continue
+        normal, offset, inl = fit
+        tilt = float(np.arccos(min(1.0, abs(float(normal @ table_n)))))
+        if tilt > settings.support_max_tilt:
+            continue
+        # each sample pixel stands for step² pixels of about (z/f)² m² each
+        area_m2 = float(np.sum(z[inl] ** 2)) * step * step / (fx * fy)
+        if area_m2 < settings.support_min_area_m2:
+            continue
+        h_s = (normal[0] * xn + normal[1] * yn + normal[2]) * D + offset
+        h_s = h_s.astype(height_m.dtype, copy=False)
+        box_h = height_m[y : y + h, x : x + w]
+        on = inside & (h_s >= -tol)
+        flat = box_h[inside][np.abs(h_s[inside]) < tol]
+        top = float(np.median(flat)) if flat.size else float("nan")
+        box_h[on] = h_s[on]
+        sid = len(supports) + 1
+        support_of[y : y + h, x : x + w][on] = sid
+        rim_px = max(2, round(_RIM_M * focal / z_outline))
+        kind = _clear_rims(out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open)
+        m = cv2.moments(foot, binaryImage=True)
+        pixel = (m["m10"] / max(m["m00"], 1.0) + x, m["m01"] / max(m["m00"], 1.0) + y)
+        supports.append(
+            Support(
+                id=sid,
+                kind=kind,
+                normal=(float(normal[0]), float(normal[1]), float(normal[2])),
+                offset=float(offset),
+                height_m=top,
+                tilt_rad=tilt,
+                area_m2=area_m2,
+                pixel=(float(pixel[0]), float(pixel[1])),
+                bbox_px=(int(x), int(y), int(w), int(h)),
+                contour=c.reshape(-1, 2).astype(np.int32),
+            )
+        )
+    if not supports:
+        return none
+    return SupportResult(supports, out, outer_contours(out), support_of)
+
+
+def _clear_rims(
+    out: NDArray[np.uint8],
+    foot: NDArray[np.uint8],
+    on: NDArray[np.bool_],
+    box_h: NDArray[np.floating],
+    valid: NDArray[np.bool_],
+    box: tuple[int, int, int, int],
+    settings: LocalizationSettings,
+    rim_px: int,
+    k_open: int,
+) -> Literal["platform", "tray"]:
+    """Recompute ``out`` inside the footprint ``foot`` from the new heights ``box_h`` and drop
+    the rim pieces (those reaching the outline with most pixels within ``rim_px`` of it);
+    ``"tray"`` when a rim piece stood on the support (``on``: walls), not beside it."""
+    x, y, w, h = box
+    inside = foot.view(np.bool_)
+    new = np.zeros((h, w), dtype=np.uint8)
+    new[inside & valid[y : y + h, x : x + w] & (box_h > settings.h_m)] = 255
+    if k_open > 1:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open))
+        new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
+    edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    edge[1:-1, 1:-1] = foot
+    dist = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1]
+    band, near = dist <= 1.5, dist <= rim_px
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(new, connectivity=8)
+    walls = False
+    for k in range(1, n):
+        piece = labels == k
+        if not np.any(piece & band):
+            continue
+        area = stats[k, cv2.CC_STAT_AREA]
+        if np.count_nonzero(piece & near) > _RIM_SHARE * area:
+            new[piece] = 0
+            walls = walls or np.count_nonzero(piece & on) > 0.5 * area
+    region = out[y : y + h, x : x + w]
+    region[inside] = new[inside]
+    return "tray" if walls else "platform"

@@ -1,0 +1,47 @@
+"""The memory store: remember, suggest (unique, with a confidence), forget, export."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import pytest
+
+from covillm.memory.signature import Signature
+from covillm.memory.store import ComponentMemory, confidence
+
+GEAR = Signature(3.3e-4, 0.022, 0.022, 0.020, 0.93, 1.0, (0.85, 3.0, 5, 5, 10, 7, 10))
+PIN = Signature(5.0e-5, 0.008, 0.008, 0.050, 0.90, 1.0, (0.80, 4.0, 6, 6, 12, 8, 12))
+
+
+def test_confidence_is_one_for_the_same_and_falls_with_size() -> None:
+    assert confidence(GEAR, GEAR) == pytest.approx(1.0)
+    bigger = replace(GEAR, length_m=0.042, width_m=0.042, area_m2=1.2e-3)
+    assert confidence(GEAR, bigger) < 1e-6
+    assert confidence(GEAR, replace(GEAR, length_m=0.0225)) > 0.9
+
+
+def test_suggest_is_unique_and_thresholded(tmp_path) -> None:
+    m = ComponentMemory(tmp_path / "memory.sqlite")
+    assert m.suggest({1: GEAR}) == {}
+    m.remember("small gear", GEAR, "run-a")
+    m.remember("small circular pin", PIN, "run-a")
+    near = replace(GEAR, length_m=0.0224)
+    got = m.suggest({1: near, 2: GEAR, 3: PIN, 4: replace(PIN, height_m=0.02)})
+    assert got[2][0] == "small gear" and 1 not in got  # one name, one detection
+    assert got[3][0] == "small circular pin"
+    assert 4 not in got  # a pin 20 mm tall is nothing remembered
+
+
+def test_forget_and_export(tmp_path) -> None:
+    m = ComponentMemory.beside(tmp_path)
+    m.remember("small gear", GEAR)
+    m.remember("small gear", GEAR)
+    m.remember("small circular pin", PIN)
+    assert m.names() == ["small circular pin", "small gear"]
+    out = json.loads(m.export(tmp_path / "out.json").read_text())
+    assert len(out["components"]) == 3
+    assert Signature.from_dict(out["components"][0]["signature"]) == GEAR
+    assert m.forget("small gear") == 2
+    assert m.names() == ["small circular pin"]
+    assert m.forget() == 1 and m.entries() == []

@@ -1,0 +1,66 @@
+"""Touching parts are separated by shape; a single part never is."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from covillm.config import LocalizationSettings
+from covillm.perception.localize import localize
+from covillm.perception.separate import basins
+from tests.perception.scenes_flat import Canvas
+
+
+def _filled(draw) -> np.ndarray:  # noqa: ANN001
+    img = np.zeros((120, 160), np.uint8)
+    draw(img)
+    return img
+
+
+@pytest.mark.parametrize(("r1", "r2", "gap"), [(5, 5, 0), (6, 12, 0), (12, 12, -1), (5, 22, 0)])
+def test_two_touching_discs_of_one_height_are_two_parts(r1: int, r2: int, gap: float) -> None:
+    c = Canvas(seed=5)
+    c.disc((250, 240), r1, 0.02)
+    c.disc((250 + r1 + r2 + gap, 240), r2, 0.02)
+    on = localize(c.frame(), LocalizationSettings())
+    off = localize(c.frame(), LocalizationSettings(shape_split=False))
+    assert len(off.detections) == 1
+    assert len(on.detections) == 2
+
+
+@pytest.mark.parametrize("shape", ["gear", "square", "capsule", "rect"])
+def test_a_single_part_is_never_split(shape: str) -> None:
+    def draw(img: np.ndarray) -> None:
+        if shape == "gear":  # a ring: the bore is no boundary
+            cv2.circle(img, (80, 60), 30, 1, -1)
+            cv2.circle(img, (80, 60), 6, 0, -1)
+        elif shape == "square":
+            cv2.rectangle(img, (60, 40), (100, 80), 1, -1)
+        elif shape == "capsule":  # a standing pin seen with its side: top, side, base
+            cv2.circle(img, (60, 60), 9, 1, -1)
+            cv2.circle(img, (95, 60), 7, 1, -1)
+            cv2.fillConvexPoly(img, np.array([[60, 51], [95, 53], [95, 67], [60, 69]]), 1)
+        else:
+            cv2.rectangle(img, (30, 50), (130, 66), 1, -1)
+
+    img = _filled(draw)
+    outline = cv2.findContours(img, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0][0]
+    filled = np.zeros_like(img)
+    cv2.drawContours(filled, [outline], -1, 1, -1)
+    assert basins(filled, 0.55, 30.0).max() == 1
+
+
+def test_a_figure_eight_is_two_basins() -> None:
+    def draw(img: np.ndarray) -> None:
+        cv2.circle(img, (55, 60), 20, 1, -1)
+        cv2.circle(img, (96, 60), 20, 1, -1)
+
+    assert basins(_filled(draw), 0.55, 30.0).max() == 2
+
+
+def test_gear_with_a_bore_in_the_depth_is_one_detection() -> None:
+    c = Canvas(seed=6)
+    c.disc((300, 240), 24, 0.02, hole_px=5)
+    loc = localize(c.frame(), LocalizationSettings())
+    assert len(loc.detections) == 1
