@@ -117,8 +117,9 @@ class LocalizationSettings(_Section):
         True, description="separate touching parts by shape (watershed on the distance transform)"
     )
     shape_neck_ratio: float = Field(
-        0.55, gt=0.0, le=1.0,
-        description="split where the neck's half-width is below this share of the smaller part's",
+        0.8, gt=0.0, le=1.0,
+        description="split where the neck's half-width is below this share of the smaller "
+        "part's (0.8: chosen on twin seeds 100-105, not on the reported seeds)",
     )
 
     @model_validator(mode="after")

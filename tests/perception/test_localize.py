@@ -96,7 +96,8 @@ def test_a_pin_touching_a_gear_is_its_own_detection(pin) -> None:
     assert len(loc.detections) == 2
     px_err, base_err, _ = _errors(scene, loc)
     assert px_err.max() <= MAX_PIXEL_ERROR and base_err.max() <= MAX_BASE_ERROR_M
-    merged = localize(scene.frame, LocalizationSettings(step_split_m=0.0), scene.T_flange_camera)
+    off = LocalizationSettings(step_split_m=0.0, shape_split=False)
+    merged = localize(scene.frame, off, scene.T_flange_camera)
     assert len(merged.detections) == 1
 
 

@@ -48,7 +48,7 @@ def test_a_single_part_is_never_split(shape: str) -> None:
     outline = cv2.findContours(img, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0][0]
     filled = np.zeros_like(img)
     cv2.drawContours(filled, [outline], -1, 1, -1)
-    assert basins(filled, 0.55, 30.0).max() == 1
+    assert basins(filled, 0.8, 30.0).max() == 1
 
 
 def test_a_figure_eight_is_two_basins() -> None:
@@ -56,7 +56,7 @@ def test_a_figure_eight_is_two_basins() -> None:
         cv2.circle(img, (55, 60), 20, 1, -1)
         cv2.circle(img, (96, 60), 20, 1, -1)
 
-    assert basins(_filled(draw), 0.55, 30.0).max() == 2
+    assert basins(_filled(draw), 0.8, 30.0).max() == 2
 
 
 def test_gear_with_a_bore_in_the_depth_is_one_detection() -> None:

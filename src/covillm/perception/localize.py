@@ -225,7 +225,7 @@ def localize(
     mask = drop_border_regions(pieces, regions, height, roi, settings, outlines)
     stage("border")
     same = outlines if mask is regions else None
-    mask, same = separate_touching(mask, settings, area_scale(intr, settings), same)
+    mask, same = separate_touching(mask, height, settings, area_scale(intr, settings), same)
     stage("shape")
     found = extract_objects(mask, raw, valid, height, intr, settings, roi, scale, same)
     found.sort(key=lambda r: (r.pixel[0], r.pixel[1]))

@@ -2,20 +2,22 @@
 
 Two parts of one height that touch (two pins side by side, a gear against a gear) leave no depth
 step between them (:func:`~covillm.perception.mask.split_at_steps` keeps them whole), but their
-union has a *neck*. For each region ``R`` of the mask (its outer contour filled, so that a gear's
-bore or any other hole is no boundary):
+union has a *neck*, clearest in their top faces (a standing pin's side, seen at an angle,
+widens it). For each region ``R`` of the mask (its outer contour filled, so that a gear's bore
+or any other hole is no boundary), its top layer ``T = {p ∈ R : h(p) ≥ h_top − max(¼·h_top,
+4 mm)}`` (each piece's holes filled) is taken, and
 
-    d(p)     = Euclidean distance from p ∈ R to the nearest pixel outside R
+    d(p)     = Euclidean distance from p ∈ T to the nearest pixel outside T
     peaks    = plateaus of local maxima of d (3x3), d ≥ r_min
     s(a, b)  = the pass between peaks a and b: the highest level t at which a and b lie in one
                connected component of {d ≥ t}
 
 Basins are merged, highest pass first, while ``s(a, b) ≥ shape_neck_ratio · min(peak_a,
-peak_b)``: the pass of a convex part (a disc, a rectangle, a pin seen with its chamfer and side)
+peak_b)`` (peaks in separate pieces of ``T`` never meet: they stay apart): the pass of a convex part (a disc, a rectangle, a pin seen with its chamfer and side)
 is as high as its smaller peak, so a single part is never split; two discs that touch meet at a
 pass far below either radius. Basins left with less than ``area_min_px`` (scaled) rejoin their
-neighbour. A pixel goes to the group ``g`` with the least ``|p − M_g| − r_g`` (distance to the
-group's peak pixels less its radius: for touching discs the tangency). Between the groups that
+neighbour (with no pass to it, the largest). A pixel of ``R`` goes to the group with the least ``|p − M_m| − r_m`` over its peaks ``m``
+(distance to a peak's pixels less its radius: for touching discs the tangency). Between the groups that
 remain a seam is cut from the mask, so each part keeps its own outline. ``r_min`` is 1.5 px: smaller peaks are outline noise.
 
 Cost: only regions whose outline is not convex (a convexity defect deeper than 1 px) are looked
@@ -34,6 +36,7 @@ from covillm.config import LocalizationSettings
 from covillm.perception.mask import outer_contours
 
 _R_MIN_PX = 1.5
+_TOP_BAND_M = 0.004
 _DEFECT_MIN_PX = 1.0
 _LEVELS = 4
 """Levels per pixel of distance in the sweep for the passes."""
@@ -81,27 +84,36 @@ def _assign(
     inside: NDArray[np.bool_], markers: NDArray[np.int32], groups: list[list[int]],
     peaks: list[float],
 ) -> NDArray[np.int32]:
-    """Each pixel of ``inside`` to the group ``g`` with the least ``|p − M_g| − r_g`` (``M_g``
-    its peaks' pixels, ``r_g`` its highest peak): the boundary of two touching discs falls on
-    their tangency, not half-way between their centres."""
+    """Each pixel of ``inside`` to the group ``g`` with the least ``|p − M_m| − r_m`` over its
+    peaks ``m`` (``M_m`` the peak's pixels, ``r_m`` its height): the boundary of two touching
+    discs falls on their tangency, not half-way between their centres."""
     best = np.full(inside.shape, np.inf, dtype=np.float32)
     out = np.zeros(inside.shape, dtype=np.int32)
     for k, members in enumerate(groups, start=1):
-        seed = np.isin(markers, members)
-        d = cv2.distanceTransform((~seed).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        d = d - max(peaks[m] for m in members)
-        closer = d < best
-        best[closer] = d[closer]
-        out[closer] = k
+        for m in members:
+            free = (markers != m).view(np.uint8)
+            d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) - peaks[m]
+            closer = d < best
+            best[closer] = d[closer]
+            out[closer] = k
     out[~inside] = 0
     return out
 
 
-def basins(filled: NDArray[np.uint8], ratio: float, min_area: float) -> NDArray[np.int32]:
+def basins(
+    filled: NDArray[np.uint8],
+    ratio: float,
+    min_area: float,
+    region: NDArray[np.bool_] | None = None,
+) -> NDArray[np.int32]:
     """Labels 1..k of the parts in one filled region (0/1 image, see module docs); 1 everywhere
-    in the region when it is one part."""
+    in the region when it is one part. With ``region`` (a superset of ``filled``: the whole
+    region, ``filled`` its top layer) the peaks and passes are taken on ``filled`` and every
+    pixel of ``region`` is labelled."""
     inside = filled > 0
-    one = inside.astype(np.int32)
+    if region is None:
+        region = inside
+    one = region.astype(np.int32)
     pad = np.pad(filled, 1)
     dist = cv2.distanceTransform(pad, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
     peak = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist >= _R_MIN_PX) & inside
@@ -133,8 +145,8 @@ def basins(filled: NDArray[np.uint8], ratio: float, min_area: float) -> NDArray[
         if len(roots) <= 1:
             return one
         groups = [[i + 1 for i in range(n - 1) if find(i) == r] for r in roots]
-        lab = _assign(inside, markers, groups, [0.0, *peaks])
-        areas = np.bincount(lab[inside], minlength=len(groups) + 1)[1:]
+        lab = _assign(region, markers, groups, [0.0, *peaks])
+        areas = np.bincount(lab[region], minlength=len(groups) + 1)[1:]
         k = int(np.argmin(areas))
         if areas[k] >= min_area:
             return lab
@@ -142,13 +154,31 @@ def basins(filled: NDArray[np.uint8], ratio: float, min_area: float) -> NDArray[
         links = [(s, find(j) if find(i) == small else find(i))
                  for (i, j), s in passes.items() if small in (find(i), find(j))
                  and find(i) != find(j)]
-        if not links:
-            return one
-        parent[small] = max(links)[1]
+        if links:
+            parent[small] = max(links)[1]
+        else:  # a separate top piece too small to be a part: it joins the largest
+            parent[small] = roots[int(np.argmax(areas))]
+
+
+def top_layer(
+    filled: NDArray[np.uint8], heights: NDArray[np.floating]
+) -> NDArray[np.uint8]:
+    """The region's top layer, ``h ≥ h_top − max(¼·h_top, 4 mm)`` (``h_top``: its 95th
+    percentile height), each piece's holes filled (0/1)."""
+    inside = (filled > 0) & np.isfinite(heights)
+    if not inside.any():
+        return filled
+    h_top = float(np.percentile(heights[inside], 95))
+    top = (inside & (heights >= h_top - max(0.25 * h_top, _TOP_BAND_M))).astype(np.uint8)
+    pieces = cv2.findContours(top, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
+    out = np.zeros_like(top)
+    cv2.drawContours(out, pieces, -1, 1, cv2.FILLED)
+    return out
 
 
 def separate_touching(
     mask: NDArray[np.uint8],
+    height_m: NDArray[np.floating],
     settings: LocalizationSettings,
     area_scale: float,
     outlines: Sequence[NDArray[np.int32]] | None = None,
@@ -166,7 +196,8 @@ def separate_touching(
         x, y, w, h = cv2.boundingRect(c)
         filled = np.zeros((h, w), dtype=np.uint8)
         cv2.drawContours(filled, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
-        lab = basins(filled, settings.shape_neck_ratio, a_min)
+        top = top_layer(filled, height_m[y : y + h, x : x + w])
+        lab = basins(top, settings.shape_neck_ratio, a_min, filled > 0)
         if lab.max() <= 1:
             continue
         ring = np.ones((3, 3), np.uint8)

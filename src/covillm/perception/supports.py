@@ -19,8 +19,9 @@ mask ``M_b`` (:func:`find_supports`):
    platform that touches it, the platform's own side faces) the table height stays.
 4. *Rims*: inside ``F`` the mask is recomputed from the new heights (and opened). A piece of it
    that reaches ``F``'s outline and has most of its pixels within ``_RIM_M`` of that outline is a
-   rim (a tray's walls, a platform's side faces seen at an angle) and is removed: a support is
-   never a detection.
+   rim (a tray's walls, a platform's side faces seen at an angle): its pixels within ``_RIM_M``
+   of the outline are removed and the mask opened again, so a part standing next to a wall
+   keeps its core while the support is never a detection.
 
 The supports go to ``detections.json`` as the optional ``supports`` list, and each part's height
 is measured from the support under it.
@@ -45,7 +46,7 @@ _SAMPLE = 1_500
 """About this many footprint pixels are used to fit a support's plane."""
 _ITERATIONS = 120
 """RANSAC triples per candidate."""
-_RIM_M = 0.012
+_RIM_M = 0.015
 """Width of the band along a support's outline in which wall and side pieces lie (m)."""
 _RIM_SHARE = 0.5
 """A piece with more than this share of its pixels in the band is a rim."""
@@ -255,8 +256,8 @@ def _clear_rims(
     inside = foot.view(np.bool_)
     new = np.zeros((h, w), dtype=np.uint8)
     new[inside & valid[y : y + h, x : x + w] & (box_h > settings.h_m)] = 255
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (max(k_open, 1),) * 2)
     if k_open > 1:
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open))
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
     edge[1:-1, 1:-1] = foot
@@ -264,14 +265,18 @@ def _clear_rims(
     band, near = dist <= 1.5, dist <= rim_px
     n, labels, stats, _ = cv2.connectedComponentsWithStats(new, connectivity=8)
     walls = False
+    cut = False
     for k in range(1, n):
         piece = labels == k
         if not np.any(piece & band):
             continue
         area = stats[k, cv2.CC_STAT_AREA]
         if np.count_nonzero(piece & near) > _RIM_SHARE * area:
-            new[piece] = 0
+            new[piece & near] = 0  # the rim goes; a part standing next to it keeps its core
+            cut = True
             walls = walls or np.count_nonzero(piece & on) > 0.5 * area
+    if cut and k_open > 1:
+        new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     region = out[y : y + h, x : x + w]
     region[inside] = new[inside]
     return "tray" if walls else "platform"

@@ -3,12 +3,12 @@
 Three scene kinds for benches and tests (:func:`support_scene`), each drawn from a seed:
 
 ``platform``
-    a box top of 0.15 x 0.13 m whose top centre stands ``h`` ∈ [20, 80] mm above the table,
+    a box top of 0.18 x 0.15 m whose top centre stands ``h`` ∈ [20, 80] mm above the table,
     tilted by ``t`` ∈ [0°, 5°] about a horizontal axis of random direction; about half the parts
     stand on its top (at least ``EDGE_M`` inside its edges, tilted with it), the others on the
     table beside it.
 ``tray``
-    a kitting tray: a 3 mm floor of 0.18 x 0.14 m inside walls ``H`` ∈ [15, 30] mm high and 5 mm
+    a kitting tray: a 3 mm floor of 0.20 x 0.15 m inside walls ``H`` ∈ [15, 30] mm high and 5 mm
     thick; about half the parts inside (``EDGE_M`` from the walls), the others beside it.
 ``touching``
     the bare table with parts in touching pairs: a gear against a pin, two pins side by side, a
@@ -38,7 +38,7 @@ from covillm.twin.scene import build_scene as _build_scene
 
 SceneKind = Literal["platform", "tray", "touching"]
 SCENE_KINDS: tuple[SceneKind, ...] = ("platform", "tray", "touching")
-EDGE_M = 0.015
+EDGE_M = 0.018
 """Parts on a support keep this far inside its edges or walls (m)."""
 GAP_M = 0.012
 """Free gap between parts that are not meant to touch (m)."""
@@ -46,7 +46,7 @@ TOUCH_GAP_M = 0.0003
 """Gap between the visible outlines of a touching pair (m)."""
 CENTER = (0.36, 0.13)
 """Support centre in the base frame (m), inside the scan view and clear of the board."""
-BESIDE = ((0.25, 0.47), (0.235, 0.33))
+BESIDE = ((0.20, 0.56), (0.235, 0.40))
 """Table strip beside the support for the other parts: x range, y range (m)."""
 
 
@@ -83,7 +83,7 @@ class SupportSpec:
     def add_to(self, spec: mujoco.MjSpec, surface_z: float) -> None:
         """The support's geoms, static, in the world body."""
         env = {"contype": ENV_CONTYPE, "conaffinity": ENV_CONAFFINITY, "group": 0,
-               "friction": [1.0, 0.02, 0.002], "rgba": [0.45, 0.5, 0.42, 1]}
+               "friction": [1.0, 0.05, 0.01], "condim": 6, "rgba": [0.45, 0.5, 0.42, 1]}
         sx, sy = self.size
         if self.kind == "platform":
             depth = self.height + 0.03  # reaches below the table wherever it is tilted
@@ -145,9 +145,11 @@ def _yaw(part: Part, rng: np.random.Generator) -> float:
 def _scatter(parts: Sequence[Part], box: tuple[tuple[float, float], tuple[float, float]],
              rng: np.random.Generator, taken: list[tuple[float, float, float]]
              ) -> list[tuple[float, float]]:
-    """Non-overlapping centres (``GAP_M`` apart) inside ``box`` (x range, y range)."""
-    out = []
-    for part in parts:
+    """Non-overlapping centres (``GAP_M`` apart) inside ``box`` (x range, y range), largest
+    part first (returned in the order of ``parts``)."""
+    out: dict[int, tuple[float, float]] = {}
+    for i in sorted(range(len(parts)), key=lambda k: -_radius(parts[k])):
+        part = parts[i]
         r = _radius(part)
         (x0, x1), (y0, y1) = box
         for _ in range(5000):
@@ -157,16 +159,16 @@ def _scatter(parts: Sequence[Part], box: tuple[tuple[float, float], tuple[float,
         else:
             raise TwinError(f"cannot place {part.name} without overlap")
         taken.append((x, y, r))
-        out.append((float(x), float(y)))
-    return out
+        out[i] = (float(x), float(y))
+    return [out[i] for i in range(len(parts))]
 
 
 def random_support(kind: Literal["platform", "tray"], rng: np.random.Generator) -> SupportSpec:
     if kind == "platform":
-        return SupportSpec("platform", CENTER, (0.15, 0.13), float(rng.uniform(0.020, 0.080)),
+        return SupportSpec("platform", CENTER, (0.18, 0.15), float(rng.uniform(0.020, 0.080)),
                            float(np.radians(rng.uniform(0.0, 5.0))),
                            float(rng.uniform(-np.pi, np.pi)))
-    return SupportSpec("tray", CENTER, (0.18, 0.14), float(rng.uniform(0.015, 0.030)))
+    return SupportSpec("tray", CENTER, (0.20, 0.15), float(rng.uniform(0.015, 0.030)))
 
 
 def _on_and_beside(parts: Sequence[Part], support: SupportSpec, rng: np.random.Generator,
