@@ -1,7 +1,7 @@
 """Supports, touching parts and the memory of components, in the twin.
 
-    .venv/bin/python bench/supports.py [--seeds 20] [--first-seed 0] [--kinds platform,tray,touching]
-                                       [--memory] [--json docs/bench/supports.json]
+    .venv/bin/python bench/supports.py [--seeds 20] [--first-seed 0]
+        [--kinds platform,tray,touching] [--memory] [--json docs/bench/supports.json]
 
 Every seed builds a fresh twin scene of the nine catalog parts (:mod:`covillm.twin.supports`),
 moves the arm to the scan pose, takes an 8-frame burst through the librealsense filter chain and
@@ -245,10 +245,11 @@ def main() -> None:
             for name in ("shape", "no_shape"):
                 r = [row[name] for row in rows]  # type: ignore[index]
                 pairs = sum(int(row["pairs"]) for row in rows)  # type: ignore[arg-type]
+                whole = sum(x["separated"] == row["pairs"] for x, row in zip(r, rows, strict=True))
                 table.add_row(
                     "shape + steps" if name == "shape" else "steps only",
                     f"{sum(x['separated'] for x in r)}/{pairs}",
-                    f"{sum(x['separated'] == row['pairs'] for x, row in zip(r, rows))}/{len(rows)}",
+                    f"{whole}/{len(rows)}",
                     f"{sum(x['found'] for x in r)}/{9 * len(rows)}",
                     str(sum(x["splits"] for x in r)), str(sum(x["false"] for x in r)))
         else:

@@ -105,7 +105,9 @@ class LocalizationSettings(_Section):
         True, description="find raised supports (platforms, trays) and measure parts from them"
     )
     support_min_area_m2: float = Field(
-        0.012, gt=0.0, le=10.0, description="a support's flat top covers at least this (m²)"
+        0.02, gt=0.0, le=10.0,
+        description="a support's flat top covers at least this (m²; the biggest catalog part "
+        "covers 0.003 m², a sugar box on the real frames 0.0135 m²)",
     )
     support_inlier_m: float = Field(
         0.004, gt=0.0, le=0.05, description="a support pixel lies within this of its plane (m)"

@@ -13,7 +13,7 @@ from covillm.perception.localize import localize
 from tests.perception.scenes_flat import TABLE_M, Canvas
 
 
-def _disc(r_px: float, top: float, hole_px: float = 0.0, seed: int = 0):  # noqa: ANN202
+def _disc(r_px: float, top: float, hole_px: float = 0.0, seed: int = 0):
     c = Canvas(seed=seed)
     c.disc((300, 240), r_px, top, hole_px)
     loc = localize(c.frame(), LocalizationSettings())

@@ -12,7 +12,7 @@ from covillm.perception.separate import basins
 from tests.perception.scenes_flat import Canvas
 
 
-def _filled(draw) -> np.ndarray:  # noqa: ANN001
+def _filled(draw) -> np.ndarray:
     img = np.zeros((120, 160), np.uint8)
     draw(img)
     return img

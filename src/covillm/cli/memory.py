@@ -23,7 +23,7 @@ app.add_typer(memory_app, name="memory")
 _RUNS = typer.Option("--runs", help="Folder of the runs index; the memory is RUNS/memory.sqlite.")
 
 
-def _open(runs: Path):  # noqa: ANN202  (ComponentMemory, imported lazily)
+def _open(runs: Path):
     from covillm.memory.store import ComponentMemory
 
     return ComponentMemory.beside(runs)

@@ -8,14 +8,14 @@ without the operator's confirmation unless ``planner.trust_memory`` is set.
 """
 
 from covillm.memory.confirm import confirmation_messages, is_confirmation
-from covillm.memory.errors import MemoryError_
+from covillm.memory.errors import ComponentMemoryError
 from covillm.memory.signature import Signature, signature, signatures
 from covillm.memory.store import MEMORY_NAME, ComponentMemory
 
 __all__ = [
     "MEMORY_NAME",
     "ComponentMemory",
-    "MemoryError_",
+    "ComponentMemoryError",
     "Signature",
     "confirmation_messages",
     "is_confirmation",

@@ -3,5 +3,5 @@
 from covillm.errors import CovillmError
 
 
-class MemoryError_(CovillmError):  # noqa: N801  (the builtin MemoryError means out of memory)
+class ComponentMemoryError(CovillmError):
     """The memory store cannot be read, written or exported."""

@@ -23,7 +23,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from covillm.memory.errors import MemoryError_
+from covillm.memory.errors import ComponentMemoryError
 from covillm.memory.signature import Signature
 
 MEMORY_NAME = "memory.sqlite"
@@ -97,7 +97,9 @@ class ComponentMemory:
             with self._db() as db:
                 db.execute(_SCHEMA)
         except (OSError, sqlite3.Error) as exc:
-            raise MemoryError_(f"cannot open the memory of components {self.path}: {exc}") from exc
+            raise ComponentMemoryError(
+                f"cannot open the memory of components {self.path}: {exc}"
+            ) from exc
 
     @classmethod
     def beside(cls, runs_dir: str | Path) -> ComponentMemory:
@@ -111,7 +113,7 @@ class ComponentMemory:
             with db:
                 yield db
         except sqlite3.Error as exc:
-            raise MemoryError_(f"memory of components {self.path}: {exc}") from exc
+            raise ComponentMemoryError(f"memory of components {self.path}: {exc}") from exc
         finally:
             db.close()
 
@@ -145,7 +147,9 @@ class ComponentMemory:
             try:
                 sig = Signature.from_dict(json.loads(text))
             except (ValueError, KeyError, TypeError, AssertionError) as exc:
-                raise MemoryError_(f"{self.path}: entry {id_} is unreadable: {exc}") from exc
+                raise ComponentMemoryError(
+                    f"{self.path}: entry {id_} is unreadable: {exc}"
+                ) from exc
             out.append(Entry(int(id_), str(name), float(created), run_id, sig))
         return out
 
@@ -166,7 +170,7 @@ class ComponentMemory:
         try:
             path.write_text(json.dumps(data, indent=2) + "\n")
         except OSError as exc:
-            raise MemoryError_(f"cannot write {path}: {exc}") from exc
+            raise ComponentMemoryError(f"cannot write {path}: {exc}") from exc
         return path
 
     # -- suggesting ------------------------------------------------------------------------

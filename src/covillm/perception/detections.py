@@ -35,7 +35,6 @@ from covillm.errors import InputError, describe_validation
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.geometry.transforms import as_T
 
-
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 OPTIONAL_FIELDS = ("support_id", "suggestion")
 """Detection fields left out of the file when unset (files without them read as before)."""

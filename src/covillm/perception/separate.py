@@ -1,4 +1,4 @@
-"""Touching parts separated by shape: a watershed on the distance transform of each region.
+"""Touching parts separated by shape: the passes of the distance transform of each region.
 
 Two parts of one height that touch (two pins side by side, a gear against a gear) leave no depth
 step between them (:func:`~covillm.perception.mask.split_at_steps` keeps them whole), but their
@@ -13,12 +13,16 @@ or any other hole is no boundary), its top layer ``T = {p ∈ R : h(p) ≥ h_top
                connected component of {d ≥ t}
 
 Basins are merged, highest pass first, while ``s(a, b) ≥ shape_neck_ratio · min(peak_a,
-peak_b)`` (peaks in separate pieces of ``T`` never meet: they stay apart): the pass of a convex part (a disc, a rectangle, a pin seen with its chamfer and side)
-is as high as its smaller peak, so a single part is never split; two discs that touch meet at a
-pass far below either radius. Basins left with less than ``area_min_px`` (scaled) rejoin their
-neighbour (with no pass to it, the largest). A pixel of ``R`` goes to the group with the least ``|p − M_m| − r_m`` over its peaks ``m``
-(distance to a peak's pixels less its radius: for touching discs the tangency). Between the groups that
-remain a seam is cut from the mask, so each part keeps its own outline. ``r_min`` is 1.5 px: smaller peaks are outline noise.
+peak_b)`` (peaks in separate pieces of ``T`` never meet: they stay apart): the pass of a convex
+part (a disc, a rectangle, a pin seen with its chamfer and side) is as high as its smaller peak,
+so a single part is never split; two discs that touch meet at a pass far below either radius.
+Basins left with less than ``area_min_px`` (scaled) rejoin their neighbour (with no pass to it,
+the largest). A pixel of ``R`` goes to the group with the least ``|p − M_m| − r_m`` over its
+peaks ``m`` (distance to a peak's pixels less its radius: for touching discs the tangency).
+The split is kept only when every piece is convex, as catalog parts are (pixel area over hull
+area ≥ 0.9): a toy's leg and body are no two parts. Between the groups that remain a seam is
+cut from the mask, so each part keeps its own outline.
+``r_min`` is 1.5 px: smaller peaks are outline noise.
 
 Cost: only regions whose outline is not convex (a convexity defect deeper than 1 px) are looked
 at; the distance transform and the level sweep run in each such region's bounding box.
@@ -37,6 +41,7 @@ from covillm.perception.mask import outer_contours
 
 _R_MIN_PX = 1.5
 _TOP_BAND_M = 0.004
+_SOLIDITY_MIN = 0.9
 _DEFECT_MIN_PX = 1.0
 _LEVELS = 4
 """Levels per pixel of distance in the sweep for the passes."""
@@ -59,7 +64,9 @@ def _concave(contour: NDArray[np.int32]) -> bool:
     return float(np.asarray(defects).reshape(-1, 4)[:, 3].max()) / 256.0 > _DEFECT_MIN_PX
 
 
-def _passes(dist: NDArray[np.float32], seeds: list[tuple[int, int]]) -> dict[tuple[int, int], float]:
+def _passes(
+    dist: NDArray[np.float32], seeds: list[tuple[int, int]]
+) -> dict[tuple[int, int], float]:
     """``s(i, j)`` for every pair of peaks (one pixel ``(row, col)`` each): the highest level
     ``t`` (in steps of ``1 / _LEVELS`` px) at which both lie in one 8-connected component of
     ``d ≥ t``."""
@@ -160,6 +167,21 @@ def basins(
             parent[small] = roots[int(np.argmax(areas))]
 
 
+def _all_convex(lab: NDArray[np.int32]) -> bool:
+    """Whether every piece is convex as catalog parts are (solidity ``A / A_hull ≥``
+    ``_SOLIDITY_MIN``): a split that leaves a crooked piece (a toy's leg and body) is no split
+    into parts."""
+    for k in range(1, int(lab.max()) + 1):
+        piece = (lab == k).astype(np.uint8)
+        outline = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
+        if len(outline) != 1:
+            return False
+        hull = float(cv2.contourArea(cv2.convexHull(outline[0])))
+        if hull <= 0 or float(np.count_nonzero(piece)) / hull < _SOLIDITY_MIN:
+            return False
+    return True
+
+
 def top_layer(
     filled: NDArray[np.uint8], heights: NDArray[np.floating]
 ) -> NDArray[np.uint8]:
@@ -198,7 +220,7 @@ def separate_touching(
         cv2.drawContours(filled, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
         top = top_layer(filled, height_m[y : y + h, x : x + w])
         lab = basins(top, settings.shape_neck_ratio, a_min, filled > 0)
-        if lab.max() <= 1:
+        if lab.max() <= 1 or not _all_convex(lab):
             continue
         ring = np.ones((3, 3), np.uint8)
         hi = cv2.dilate(lab.astype(np.float32), ring)

@@ -89,8 +89,8 @@ class SupportResult:
         if self.support_of is None:
             return None
         h, w = self.support_of.shape
-        u = min(max(int(round(pixel[0])), 0), w - 1)
-        v = min(max(int(round(pixel[1])), 0), h - 1)
+        u = min(max(round(pixel[0]), 0), w - 1)
+        v = min(max(round(pixel[1]), 0), h - 1)
         k = int(self.support_of[v, u])
         return k or None
 
