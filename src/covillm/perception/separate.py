@@ -124,7 +124,8 @@ def basins(
     pad = np.pad(filled, 1)
     dist = cv2.distanceTransform(pad, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
     peak = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist >= _R_MIN_PX) & inside
-    n, markers = cv2.connectedComponents(peak.view(np.uint8), connectivity=8)
+    n, found = cv2.connectedComponents(peak.view(np.uint8), connectivity=8)
+    markers = np.asarray(found, dtype=np.int32)
     if n <= 2:
         return one
     seeds, peaks = [], []
@@ -132,7 +133,7 @@ def basins(
         r, c = np.argwhere(markers == m)[0]
         seeds.append((int(r), int(c)))
         peaks.append(float(dist[r, c]))
-    passes = _passes(dist, seeds)
+    passes = _passes(np.asarray(dist, dtype=np.float32), seeds)
     parent = list(range(n - 1))
 
     def find(i: int) -> int:

@@ -156,9 +156,9 @@ def find_supports(
         area_px = float(cv2.contourArea(c))
         if area_px * (settings.d_max / fx) * (settings.d_max / fy) < settings.support_min_area_m2:
             continue  # cannot be large enough even at the farthest depth
-        pts = c.reshape(-1, 2)
-        d = depth[pts[:, 1], pts[:, 0]]
-        d = d[valid[pts[:, 1], pts[:, 0]]]
+        ring = c.reshape(-1, 2)
+        d = depth[ring[:, 1], ring[:, 0]]
+        d = d[valid[ring[:, 1], ring[:, 0]]]
         if d.size == 0:
             continue
         z = float(np.median(d)) * depth_scale
@@ -193,8 +193,10 @@ def find_supports(
         grid = np.zeros_like(inside)
         grid[::step, ::step] = True
         sel = inside & grid
-        z = D[sel]
-        pts = np.column_stack((xn[sel] * z, yn[sel] * z, z))
+        z_sel = np.asarray(D[sel], dtype=np.float64)
+        pts = np.column_stack(
+            (xn[sel] * z_sel, yn[sel] * z_sel, z_sel)
+        ).astype(np.float64)
         fit = _fit_plane(pts, tol, rng)
         if fit is None:
             continue
@@ -203,7 +205,7 @@ def find_supports(
         if tilt > settings.support_max_tilt:
             continue
         # each sample pixel stands for step² pixels of about (z/f)² m² each
-        area_m2 = float(np.sum(z[inl] ** 2)) * step * step / (fx * fy)
+        area_m2 = float(np.sum(z_sel[inl] ** 2)) * step * step / (fx * fy)
         if area_m2 < settings.support_min_area_m2:
             continue
         h_s = (normal[0] * xn + normal[1] * yn + normal[2]) * D + offset

@@ -415,7 +415,7 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
     if extras is not None:
         extras(spec)
     if poses is None:
-        poses = [([x, y, zs], _quat(rotation_from_rpy(0, 0, yaw)))
+        poses = [([x, y, zs], _quat(rotation_from_rpy(0, 0, yaw)).tolist())
                  for x, y, yaw in _stage(chosen, seed, layout)]
     if len(poses) != len(chosen):
         raise TwinError(f"{len(poses)} poses given for {len(chosen)} parts")
