@@ -52,7 +52,7 @@ BLOCKS = [  # u0, v0, width, height (px), top above the table (m)
     (500, 330, 40, 40, 0.025),
 ]
 PLATFORM = [  # --platform: a 40 mm platform (~0.2 x 0.1 m) with two parts on it
-    (180, 380, 200, 95, 0.040),
+    (170, 360, 230, 112, 0.040),
     (220, 400, 30, 30, 0.020),
     (300, 410, 40, 25, 0.030),
 ]
