@@ -96,7 +96,8 @@ def test_a_pin_touching_a_gear_is_its_own_detection(pin) -> None:
     assert len(loc.detections) == 2
     px_err, base_err, _ = _errors(scene, loc)
     assert px_err.max() <= MAX_PIXEL_ERROR and base_err.max() <= MAX_BASE_ERROR_M
-    merged = localize(scene.frame, LocalizationSettings(step_split_m=0.0), scene.T_flange_camera)
+    off = LocalizationSettings(step_split_m=0.0, shape_split=False)
+    merged = localize(scene.frame, off, scene.T_flange_camera)
     assert len(merged.detections) == 1
 
 
@@ -163,7 +164,8 @@ def test_the_roi_limits_where_parts_are_looked_for(tilted) -> None:
 
 def test_the_papers_algorithm_is_one_setting_away(level) -> None:
     paper = LocalizationSettings(
-        surface="mode", step_split_m=0.0, border_max_fraction=1.0, centroid="contour"
+        surface="mode", step_split_m=0.0, border_max_fraction=1.0, centroid="contour",
+        supports=False, shape_split=False,
     )
     loc = localize(level.frame, paper, level.T_flange_camera)
     assert len(loc.detections) == 9
@@ -174,7 +176,8 @@ def test_timings_get_every_stage_and_change_nothing(level: Scene) -> None:
     timings: dict[str, float] = {}
     timed = localize(level.frame, LocalizationSettings(), level.T_flange_camera, timings=timings)
     plain = localize(level.frame, LocalizationSettings(), level.T_flange_camera)
-    stages = {"valid", "surface", "height", "mask", "split", "border", "extract", "eye2hand"}
+    stages = {"valid", "surface", "height", "mask", "supports", "split", "border", "shape",
+              "extract", "eye2hand"}
     assert set(timings) == stages and all(t >= 0.0 for t in timings.values())
     assert [d.to_detection() for d in timed.detections] == [
         d.to_detection() for d in plain.detections

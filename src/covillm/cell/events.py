@@ -164,7 +164,7 @@ class Said(Event):
     """A message of the dialogue: the operator's words or answers, the planner's questions."""
 
     kind: ClassVar[str] = "said"
-    role: Literal["operator", "planner"]
+    role: Literal["operator", "planner", "memory"]
     text: str
 
 

@@ -35,6 +35,7 @@ from rich.console import Console
 
 from covillm.camera.base import Camera, DepthFrame
 from covillm.catalog import Catalog, load_catalog
+from covillm.cell import memory_hooks
 from covillm.cell.events import (
     TERMINAL,
     Approval,
@@ -61,6 +62,8 @@ from covillm.cell.recorder import RunRecorder, outcome_record
 from covillm.cell.records import RunRecord
 from covillm.config import CellConfig
 from covillm.errors import CovillmError
+from covillm.memory.signature import Signature
+from covillm.memory.store import ComponentMemory
 from covillm.perception.capture import capture
 from covillm.perception.denoise import FilterChain
 from covillm.perception.detections import DetectionsFile
@@ -155,6 +158,7 @@ class AssemblyLoop:
         catalog: Catalog | None = None,
         max_questions: int = 3,
         listeners: Sequence[LoopListener] = (),
+        memory: ComponentMemory | None = None,
     ) -> None:
         self.cell = cell
         self.planner = planner
@@ -174,6 +178,9 @@ class AssemblyLoop:
         self.state: State = State.SCAN
         self.timings: dict[str, float] = {}
         self._p = _Progress()
+        self.memory = memory  # the memory of components (cell.memory_hooks), if kept
+        self.signatures: dict[int, Signature] = {}
+        self.memory_taken = False
 
     def add_listener(self, listener: LoopListener) -> None:
         self.listeners.append(listener)
@@ -226,6 +233,10 @@ class AssemblyLoop:
             extrinsic = self.config.extrinsic.T_flange_camera
             loc = localize(self._p.frame, self.config.localization, extrinsic)
             self._p.detections = loc.to_file()
+            if self.memory is not None:
+                self._p.detections, self.signatures = memory_hooks.annotate(
+                    self.memory, loc, self.config.localization.top_band_m
+                )
             self.emit(Localized(localization=loc, detections=self._p.detections))
         return State.WORDS
 
@@ -239,8 +250,16 @@ class AssemblyLoop:
             if text is None:
                 raise StopLoop("clarify", f"the plan is not clear: {p.pending_question}")
         assert text is not None
-        p.messages.append(text)
         self.emit(Said(role="operator", text=text))
+        if p.messages or p.pending_question is not None:
+            p.messages.append(text)
+        else:  # the first words: a confirmation of the memory's suggestions becomes naming words
+            messages, self.memory_taken = memory_hooks.planner_messages(
+                text, p.detections, self.config.planner.trust_memory
+            )
+            if self.memory_taken:
+                self.emit(Said(role="memory", text=messages[0]))
+            p.messages.extend(messages)
         return State.PLAN
 
     def _plan(self) -> State:
@@ -330,6 +349,9 @@ class AssemblyLoop:
                 self.state = state
                 self.emit(StateEntered(step=self._step_number()))
                 state = handlers[state]()
+            if self.memory is not None and p.plan is not None:
+                run_id = self.record.run_id if self.record is not None else None
+                memory_hooks.remember(self.memory, p.plan, self.signatures, run_id)
         except StopLoop as exc:
             status, message = exc.status, str(exc)
             failed_in = self.state if exc.status == "failed" else None

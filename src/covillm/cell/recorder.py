@@ -61,7 +61,7 @@ class RunRecorder:
                                                             self._colour[:, :, ::-1]):
                 raise RecordError(f"cannot write {r.path('colour.png')}")
         elif isinstance(event, Localized):
-            save_localization(event.localization, r.folder, self._colour)
+            save_localization(event.localization, r.folder, self._colour, event.detections)
         elif isinstance(event, Said):
             r.append("words.jsonl", {"role": event.role, "text": event.text})
         elif isinstance(event, Planned):

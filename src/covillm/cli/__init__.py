@@ -11,12 +11,13 @@ import sys
 import typer
 
 from covillm.cli import bench as _bench  # noqa: F401  (registers commands)
-from covillm.cli import console as _console  # noqa: F401
 from covillm.cli import calibrate as _calibrate  # noqa: F401
 from covillm.cli import check as _check  # noqa: F401
+from covillm.cli import console as _console  # noqa: F401
 from covillm.cli import demo as _demo  # noqa: F401
 from covillm.cli import finetune as _finetune  # noqa: F401
 from covillm.cli import localize as _localize  # noqa: F401
+from covillm.cli import memory as _memory  # noqa: F401
 from covillm.cli import plan as _plan  # noqa: F401
 from covillm.cli import run as _run  # noqa: F401
 from covillm.cli import runs as _runs  # noqa: F401

@@ -6,8 +6,10 @@ Both build a :class:`~covillm.cell.loop.Cell` from a backend and hand it to the 
 
 from __future__ import annotations
 
+import json
 import random
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -17,10 +19,11 @@ from rich.console import Console
 from rich.table import Table
 
 from covillm.cli.app import app
-from covillm.config import load_config
+from covillm.config import CellConfig, load_config
 from covillm.errors import InputError
 
 if TYPE_CHECKING:
+    from covillm.memory.store import ComponentMemory
     from covillm.twin.cell import TwinCell
 
 EXIT_FAILED = 1
@@ -87,16 +90,20 @@ def demo(
         int | None, typer.Option("--mount-seed", help="Mount the twin's camera off its design "
                                  "pose by this seed's offset (as `calibrate hand-eye --twin`).")
     ] = None,
+    repeat: Annotated[
+        int,
+        typer.Option(
+            "--repeat",
+            min=1,
+            max=20,
+            help="Assemble the product this many times, each on a fresh layout (seed, seed+1, "
+            "…). Parts named in a successful run are remembered (RUNS/memory.sqlite); on later "
+            "runs the memory suggests names and the simulated operator only confirms them.",
+        ),
+    ] = 1,
 ) -> None:
-    from covillm.cell.loop import AssemblyLoop
-    from covillm.cell.operator import Operator, TerminalOperator
-    from covillm.cell.records import RunRecord
-    from covillm.cell.simulated_operator import SimulatedOperator
-    from covillm.cell.twin_adapter import twin_loop_cell
-    from covillm.cli.run import exit_on_fault
-    from covillm.planning.planner import make_planner
+    from covillm.memory.store import ComponentMemory
     from covillm.products import get_product
-    from covillm.twin.cell import TwinCell
 
     if video is not None and video.suffix.lower() not in (".mp4", ".gif"):
         raise InputError(f"--video must end in .mp4 or .gif, got {video.name}")
@@ -104,26 +111,72 @@ def demo(
     cfg = load_config(config)
     prod = get_product(case, product)
     parts = list(prod.parts)
-    console.rule(f"CoViLLM demo · {prod.label}: {', '.join(parts)} · seed {seed}")
+    memory = ComponentMemory.beside(runs)
+    words: list[int] = []
+    for k in range(repeat):
+        options = _RunOptions(planner, interactive, runs, video if k == 0 else None, mount_seed)
+        code, n_words = _one_run(console, cfg, prod.label, parts, seed + k, options, memory,
+                                 confirm=k > 0)
+        words.append(n_words)
+        if code:
+            raise typer.Exit(code)
+    if repeat > 1:
+        console.print(
+            "operator words per run: " + ", ".join(str(n) for n in words)
+            + f" (saved on the repeats: {words[0] - min(words[1:])} words or more)"
+        )
+
+
+@dataclass(frozen=True)
+class _RunOptions:
+    planner: str
+    interactive: bool
+    runs: Path
+    video: Path | None
+    mount_seed: int | None
+
+
+def _one_run(
+    console: Console,
+    cfg: CellConfig,
+    label: str,
+    parts: list[str],
+    seed: int,
+    opt: _RunOptions,
+    memory: ComponentMemory,
+    confirm: bool,
+) -> tuple[int, int]:
+    """One loop in the twin; (exit code, the operator's words in it)."""
+    from covillm.cell.loop import AssemblyLoop
+    from covillm.cell.operator import Operator, TerminalOperator
+    from covillm.cell.records import RunRecord
+    from covillm.cell.simulated_operator import ConfirmingOperator, SimulatedOperator
+    from covillm.cell.twin_adapter import twin_loop_cell
+    from covillm.cli.run import exit_on_fault
+    from covillm.planning.planner import make_planner
+    from covillm.twin.cell import TwinCell
+
+    console.rule(f"CoViLLM demo · {label}: {', '.join(parts)} · seed {seed}")
     t0 = time.perf_counter()
     with console.status("building the twin cell"):
-        if mount_seed is None:
+        if opt.mount_seed is None:
             twin = TwinCell(cfg, parts, seed)
         else:
             from covillm.studies.calibration_twin import twin_cell
 
-            twin = twin_cell(mount_seed, cfg, target=False, parts=tuple(parts),
+            twin = twin_cell(opt.mount_seed, cfg, target=False, parts=tuple(parts),
                              scene_seed=seed)
     console.print(f"[green]✓[/] twin      [dim]{(time.perf_counter() - t0) * 1000:8.1f} ms[/]")
-    plan_engine = make_planner(planner, cfg.planner)
+    plan_engine = make_planner(opt.planner, cfg.planner)
     record = RunRecord.create(
-        runs, kind="demo", product=prod.label, planner=planner, seed=seed, parts=parts
+        opt.runs, kind="demo", product=label, planner=opt.planner, seed=seed, parts=parts
     )
     operator: Operator
-    if interactive:
+    if opt.interactive:
         operator = TerminalOperator(console)
     else:
-        operator = SimulatedOperator(
+        kind = ConfirmingOperator if confirm else SimulatedOperator
+        operator = kind(
             lambda: [(t.name, t.top_center) for t in twin.ground_truth()],
             parts,
             random.Random(seed),
@@ -135,28 +188,32 @@ def demo(
             from covillm.calibration.board_pose import slot_pose
 
             cell.slot_pose = lambda s: slot_pose(s, cfg)
-        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console)
-        if video is None:
+        loop = AssemblyLoop(cell, plan_engine, operator, cfg, record, console, memory=memory)
+        if opt.video is None:
             result = loop.run()
         else:
             from covillm.twin.video import TwinVideo
 
-            with TwinVideo(twin.robot, video) as rec:
+            with TwinVideo(twin.robot, opt.video) as rec:
                 result = loop.run()
             speed = f"{rec.frames} frames at {rec.fps} fps, {rec.speed:g}x the simulated time"
-            console.print(f"video: {video} ({speed})")
-        console.print(f"run kept in {record.folder}")
+            console.print(f"video: {opt.video} ({speed})")
+        said = [m for m in record.path("words.jsonl").read_text().splitlines() if m]
+        n_words = sum(
+            len(json.loads(m)["text"].split()) for m in said if json.loads(m)["role"] == "operator"
+        )
+        console.print(f"run kept in {record.folder} · the operator said {n_words} words")
         exit_on_fault(result)
         if result.status in ("clarify", "rejected"):
             console.print(f"[yellow]{result.message}[/]")
-            raise typer.Exit(3)
+            return 3, n_words
         assembled = _final_table(console, twin, parts) if result.plan else False
     ok = result.status == "success" and assembled and result.steps_done == len(parts)
     if ok:
-        console.print(f"[bold green]assembled {prod.label} in order: {', '.join(parts)}[/]")
-        return
+        console.print(f"[bold green]assembled {label} in order: {', '.join(parts)}[/]")
+        return 0, n_words
     console.print(f"[bold red]not assembled:[/] {result.message}")
-    raise typer.Exit(EXIT_FAILED)
+    return EXIT_FAILED, n_words
 
 
 __all__ = ["demo"]

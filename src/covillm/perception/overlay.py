@@ -5,6 +5,9 @@ to the tallest part) and coloured with :data:`cv2.COLORMAP_TURBO`, surface = blu
 tilted table is then one colour and the parts stand out. Invalid pixels are black and everything
 outside the parts is dimmed. Each part gets its outline, a dot at its centroid and its id
 in a round badge beside it, sized with the image (readable at a glance on a laptop screen).
+Supports (platforms, trays: never parts) are tinted and outlined in :data:`SUPPORT_BGR`
+(magenta) with their own "S1" tags; a part's suggestion from the memory of components, if any,
+is written beside its badge ("small gear 0.97?": a guess until the operator confirms it).
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ _FONT = cv2.FONT_HERSHEY_DUPLEX
 _WHITE = (255, 255, 255)
 _BLACK = (0, 0, 0)
 _BADGE = (40, 40, 40)
+SUPPORT_BGR = (200, 40, 220)
+"""Colour of the supports on the overlay (magenta: no height colour is magenta)."""
 
 
 def colorize_height(height_m: NDArray[np.floating], top_m: float) -> NDArray[np.uint8]:
@@ -106,7 +111,11 @@ def legend(loc: Localization) -> str:
     else:
         model = "constant surface (histogram mode)"
     n = len(loc.detections)
-    return f"d_s {loc.surface_depth_m * 1000:.0f} mm | {model} | {n} part{'s' if n != 1 else ''}"
+    text = f"d_s {loc.surface_depth_m * 1000:.0f} mm | {model} | {n} part{'s' if n != 1 else ''}"
+    if loc.supports:
+        m = len(loc.supports)
+        text += f" | {m} support{'s' if m != 1 else ''}"
+    return text
 
 
 @dataclass(frozen=True)
@@ -154,10 +163,12 @@ def badge_layout(loc: Localization, min_width: int = 1280) -> list[Badge]:
 
 
 def render_overlay(loc: Localization, min_width: int = 1280,
-                   colour: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
+                   colour: NDArray[np.uint8] | None = None,
+                   suggestions: dict[int, str] | None = None) -> NDArray[np.uint8]:
     """The overlay as a BGR ``uint8`` image, the frame enlarged by a whole factor to at least
     ``min_width`` pixels wide (a 640x480 frame becomes 1280x960, so small parts stay visible).
-    Drawn on ``colour`` (RGB aligned to the depth image) when given, else on the height map.
+    Drawn on ``colour`` (RGB aligned to the depth image) when given, else on the height map;
+    ``suggestions``: detection id → the memory's guess, written beside its badge.
     Id badges sit on the table beside their parts (see :func:`place_badges`), never on a part
     or on each other, each joined to its part's centroid by a leader line."""
     lay = _layout(loc, min_width)
@@ -170,11 +181,23 @@ def render_overlay(loc: Localization, min_width: int = 1280,
     img = np.asarray(cv2.resize(img, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST), np.uint8)
     dim = ~lay.parts
     img[dim] = (img[dim] * 0.55).astype(np.uint8)
+    for sup in loc.supports:
+        tint = np.zeros(img.shape[:2], dtype=np.uint8)
+        c = sup.contour.reshape(-1, 1, 2) * k + k // 2
+        cv2.drawContours(tint, [c], -1, 1, thickness=cv2.FILLED)
+        on = (tint > 0) & dim
+        img[on] = (0.6 * img[on] + 0.4 * np.array(SUPPORT_BGR)).astype(np.uint8)
 
     for det in loc.detections:
         c = det.contour.reshape(-1, 1, 2) * k + k // 2
         cv2.drawContours(img, [c], -1, _BLACK, line + 2, cv2.LINE_AA)
         cv2.drawContours(img, [c], -1, _WHITE, line, cv2.LINE_AA)
+    for sup in loc.supports:
+        c = sup.contour.reshape(-1, 1, 2) * k + k // 2
+        cv2.drawContours(img, [c], -1, SUPPORT_BGR, line + 1, cv2.LINE_AA)
+        x, y, _, _ = sup.bbox_px
+        org = (round((x + 4) * k), round((y + 4) * k + 24 * unit))
+        _text(img, f"S{sup.id} {sup.kind} {sup.height_m * 1000:.0f} mm", org, 0.6 * unit, 1)
     scale, thick = 0.95 * unit, max(1, round(2 * unit))
     for b in lay.badges:  # leader lines first, so no line crosses a badge
         cv2.line(img, b.anchor, b.centre, _BLACK, line + 2, cv2.LINE_AA)
@@ -189,6 +212,9 @@ def render_overlay(loc: Localization, min_width: int = 1280,
         (tw, th), _ = cv2.getTextSize(label, _FONT, s, thick)
         org = (b.centre[0] - tw // 2, b.centre[1] + th // 2)
         cv2.putText(img, label, org, _FONT, s, _WHITE, thick, cv2.LINE_AA)
+        guess = (suggestions or {}).get(b.id)
+        if guess:
+            _text(img, f"{guess}?", (b.centre[0] + b.radius + 4, org[1]), 0.5 * unit, 1)
 
     banner = lay.banner
     img[:banner] = (img[:banner] * 0.3).astype(np.uint8)
@@ -197,10 +223,11 @@ def render_overlay(loc: Localization, min_width: int = 1280,
 
 
 def write_overlay(loc: Localization, path: str | Path,
-                  colour: NDArray[np.uint8] | None = None) -> Path:
+                  colour: NDArray[np.uint8] | None = None,
+                  suggestions: dict[int, str] | None = None) -> Path:
     """Render :func:`render_overlay` to a PNG file."""
     path = Path(path)
-    img = render_overlay(loc, colour=colour)
+    img = render_overlay(loc, colour=colour, suggestions=suggestions)
     if not cv2.imwrite(str(path), img, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise PerceptionError(f"cannot write overlay image {path}")
     return path

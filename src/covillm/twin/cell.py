@@ -74,6 +74,7 @@ class TwinCell:
         camera_mount: NDArray[np.float64] | None = None,
         target: NDArray[np.float64] | None = None,
         colour_model: ColourModel | None = None,
+        scene: TwinScene | None = None,
     ) -> None:
         """``camera_mount``: where the camera really is on the flange (``T_flange_camera``); by
         default where the config says. The config keeps believing its own value.
@@ -85,7 +86,8 @@ class TwinCell:
             T_target = np.asarray(target, dtype=float)
             extras.append(lambda spec: add_charuco(spec, CALIBRATION_TARGET, T_target, "target"))
         self.T_base_target = None if target is None else np.asarray(target, dtype=float)
-        self.scene: TwinScene = build_scene(parts, self.seed, self.config, extras)
+        # a scene built elsewhere (e.g. twin.supports: a platform or tray) replaces the staging
+        self.scene: TwinScene = scene or build_scene(parts, self.seed, self.config, extras=extras)
         self.T_flange_camera_nominal = ExtrinsicSettings().T_flange_camera
         self.T_flange_camera_truth = (self.config.extrinsic.T_flange_camera if camera_mount is None
                                       else np.asarray(camera_mount, dtype=float))
