@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from covillm.errors import InputError
 
@@ -22,11 +23,41 @@ class GroundingError(InputError):
     """The grounder was given unusable input (no messages, no detections)."""
 
 
+class IssueCode(StrEnum):
+    """Why the grounder asks back (a ``StrEnum``: each member equals its value as a string).
+
+    Listed in the order questions are asked: the first blocking issue leads the question.
+    """
+
+    UNKNOWN_PART = "unknown_part"
+    CONTRADICTION = "contradiction"
+    AMBIGUOUS_REFERENCE = "ambiguous_reference"
+    INCOMPLETE_NAME = "incomplete_name"
+    NO_MATCH = "no_match"
+    AMBIGUOUS_LOCATION = "ambiguous_location"
+    UNRESOLVED_REFERENCE = "unresolved_reference"
+    UNNAMED_LOCATION = "unnamed_location"
+    UNNAMED_INSTRUCTED = "unnamed_instructed"
+    UNNAMED_PART = "unnamed_part"
+    AMBIGUOUS_ORDER = "ambiguous_order"
+    TOO_MANY = "too_many"
+    NO_INSTRUCTION = "no_instruction"
+    LISTING_COUNT = "listing_count"
+    REPEATED_IN_ORDER = "repeated_in_order"
+    UNPARSED = "unparsed"
+
+    @property
+    def priority(self) -> int:
+        """Rank among the questions (lower is asked first); the last four rank 50 alike."""
+        rank = list(IssueCode).index(self)
+        return rank if rank <= list(IssueCode).index(IssueCode.NO_INSTRUCTION) else 50
+
+
 @dataclass(frozen=True)
 class Issue:
     """One reason to ask back: a machine-readable ``code`` and the question for the operator."""
 
-    code: str
+    code: IssueCode
     message: str
     blocking: bool = True
 
@@ -54,7 +85,7 @@ class Grounding:
     cues: Cues
     steps: tuple[tuple[str, int], ...] = ()
     question: str | None = None
-    code: str | None = None
+    code: IssueCode | None = None
 
     @property
     def ok(self) -> bool:

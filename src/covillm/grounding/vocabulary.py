@@ -28,6 +28,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from covillm.catalog import Catalog
+from covillm.grounding.language import (
+    DEPTH_RELATIONS,
+    DEPTH_SIDES,
+    FAR_WORDS,
+    NEAR_WORDS,
+    OPERATOR_WORDS,
+    Side,
+)
 
 SIZE_WORDS = {
     "small": "small", "little": "small", "tiny": "small", "mini": "small", "smaller": "small",
@@ -140,8 +148,9 @@ class Vocabulary:
             | set(SUPERLATIVES) | {w for w in ORDINALS if w.isalpha()} | VERBS | ID_PREFIXES
             | {"between", "above", "below", "under", "beneath", "underneath", "beside", "nearest",
                "closest", "adjacent", "then", "finally", "lastly", "after", "before", "next",
-               "row", "column", "order", "everything", "corner", "from", "the", "one"}
-            | UNKNOWN_PART_WORDS
+               "row", "column", "order", "everything", "corner", "from", "the", "one",
+               "remaining", "other", "last", "behind", "front"}
+            | set(DEPTH_SIDES) | FAR_WORDS | NEAR_WORDS | UNKNOWN_PART_WORDS
         )
         return cls(sizes, shapes, nouns, tuple(phrases), tuple(w for w in grammar if len(w) >= 3))
 
@@ -282,6 +291,12 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
 
     while i < n:
         t = w[i]
+        # depth: the operator stands at the bottom edge (covillm.grounding.language)
+        depth = _depth(w, i)
+        if depth is not None:
+            out.append(depth[0])
+            i += depth[1]
+            continue
         # "right next to", "just above", "directly below": intensifiers of a relation
         if t in ("right", "just", "directly", "immediately", "straight") and at(i + 1) in (
             "next", "above", "below", "under", "beneath", "underneath", "beside", "over", "by",
@@ -385,6 +400,44 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append(t)
         i += 1
     return out
+
+
+def _depth(w: list[str], i: int) -> tuple[str, int] | None:
+    """A depth phrase at ``w[i]`` as ``(canonical token, words read)``, else ``None``:
+    "in front of" → ``below``, "behind" → ``above``, "front"/"back"/"rear" → a side, "far"
+    (not before a side: "far left" stays left) and "closest to me" / "the near side" → a side."""
+    t = w[i]
+    nxt = w[i + 1] if i + 1 < len(w) else ""
+    after = w[i + 2] if i + 2 < len(w) else ""
+    if t == "in" and nxt == "front" and after == "of":
+        return DEPTH_RELATIONS["in front of"], 3
+    if t == "behind":
+        return DEPTH_RELATIONS["behind"], 1
+    if t in DEPTH_SIDES:
+        return DEPTH_SIDES[t].value, 1
+    if t in FAR_WORDS:
+        j = i + 1
+        while j < len(w) and w[j] in ("to", "the", "on", "towards", "toward", "at", "over"):
+            j += 1
+        if j < len(w) and (w[j] in DIR_WORDS or w[j] == "corner"):
+            return None  # "furthest to the right": an intensifier of the side
+        if nxt == "from":
+            if after in OPERATOR_WORDS:
+                return Side.TOP.value, 3
+            if after == "the" and i + 3 < len(w) and w[i + 3] in OPERATOR_WORDS:
+                return Side.TOP.value, 4
+            return None
+        return Side.TOP.value, 2 if nxt in ("away", "end", "side", "edge") else 1
+    if t in NEAR_WORDS:
+        if nxt in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 2
+        if nxt == "to" and after in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 3
+        if nxt == "to" and after == "the" and i + 3 < len(w) and w[i + 3] in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 4
+        if t == "near" and nxt in ("side", "end", "edge"):
+            return Side.BOTTOM.value, 2
+    return None
 
 
 def _noun_follows(w: list[str], k: int) -> bool:

@@ -1,0 +1,134 @@
+"""A lark grammar for the selector phrases of the operator's language, over canonical tokens.
+
+The vocabulary (:mod:`.vocabulary`) turns words into canonical tokens ("largest" → ``biggest``,
+"next to" → ``near``); each token maps to one terminal (:data:`TERMINALS`), and the LALR parser
+reads the longest run of tokens at the cursor that forms a whole selector:
+
+.. code-block:: text
+
+    ordinal      ORD [filler] FROM [THE] SIDE             "second one from the left"
+    from_end     LAST [filler] FROM [THE] SIDE            "the last one from the right"
+                 ORD TO LAST [filler] FROM [THE] SIDE     "second to last from the top"
+                 NEAR LAST [filler] FROM [THE] SIDE       "next to last from the left"
+    superlative  [ORD] SUPER [FILLER] [IN [THE] PICTURE]  "the second biggest", "largest one"
+    remaining    [LAST] REMAINING [FILLER]                "the remaining one", "the other part"
+
+A part noun after a superlative or "remaining" is left to the mention parser ("the largest
+pin" names a pin); after an ordinal it is a filler ("the second pin from the left").
+The result is a :data:`~covillm.grounding.language.Selector` and the number of tokens read.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from functools import lru_cache
+from typing import Any
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import LarkError
+from lark.lexer import Lexer
+
+from covillm.grounding.language import Ordinal, Remaining, Selector, Side, Superlative
+from covillm.grounding.vocabulary import ORDINALS
+
+_GRAMMAR = r"""
+start: ordinal | from_end | superlative | remaining
+ordinal: ORD filler? FROM THE? SIDE
+from_end: LAST filler? FROM THE? SIDE              -> last_from
+        | ORD TO LAST filler? FROM THE? SIDE       -> kth_last_from
+        | NEAR LAST filler? FROM THE? SIDE         -> next_last_from
+superlative: ORD? SUPER FILLER? scope?
+remaining: LAST? REMAINING FILLER?
+filler: FILLER | NOUN
+scope: IN THE? PICTURE
+%declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE
+"""
+
+TERMINALS: dict[str, str] = {
+    **{w: "ORD" for w in ORDINALS}, "last": "LAST", "from": "FROM", "the": "THE",
+    **{w: "SIDE" for w in ("left", "right", "top", "bottom")},
+    "biggest": "SUPER", "smallest": "SUPER",
+    **{w: "FILLER" for w in ("one", "part", "piece", "object", "item")},
+    "gear": "NOUN", "pin": "NOUN",
+    **{w: "REMAINING" for w in ("remaining", "other", "leftover")},
+    "to": "TO", "near": "NEAR", "in": "IN",
+    **{w: "PICTURE" for w in ("picture", "image", "photo", "overlay", "frame", "scene",
+                              "workspace", "view")},
+}
+"""Canonical token → terminal of the grammar (a token not listed ends the phrase)."""
+
+TRIGGERS = frozenset(w for w, t in TERMINALS.items() if t in ("ORD", "LAST", "SUPER", "NEAR",
+                                                               "REMAINING"))
+"""Tokens a selector phrase can start with."""
+
+_LONGEST = 8
+
+
+class _Tokens(Lexer):
+    """Feeds a list of canonical words as terminals (the words are already tokens)."""
+
+    def __init__(self, lexer_conf: Any) -> None:
+        pass
+
+    def lex(self, data: Any) -> Iterator[Token]:  # type: ignore[override]
+        for w in data:
+            yield Token(TERMINALS[w], w)
+
+
+class _ToSelector(Transformer[Token, Selector]):
+    def start(self, items: list[Selector]) -> Selector:
+        return items[0]
+
+    def ordinal(self, items: list[Token]) -> Selector:
+        return Ordinal(ORDINALS[items[0]], Side(_side(items)))
+
+    def last_from(self, items: list[Token]) -> Selector:
+        return Ordinal(1, Side(_side(items)).opposite)
+
+    def kth_last_from(self, items: list[Token]) -> Selector:
+        return Ordinal(ORDINALS[items[0]], Side(_side(items)).opposite)
+
+    def next_last_from(self, items: list[Token]) -> Selector:
+        return Ordinal(2, Side(_side(items)).opposite)
+
+    def superlative(self, items: list[Token]) -> Selector:
+        k = ORDINALS[items[0]] if items[0].type == "ORD" else 1
+        sup = next(t for t in items if isinstance(t, Token) and t.type == "SUPER")
+        return Superlative(sup == "biggest", k)
+
+    def remaining(self, items: list[Token]) -> Selector:
+        return Remaining()
+
+
+def _side(items: list[Any]) -> str:
+    return next(str(t) for t in items if isinstance(t, Token) and t.type == "SIDE")
+
+
+@lru_cache(maxsize=1)
+def _parser() -> Lark:
+    return Lark(_GRAMMAR, parser="lalr", lexer=_Tokens)
+
+
+@lru_cache(maxsize=2048)
+def _parse(words: tuple[str, ...]) -> Selector | None:
+    try:
+        tree = _parser().parse(words)  # type: ignore[arg-type]
+    except LarkError:
+        return None
+    out: Selector = _ToSelector().transform(tree)
+    return out
+
+
+def selector_at(tokens: Sequence[str], i: int) -> tuple[Selector, int] | None:
+    """The selector phrase that starts at ``tokens[i]`` and how many tokens it spans (the
+    longest that parses), or ``None``."""
+    if i >= len(tokens) or tokens[i] not in TRIGGERS:
+        return None
+    end = i
+    while end < len(tokens) and end - i < _LONGEST and tokens[end] in TERMINALS:
+        end += 1
+    for j in range(end, i, -1):
+        sel = _parse(tuple(tokens[i:j]))
+        if sel is not None:
+            return sel, j - i
+    return None

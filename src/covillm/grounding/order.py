@@ -1,0 +1,167 @@
+"""The instructed order: text order, first/last/ordinals, numbered lists, before/after,
+spatial or size sorts ("from left to right", "biggest to smallest") and bare listings.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from collections.abc import Callable
+
+from covillm.catalog import Catalog
+from covillm.grounding import spatial
+from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.language import Mention
+from covillm.grounding.parse import Clause, Locator
+from covillm.grounding.questions import join_ids
+from covillm.grounding.resolve import Fact
+from covillm.grounding.segment import SENTENCE
+from covillm.grounding.vocabulary import VERBS
+
+ORDER_ALL = re.compile(r"\b(all|everything|every|each)\b")
+ORDER_NAMED = re.compile(r"\b(them|those|these|both)\b")
+IN_ORDER = re.compile(
+    r"\b(in (that|this|the same|the given|the|the above|the listed|the following) order"
+    r"|in order|in the order (i|you|they|it|as|given|listed|named|mentioned|described|said)"
+    r"|same order|order (given|listed|named|described|mentioned|above))\b"
+)
+ANY_ORDER = re.compile(r"\b(any|whatever|whichever|no particular) order\b")
+_SORT = re.compile(
+    r"\b(?:from )?(the )?(left|right|top|bottom|biggest|smallest|big|small)( one| part)?"
+    r"( to| towards| through| ->) (the )?(left|right|top|bottom|biggest|smallest|big|small)\b"
+)
+_SORT_UPDOWN = re.compile(r"\b(?:from )?(?:the )?(bottom|top) (up|upwards|down|downwards)\b")
+
+
+def find_sort(text: str) -> tuple[str, str] | None:
+    """The side an ordering starts from and its words: "from left to right" → ("left", ...)."""
+    m = _SORT.search(text)
+    if m is not None:
+        return m.group(2), m.group(0)
+    m2 = _SORT_UPDOWN.search(text)
+    if m2 is not None:
+        return m2.group(1), m2.group(0)
+    return None
+
+
+class Ordering:
+    """The order-related steps of :class:`~covillm.grounding.grounder.Grounder`."""
+
+    tol: float
+    catalog: Catalog
+
+    def _listing(self, clauses: list[tuple[Clause, str]], points: list[spatial.Point], k: int
+                 ) -> tuple[list[Fact], list[Issue], set[int]]:
+        """ "From left to right: A, B, C" (no verb): the parts in that spatial order."""
+        facts: list[Fact] = []
+        issues: list[Issue] = []
+        used: set[int] = set()
+        sentences: list[list[Clause]] = []
+        for c, opener in clauses:
+            if opener in SENTENCE or not sentences:
+                sentences.append([])
+            sentences[-1].append(c)
+        for sent in sentences:
+            text = " ".join(" ".join(c.tokens) for c in sent)
+            m = find_sort(text)
+            if m is None or m[0] not in ("left", "right", "top", "bottom") or any(
+                c.instr and any(t in VERBS for t in c.tokens) for c in sent
+            ):
+                continue
+            names = [mm for c in sent for mm in c.mentions]
+            numbers = [x for c in sent for x in
+                       ([c.locator.id] if c.locator.id is not None else []) + c.numbers]
+            side = m[0]
+            key: Callable[[spatial.Point], float] = {
+                "left": lambda p: p.u, "right": lambda p: -p.u, "top": lambda p: p.v,
+                "bottom": lambda p: -p.v}[side]
+            if not names and len(numbers) == len(points):
+                # "from left to right: 2, 4, 1, 3" restates the ids: check it
+                used.update(id(c) for c in sent)
+                truth = [p.id for p in sorted(points, key=key)]
+                if numbers != truth:
+                    issues.append(Issue(
+                        IssueCode.CONTRADICTION,
+                        f"You listed the parts {m[1]} as {join_ids(numbers)}, but I see them "
+                        f"as {join_ids(truth)}. Which is right?"))
+                continue
+            if len(names) < 2:
+                continue
+            used.update(id(c) for c in sent)
+            if len(names) != len(points):
+                issues.append(Issue(
+                    IssueCode.LISTING_COUNT,
+                    f"You listed {len(names)} parts '{m[1]}', but I see {len(points)}. "
+                    "Which part is which?"))
+                continue
+            order = sorted(points, key=key)
+            gaps = [abs(key(b) - key(a)) for a, b in itertools.pairwise(order)]
+            if any(g <= self.tol for g in gaps):
+                issues.append(Issue(
+                    IssueCode.AMBIGUOUS_LOCATION,
+                    f"Some parts are level, so '{m[1]}' does not tell them apart. "
+                    "Which part is which?"))
+                continue
+            for rank, (mm, p) in enumerate(zip(names, order, strict=True), start=1):
+                words = [f"{spatial.ordinal(rank)} {m[1]}"]
+                facts.append(Fact(mm, Locator(words=words, id=p.id), k))
+        return facts, issues, used
+
+    def _mention_rank(self, name: str, facts: list[Fact]) -> tuple[int, int]:
+        for i, f in enumerate(facts):
+            if f.component == name:
+                return (f.msg, i)
+        return (999, 0)
+
+    def _sorted(self, names: list[str], assign: dict[str, int], by_id: dict[int, spatial.Point],
+                m: tuple[str, str], issues: list[Issue]) -> list[str]:
+        start = m[0]
+        key: dict[str, float]
+        if start in ("left", "right", "top", "bottom"):
+            axis = "u" if start in ("left", "right") else "v"
+            sign = 1.0 if start in ("left", "top") else -1.0
+            key = {n: sign * getattr(by_id[assign[n]], axis) for n in names}
+            vals = sorted(key.values())
+            if any(b - a <= self.tol for a, b in itertools.pairwise(vals)):
+                issues.append(Issue(
+                    IssueCode.AMBIGUOUS_ORDER,
+                    f"Two parts are level, so '{m[1]}' does not fix the order. "
+                    "In which order should I assemble them?"))
+        else:
+            sign = -1.0 if start in ("biggest", "big") else 1.0
+            key = {}
+            for n in names:
+                w, h = self.catalog.get(n).footprint
+                key[n] = sign * w * h
+        return sorted(names, key=lambda n: key[n])
+
+    def _order(self, items: list[tuple[Clause, Mention | Locator]]
+               ) -> list[tuple[Clause, Mention | Locator]]:
+        """Text order, then "first"/"last"/ordinals/numbered lists, then before/after pairs."""
+        seq = list(items)
+        for i in range(len(seq) - 1):
+            c = seq[i][0]
+            if c.after_swap and seq[i + 1][0] is c:
+                seq[i], seq[i + 1] = seq[i + 1], seq[i]
+            if c.before_next and seq[i + 1][0] is not c:
+                seq[i], seq[i + 1] = seq[i + 1], seq[i]
+        listed = [x for x in seq if x[0].list_marker is not None]
+        if listed and len(listed) == len(seq):
+            seq = sorted(seq, key=lambda x: x[0].list_marker or 0)
+        explicit = {i: x[0].position for i, x in enumerate(seq) if isinstance(x[0].position, int)}
+        firsts = [x for x in seq if x[0].position == "first"]
+        lasts = [x for x in seq if x[0].position == "last"]
+        middle = [x for x in seq if x[0].position is None]
+        out = firsts + middle + lasts
+        if explicit:
+            slots: list[tuple[Clause, Mention | Locator] | None] = [None] * len(seq)
+            rest = list(out)
+            for i, pos in explicit.items():
+                j = int(pos) - 1
+                if 0 <= j < len(slots) and slots[j] is None:
+                    slots[j] = seq[i]
+                else:
+                    rest.append(seq[i])
+            it = iter(rest)
+            out = [s if s is not None else next(it) for s in slots]
+        return out

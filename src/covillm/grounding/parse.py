@@ -1,0 +1,426 @@
+"""The clause parser: one clause's canonical tokens → part mentions, a locator and order marks.
+
+A clause holds part *mentions* (``[size] [shape] noun``) and a *locator* (sides, corners,
+extremes, ordinals "second from the left", rows and columns, relations to another named part,
+size ranks, ids drawn on the overlay). Mentions in a clause with an instruction verb or ordering
+word ("assemble", "first", "then", "before", a numbered list) are the instruction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from covillm.grounding.grammar import TRIGGERS, selector_at
+from covillm.grounding.language import (
+    ExplicitId,
+    Extreme,
+    Mention,
+    Ordinal,
+    Reference,
+    Region,
+    Relation,
+    RelationKind,
+    Remaining,
+    RowMember,
+    Selector,
+    Side,
+    Superlative,
+    describe_all,
+)
+from covillm.grounding.vocabulary import (
+    LINKERS,
+    ORDINALS,
+    UNKNOWN_PART_WORDS,
+    UNKNOWN_SHAPE_WORDS,
+    UNKNOWN_SIZE_WORDS,
+    VERBS,
+)
+
+DIRS = {"left", "right", "top", "bottom", "middle"}
+RELS = {"rightof", "leftof", "above", "below", "near", "between"}
+_SIZE = {"small", "medium", "big"}
+_SHAPE = {"circular", "rectangular"}
+_NOUN = {"gear", "pin"}
+_ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
+GENERIC = {"one", "other", "rest", "remaining", "another"}
+REL_TEXT = {"rightof": "right of", "leftof": "left of", "above": "above", "below": "below",
+             "near": "next to", "between": "between"}
+
+
+@dataclass
+class Locator:
+    """Every spatial constraint of one clause (see :mod:`covillm.grounding.spatial`)."""
+
+    words: list[str] = field(default_factory=list)
+    id: int | None = None
+    h: str | None = None
+    v: str | None = None
+    ordinal: tuple[int, str] | None = None
+    line: tuple[str, str | int] | None = None
+    relation: str | None = None
+    refs: list[Mention | int] = field(default_factory=list)
+    size: tuple[bool, int] | None = None
+    remaining: bool = False
+
+    @property
+    def empty(self) -> bool:
+        return (self.id is None and self.h is None and self.v is None and self.ordinal is None
+                and self.line is None and self.relation is None and self.size is None
+                and not self.remaining)
+
+    @property
+    def selectors(self) -> tuple[Selector, ...]:
+        """What the clause said, as typed selectors (:mod:`covillm.grounding.language`)."""
+        out: list[Selector] = []
+        if self.id is not None:
+            out.append(ExplicitId(self.id))
+        if self.line is not None:
+            axis, sel = self.line
+            out.append(RowMember("row" if axis == "row" else "column", sel))
+        pick = self._pick()
+        if pick is not None and not isinstance(pick, Superlative):
+            out.append(pick)
+        if self.relation is not None:
+            out.append(Relation(RelationKind(self.relation), tuple(self.refs)))
+        if isinstance(pick, Superlative):
+            out.append(pick)
+        if self.remaining and not out:
+            out.append(Remaining())
+        return tuple(out)
+
+    def _pick(self) -> Selector | None:
+        if self.ordinal is not None:
+            return Ordinal(self.ordinal[0], Side(self.ordinal[1]))
+        if self.h and self.v and not (self.h == "middle" and self.v == "middle"):
+            return Region(None if self.h == "middle" else self.h,  # type: ignore[arg-type]
+                          None if self.v == "middle" else self.v)  # type: ignore[arg-type]
+        if self.h == "middle" or self.v == "middle":
+            return Region(None, None)
+        if self.h or self.v:
+            return Extreme(Side(self.h or self.v))
+        if self.size is not None:
+            return Superlative(self.size[0], self.size[1])
+        return None
+
+    @property
+    def reference(self) -> Reference:
+        return Reference(None, self.selectors)
+
+    @property
+    def text(self) -> str:
+        return describe_all(self.selectors) or ", ".join(self.words)
+
+
+@dataclass
+class Clause:
+    tokens: list[str]
+    mentions: list[Mention]
+    locator: Locator
+    instr: bool
+    linker: bool
+    position: str | int | None  # "first" | "last" | k (1-based)
+    after_swap: bool  # "X after Y" within the clause
+    before_next: bool  # "before X, ...": X comes after the next item
+    list_marker: int | None
+    unknown_words: list[str]
+    asides: list[tuple[Mention, Locator]]
+    numbers: list[int]
+    last: Mention | None  # the last part named in the clause, reference or not
+    negated: bool = False
+
+
+class ClauseParser:
+    """Reads one clause left to right (see the module docstring)."""
+
+    def __init__(self, tokens: list[str]) -> None:
+        self.t = tokens
+        self.i = 0
+        self.loc = Locator()
+        self.mentions: list[Mention] = []
+        self.position: str | int | None = None
+        self.instr = False
+        self.linker = False
+        self.after_swap = False
+        self.before_next = False
+        self.list_marker: int | None = None
+        self.unknown: list[str] = []
+        self.asides: list[tuple[Mention, Locator]] = []
+        self.numbers: list[int] = []
+        self.last: Mention | None = None
+
+    def at(self, k: int = 0) -> str:
+        j = self.i + k
+        return self.t[j] if 0 <= j < len(self.t) else ""
+
+    def mention(self) -> Mention | None:
+        """``[size] [shape] noun`` (or unknown words + noun) starting at the cursor."""
+        j = self.i
+        m = Mention()
+        unknown: list[str] = []
+        while j < len(self.t):
+            w = self.t[j]
+            if w in _SIZE and m.size is None and m.shape is None:
+                m.size = w
+            elif w in _SHAPE and m.shape is None:
+                m.shape = w
+            elif w in UNKNOWN_SHAPE_WORDS or w in UNKNOWN_SIZE_WORDS:
+                unknown.append(w)
+            elif w in _NOUN:
+                m.noun = w
+                j += 1
+                break
+            elif w in ("one", "part", "piece") and m.size and not unknown:
+                m.noun = "*"  # "the big one": any part of that size
+                j += 1
+                break
+            elif w in UNKNOWN_PART_WORDS:
+                unknown.append(w)
+                m.unknown = " ".join([*(x for x in (m.size, m.shape) if x), *unknown])
+                j += 1
+                break
+            else:
+                break
+            j += 1
+        if m.noun is None and m.unknown is None:
+            return None
+        if unknown and m.unknown is None:
+            m.unknown = " ".join([*unknown, *(x for x in (m.size, m.shape, m.noun) if x)])
+        self.i = j
+        return m
+
+    def ref(self) -> Mention | int | None:
+        while self.at() in _ARTICLES or self.at() == "of":
+            if self.at() == "one" and self.at(1) not in _SIZE | _SHAPE | _NOUN:
+                break
+            self.i += 1
+        t = self.at()
+        if t.startswith("id") and t[2:].isdigit():
+            self.i += 1
+            return int(t[2:])
+        if t in ("them", "those", "these", "both"):
+            self.i += 1
+            return Mention(noun="them")
+        if t in ("it", "that", "this"):
+            self.i += 1
+            return Mention(noun="it")
+        return self.mention()
+
+    def parse(self) -> Clause:
+        loc = self.loc
+        negated = self.at() in ("not", "rather", "instead")
+        while self.i < len(self.t):
+            t = self.at()
+            if t == "(":
+                self._aside()
+                loc = self.loc
+            elif t == ")":
+                self.i += 1
+            elif t.startswith("list") and t[4:].isdigit():
+                self.list_marker = int(t[4:])
+                self.instr = True
+                self.i += 1
+            elif t.startswith("id") and t[2:].isdigit():
+                loc.id = int(t[2:])
+                loc.words.append(f"part {loc.id}")
+                self.i += 1
+            elif t in RELS and not (t == "near" and self.at(1) == "last"):
+                self._relation(t)
+            elif (t in DIRS | {"biggest", "smallest"} and self._sort_phrase()) or (
+                    t in TRIGGERS and self._selector()):
+                pass
+            elif t in ORDINALS or t == "last":
+                self._ordinal()
+            elif t in ("biggest", "smallest"):
+                loc.size = (t == "biggest", 1)
+                loc.words.append(t)
+                self.i += 1
+            elif t in DIRS:
+                self._direction()
+            elif t.isdigit() and (self.at(1) in LINKERS or self.at(-1) in LINKERS
+                                  or self.at(-1) in ("=", ":", "->") or (
+                                      self.i == 0 and self.at(1) in ("the", "a", "an"))):
+                loc.id = int(t)
+                loc.words.append(f"part {loc.id}")
+                self.i += 1
+            elif t.isdigit():
+                self.numbers.append(int(t))
+                self.i += 1
+            elif t in _SIZE | _SHAPE | _NOUN or t in UNKNOWN_PART_WORDS or (
+                t in UNKNOWN_SHAPE_WORDS | UNKNOWN_SIZE_WORDS
+            ):
+                m = self.mention()
+                if m is None:
+                    self.i += 1
+                    if t in UNKNOWN_SHAPE_WORDS | UNKNOWN_SIZE_WORDS:
+                        self.unknown.append(t)
+                else:
+                    self.mentions.append(m)
+                    self.last = m
+            elif t in ("before", "after"):
+                # "X after Y": Y first; "after X, Y" keeps the text order; "before X, Y": Y first
+                if self.mentions:
+                    self.after_swap = t == "after"
+                elif t == "before":
+                    self.before_next = True
+                self.instr = True
+                self.i += 1
+            elif t == "finally":
+                self.position = "last"
+                self.instr = True
+                self.i += 1
+            elif t == "then" or t in VERBS or t in ("order", "all", "everything"):
+                self.instr = True
+                self.i += 1
+            elif t in LINKERS:
+                self.linker = True
+                self.i += 1
+            else:
+                self.i += 1
+        return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
+                      self.after_swap, self.before_next, self.list_marker, self.unknown,
+                      self.asides, self.numbers, self.last, negated)
+
+    def _selector(self) -> bool:
+        """A selector phrase the grammar (:mod:`covillm.grounding.grammar`) reads at the cursor."""
+        got = selector_at(self.t, self.i)
+        if got is None:
+            return False
+        sel, n = got
+        loc = self.loc
+        if isinstance(sel, Ordinal):
+            loc.ordinal = (sel.k, sel.side.value)
+        elif isinstance(sel, Superlative):
+            loc.size = (sel.largest, sel.k)
+        elif isinstance(sel, Remaining):
+            loc.remaining = True
+        loc.words.append(" ".join(self.t[self.i:self.i + n]))
+        self.i += n
+        return True
+
+    def _relation(self, t: str) -> None:
+        loc = self.loc
+        self.i += 1
+        loc.relation = t
+        loc.words.append(REL_TEXT[t])
+        refs = [self.ref()]
+        if t == "between" and isinstance(refs[0], Mention) and refs[0].noun == "them":
+            refs = [Mention(noun="it2"), Mention(noun="it")]
+        elif t == "between":
+            if self.at() in ("&", "and"):
+                self.i += 1
+            refs.append(self.ref())
+        loc.refs = [r for r in refs if r is not None]
+        self.last = next((r for r in reversed(loc.refs) if isinstance(r, Mention)), self.last)
+        if not loc.refs and t in ("above", "below"):
+            loc.relation = None  # "the pin below": at the bottom
+            loc.v = "top" if t == "above" else "bottom"
+        elif not loc.refs and t == "near" and self.at() in DIRS:
+            loc.relation = None  # "nearest the top-left corner": the corner itself
+        elif len(loc.refs) != (2 if t == "between" else 1):
+            loc.relation = None
+            self.unknown.append(REL_TEXT[t])
+
+    def _aside(self) -> None:
+        """``( ... )`` right after a part: its location, id or size ("the gear (top left)")."""
+        depth, j = 0, self.i
+        while j < len(self.t):
+            depth += {"(": 1, ")": -1}.get(self.t[j], 0)
+            if depth == 0:
+                break
+            j += 1
+        inner = ClauseParser(self.t[self.i + 1:j]).parse()
+        self.i = j + 1
+        target = self.mentions[-1] if self.mentions else None
+        if not inner.locator.empty and not inner.mentions:
+            if target is not None:
+                self.asides.append((target, inner.locator))
+            else:
+                self.loc = inner.locator
+        elif target is not None and not inner.mentions and target.size is None:
+            target.size = next((w for w in inner.tokens if w in _SIZE), None)
+        elif inner.mentions:
+            self.mentions.extend(inner.mentions)
+
+    def _sort_phrase(self) -> bool:
+        """ "(from) left to right", "biggest to smallest", "bottom up": an ordering, not a place."""
+        if self.at() in ("top", "bottom") and self.at(1) in ("up", "upwards", "down", "downwards"):
+            self.instr = True
+            self.i += 2
+            return True
+        j = 1
+        if self.at(j) in ("one", "part"):
+            j += 1
+        if self.at(j) not in ("to", "->", "towards", "through"):
+            return False
+        j += 1
+        if self.at(j) == "the":
+            j += 1
+        if self.at(j) not in DIRS | {"biggest", "smallest"}:
+            return False
+        self.instr = True
+        self.i += j + 1
+        return True
+
+    def _ordinal(self) -> None:
+        t = self.at()
+        k = ORDINALS.get(t, -1)  # -1: "last"
+        j = self.i + 1
+        while j < len(self.t) and self.t[j] in ("one", "part", "piece", "object", *_NOUN):
+            j += 1
+        nxt = self.t[j] if j < len(self.t) else ""
+        nxt2 = self.t[j + 1] if j + 1 < len(self.t) else ""
+        nxt3 = self.t[j + 2] if j + 2 < len(self.t) else ""
+        loc = self.loc
+        if nxt == "from" and (nxt2 in DIRS or (nxt2 == "the" and nxt3 in DIRS)):
+            side = nxt2 if nxt2 in DIRS else nxt3
+            if side != "middle":
+                loc.ordinal = (k if k > 0 else 1, side if k > 0 else Side(side).opposite.value)
+                loc.words.append(f"{t} from the {side}")
+                self.i = j + (2 if nxt2 in DIRS else 3)
+                return
+        if nxt in ("row", "column"):
+            loc.line = (nxt, k)
+            loc.words.append(f"{t} {nxt}")
+            self.i = j + 1
+            return
+        if nxt in ("biggest", "smallest"):
+            loc.size = (nxt == "biggest", k if k > 0 else 99)
+            loc.words.append(f"{t} {nxt}")
+            self.i = j + 1
+            return
+        if nxt in ("left", "right", "top", "bottom") and nxt2 not in ("row", "column"):
+            loc.ordinal = (k, nxt) if k > 0 else (1, Side(nxt).opposite.value)
+            loc.words.append(f"{t} from the {nxt}")
+            self.i = j + 1
+            return
+        # an ordering word
+        self.position = "first" if k == 1 else ("last" if k == -1 else k)
+        self.instr = True
+        self.i += 1
+
+    def _direction(self) -> None:
+        t = self.at()
+        loc = self.loc
+        if self.at(1) in ("row", "column"):
+            loc.line = (self.at(1), t)
+            loc.words.append(f"{t} {self.at(1)}")
+            self.i += 2
+            return
+        loc.words.append(t)
+        if t in ("left", "right"):
+            loc.h = t
+        elif t in ("top", "bottom"):
+            loc.v = t
+        elif loc.h is None and self.at(1) in ("left", "right"):
+            loc.v = "middle"
+        elif loc.v is None and self.at(1) in ("top", "bottom"):
+            loc.h = "middle"
+        elif loc.h is not None and loc.v is None:
+            loc.v = "middle"
+        elif loc.v is not None and loc.h is None:
+            loc.h = "middle"
+        else:
+            loc.h = loc.h or "middle"
+            loc.v = loc.v or "middle"
+        self.i += 1
+

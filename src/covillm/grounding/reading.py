@@ -1,0 +1,181 @@
+"""One message → classification facts, bare answers and instruction items."""
+
+from __future__ import annotations
+
+import itertools
+
+from covillm.grounding import spatial
+from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.language import Mention
+from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, Ordering
+from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause, Locator
+from covillm.grounding.resolve import Fact, Resolver
+from covillm.grounding.segment import SENTENCE
+from covillm.grounding.vocabulary import Vocabulary
+
+
+class Reading(Ordering):
+    """The per-message step of :class:`~covillm.grounding.grounder.Grounder`."""
+
+    vocab: Vocabulary
+    _names: set[str]
+    _attrs: dict[str, tuple[str, str | None, str]]
+
+    def _canonical(self, m: Mention) -> str | None:
+        if m.unknown or m.noun is None or m.size is None:
+            return None
+        if m.noun == "pin" and m.shape is None:
+            return None
+        name = self.vocab.component_name(m.size, m.shape, m.noun)
+        return name if name in self._names else None
+
+    def _fits(self, m: Mention, name: str) -> bool:
+        noun, shape, size = self._attrs[name]
+        return (m.noun in (noun, "*") and (m.size is None or m.size == size)
+                and (m.shape is None or noun == "gear" or m.shape == shape))
+
+    def _read_message(self, k: int, clauses: list[tuple[Clause, str]],
+                      points: list[spatial.Point], resolve: Resolver, facts: list[Fact],
+                      bare: list[tuple[int, Locator]],
+                      instr_msgs: list[tuple[int, list[tuple[Clause, Mention | Locator]]]],
+                      issues: list[Issue], unparsed: list[str], unparsed_names: set[str]) -> None:
+        """Facts, bare answers and instruction items of message ``k``."""
+        items: list[tuple[Clause, Mention | Locator]] = []
+        prev_instr = False
+        pending_first: Clause | None = None
+        last_mention: Mention | None = None
+        scope: Locator | None = None
+        seen: list[Mention] = []
+        listing_facts, listing_issues, listed = self._listing(clauses, points, k)
+        facts.extend(listing_facts)
+        issues.extend(listing_issues)
+        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+            # "gear then pin": a bare name right before a "then" clause is instructed too
+            if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
+                    and nxt.instr):
+                c.instr = True
+        for c, opener in clauses:
+            if id(c) in listed or c.negated:
+                continue  # "..., not part 1": the correction itself says where it is
+            if opener in SENTENCE:
+                scope = None
+            for m in c.mentions:
+                if m.unknown:
+                    _, iss = resolve(m)
+                    if iss:
+                        issues.append(iss)
+            for w in c.unknown_words:
+                rel = w in REL_TEXT.values()
+                issues.append(Issue(
+                    IssueCode.UNPARSED if rel else IssueCode.UNKNOWN_PART,
+                    f"I do not understand '{w}' here. The parts I know are: "
+                    f"{', '.join(self.catalog.names())}.", blocking=not rel))
+            refs_now: list[Mention | int] = []
+            for r in c.locator.refs:
+                if isinstance(r, Mention) and r.is_anaphor:
+                    back = 1 if r.noun == "it" else 2
+                    r = seen[-back] if len(seen) >= back else r
+                refs_now.append(r)
+            c.locator.refs = refs_now
+            # "the pin at the top right is the small circular one": one part, two names
+            if (len(c.mentions) == 2 and c.linker and "before" not in c.tokens
+                    and "after" not in c.tokens and not any(m.unknown for m in c.mentions)):
+                merged = _merge_mentions(*c.mentions)
+                if merged is not None:
+                    c.mentions = [merged]
+            # "the gear is top left, it's the medium one": more words for the part just named
+            if (c.tokens[0] in ("it", "that", "this") and c.linker and c.locator.empty
+                    and len(c.mentions) == 1 and last_mention is not None):
+                merged = _merge_mentions(last_mention, c.mentions[0])
+                if merged is not None:
+                    last_mention.size, last_mention.shape, last_mention.noun = (
+                        merged.size, merged.shape, merged.noun)
+                    continue
+            instr = c.instr or (
+                prev_instr and not c.linker and opener in (",", "and", "&", "then", "/"))
+            located = not c.locator.empty
+            targets = [m for m in c.mentions if not m.unknown]
+            only_line = (located and c.locator.line is not None and c.locator.h is None
+                         and c.locator.v is None and c.locator.ordinal is None
+                         and c.locator.id is None and c.locator.relation is None)
+            if only_line and not c.mentions and not instr:
+                scope = c.locator  # "In the top row, the left one is ..."
+                prev_instr = instr
+                continue
+            if only_line and c.asides:
+                scope = c.locator  # "Top row: medium gear (left), big pin (right)."
+                located = False
+            if scope is not None:
+                for loc in [c.locator, *(a for _, a in c.asides)]:
+                    if not loc.empty and loc.line is None:
+                        loc.line = scope.line
+            for m, loc in c.asides:
+                facts.append(Fact(m, loc, k))
+            if located and len(targets) == 1:
+                facts.append(Fact(targets[0], c.locator, k))
+            elif located and len(targets) > 1:
+                unparsed.append(" ".join(c.tokens))
+                unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
+            elif (located and not c.mentions and c.tokens[0] in ("which", "that", "who")
+                  and last_mention is not None):
+                facts.append(Fact(last_mention, c.locator, k))  # "..., which is at the left"
+            elif located and not c.mentions and not instr:
+                bare.append((k, c.locator))
+            elif targets and not located and not instr and not c.asides:
+                # a name with neither a place nor an instruction: never drop it silently
+                unparsed.append(" ".join(c.tokens))
+                unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
+            if instr:
+                n_items = len(items)
+                if (c.position is not None and not targets and not c.numbers
+                        and not (located and not c.mentions)):
+                    pending_first = c
+                if targets:
+                    for m in targets:
+                        items.append((c, m))
+                elif located and not c.mentions:
+                    items.append((c, c.locator))
+                elif c.numbers and not c.mentions:
+                    for n in c.numbers:  # "assemble 3, 1, 4"
+                        items.append((c, Locator(words=[f"part {n}"], id=n)))
+                if len(items) == n_items and any(t in GENERIC for t in c.tokens):
+                    unparsed.append(" ".join(c.tokens))  # "... and the other one"
+                if pending_first is not None and pending_first is not c and items:
+                    # "First, the gear": the marker applies to the next item
+                    last = items[-1][0]
+                    if last.position is None:
+                        last.position = pending_first.position
+                    pending_first = None
+            if c.last is not None:
+                last_mention = c.last
+            for said in [*c.locator.refs, *c.mentions]:
+                if isinstance(said, Mention) and not said.unknown and not said.is_anaphor:
+                    name = self._canonical(said) or said.text
+                    seen[:] = [x for x in seen if (self._canonical(x) or x.text) != name]
+                    seen.append(said)
+            prev_instr = instr
+        whole = " ".join(" ".join(c.tokens) for c, _ in clauses)
+        if items or ((ORDER_ALL.search(whole) or IN_ORDER.search(whole)
+                     or ORDER_NAMED.search(whole)) and any(c.instr for c, _ in clauses)):
+            instr_msgs.append((k, items))
+        for c, _ in clauses:
+            if not c.mentions and c.locator.empty and c.instr is False and not c.negated and any(
+                t in DIRS | RELS for t in c.tokens
+            ):
+                unparsed.append(" ".join(c.tokens))
+
+
+
+def _merge_mentions(a: Mention, b: Mention) -> Mention | None:
+    """One mention from two names of the same part, when no attribute disagrees."""
+    out = Mention()
+    for attr in ("size", "shape", "noun"):
+        x, y = getattr(a, attr), getattr(b, attr)
+        if attr == "noun" and "*" in (x, y):
+            x, y = (None if x == "*" else x), (None if y == "*" else y)
+        if x is not None and y is not None and x != y:
+            return None
+        setattr(out, attr, x if x is not None else y)
+    if out.noun is None or out.noun in ("it", "it2", "them"):
+        return None
+    return out

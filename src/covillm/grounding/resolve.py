@@ -1,0 +1,269 @@
+"""One resolver: locators → detection ids over the spatial facts, and facts → assignments.
+
+Absolute cues (ids, sides, corners, ordinals, rows, size ranks) resolve at once; relations wait
+until their reference part is placed (:meth:`Resolving.locate_all` iterates to a fixed point).
+Later messages supersede earlier facts about the same part or detection; what remains must be
+one-to-one, else both sides of a clash stay unassigned (a contradiction).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from covillm.grounding import spatial
+from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.language import (
+    PICKS,
+    ExplicitId,
+    Extreme,
+    Mention,
+    Ordinal,
+    Region,
+    Relation,
+    RelationKind,
+    Remaining,
+    RowMember,
+    Selector,
+    Superlative,
+)
+from covillm.grounding.parse import Locator
+from covillm.grounding.questions import join_ids
+
+
+@dataclass
+class Fact:
+    """A classification fact: ``mention`` lies where ``locator`` says (message index ``msg``)."""
+
+    mention: Mention
+    locator: Locator
+    msg: int
+    component: str | None = None
+    ids: list[int] | None = None
+    pending: str | None = None
+
+
+
+Resolver = Callable[[Mention], tuple[str | None, Issue | None]]
+
+
+class Resolving:
+    """The resolving steps of :class:`~covillm.grounding.grounder.Grounder`."""
+
+    tol: float
+    margin: float
+
+    def _locate_all(self, facts: list[Fact], points: list[spatial.Point],
+                    by_id: dict[int, spatial.Point], resolve: Resolver) -> None:
+        fact_issue: dict[int, Issue] = {}
+        for _ in range(len(facts) + 1):
+            changed = False
+            assign = self._merge(facts, issues_out=None)
+            for idx, f in enumerate(facts):
+                if f.component is None or (f.ids is not None and len(f.ids) == 1):
+                    continue
+                ids, problem = self._locate(f, points, by_id, assign, resolve)
+                if ids is None:
+                    if problem:
+                        fact_issue[idx] = problem
+                    continue
+                if problem:
+                    fact_issue[idx] = problem
+                else:
+                    fact_issue.pop(idx, None)
+                if ids != f.ids:
+                    f.ids = ids
+                    changed = True
+            if not changed:
+                break
+        for idx, f in enumerate(facts):
+            if f.component is None:
+                continue
+            if f.ids is None or (not f.ids and idx in fact_issue):
+                iss = fact_issue.get(idx)
+                if iss:
+                    f.pending = iss.message
+                continue
+            if not f.ids:
+                f.pending = (f"'{f.locator.text}' points at no part. "
+                             f"Which part is the {f.component}?")
+            elif len(f.ids) > 1:
+                f.pending = (f"'{f.locator.text}' fits parts {join_ids(f.ids)} equally. "
+                             f"Which one is the {f.component}?")
+
+    def _superseded(self, facts: list[Fact]) -> set[int]:
+        """Facts replaced by a later message about the same part or the same detection."""
+        gone: set[int] = set()
+        for i, f in enumerate(facts):
+            for g in facts[i + 1:]:
+                if g.msg <= f.msg:
+                    continue
+                same_part = g.component is not None and g.component == f.component
+                same_det = (g.ids is not None and len(g.ids) == 1 and f.ids is not None
+                            and len(f.ids) == 1 and g.ids == f.ids)
+                if same_part or same_det:
+                    gone.add(i)
+        return gone
+
+    def _merge(self, facts: list[Fact], issues_out: list[Issue] | None) -> dict[str, int]:
+        """component → detection from resolved facts; later messages override earlier ones.
+
+        Within what remains, a part placed on two detections or a detection given two parts is a
+        contradiction: both stay unassigned (and ``issues_out`` gets the question).
+        """
+        gone = self._superseded(facts)
+        assign: dict[str, int] = {}
+        owner: dict[int, str] = {}
+        bad_parts: set[str] = set()
+        bad_dets: set[int] = set()
+        for i, f in enumerate(facts):
+            if i in gone or f.component is None or f.ids is None or len(f.ids) != 1:
+                continue
+            d = f.ids[0]
+            if f.component in assign and assign[f.component] != d:
+                bad_parts.add(f.component)
+                if issues_out is not None:
+                    issues_out.append(Issue(
+                        IssueCode.CONTRADICTION,
+                        f"You placed the {f.component} on both part {assign[f.component]} and "
+                        f"part {d}. Which one is it?"))
+                continue
+            if d in owner and owner[d] != f.component:
+                bad_dets.add(d)
+                if issues_out is not None:
+                    issues_out.append(Issue(
+                        IssueCode.CONTRADICTION,
+                        f"Part {d} was named both the {owner[d]} and the {f.component}. "
+                        f"Which is it?"))
+                continue
+            assign[f.component] = d
+            owner[d] = f.component
+        return {c: d for c, d in assign.items() if c not in bad_parts and d not in bad_dets}
+
+    def _locate(self, f: Fact, points: list[spatial.Point], by_id: dict[int, spatial.Point],
+                assign: dict[str, int], resolve: Resolver
+                ) -> tuple[list[int] | None, Issue | None]:
+        """Ids the fact's reference selects, or ``None`` while an anchor part is not yet placed.
+
+        Row/column membership narrows the candidates; a directional relation followed by a pick
+        ("the leftmost part right of the gear") narrows them to the half-plane beyond the anchor;
+        otherwise the relation or the pick selects; :class:`~.language.Remaining` takes what no
+        other part was given. An explicit id must agree with any other selector that resolved.
+        """
+        loc = f.locator
+        sels = loc.selectors
+        pick = next((s for s in sels if isinstance(s, PICKS)), None)
+        spatial_pick = pick is not None and not isinstance(pick, Superlative)
+        other: list[int] | None = None
+        by_id_ids: list[int] | None = None
+        cands = list(points)
+        constrained = False
+        for sel in sels:
+            if isinstance(sel, ExplicitId):
+                if sel.id not in by_id:
+                    return [], Issue(
+                        IssueCode.NO_MATCH, f"There is no part {sel.id}; the parts are "
+                        f"{join_ids(sorted(by_id))}. Which part is the {f.component}?")
+                by_id_ids = [sel.id]
+            elif isinstance(sel, RowMember):
+                group = _line(cands, sel)
+                if group is None:
+                    return [], None
+                cands = group
+                constrained = True
+            elif isinstance(sel, Relation):
+                refs: list[spatial.Point] = []
+                for r in sel.anchors:
+                    got = self._anchor(r, f, by_id, assign, resolve)
+                    if not isinstance(got, spatial.Point):
+                        return got
+                    refs.append(got)
+                ids: list[int] = []
+                if sel.kind is RelationKind.BETWEEN:
+                    ids = spatial.between(cands, refs[0], refs[1], self.margin)
+                elif sel.kind is RelationKind.NEAR:
+                    ids = spatial.nearest(cands, refs[0], self.margin)
+                elif spatial_pick:
+                    keep = _halfplane(cands, refs[0], sel.kind.removesuffix("of"), self.tol)
+                    cands = [p for p in cands if p.id in keep]
+                    constrained = True
+                else:
+                    ids = spatial.relation(cands, refs[0], sel.kind.removesuffix("of"), self.tol,
+                                           self.margin)
+                if not spatial_pick:
+                    other = ids
+            elif isinstance(sel, Remaining):
+                taken = {d for c, d in assign.items() if c != f.component}
+                cands = [p for p in cands if p.id not in taken]
+                constrained = True
+        if other is None and pick is not None:
+            other = _pick(pick, cands, self.tol, self.margin)
+        elif other is None and constrained:
+            other = [p.id for p in cands]
+        if by_id_ids is not None:
+            if other is not None and other != by_id_ids and len(other) == 1:
+                return [], Issue(
+                    IssueCode.CONTRADICTION,
+                    f"You said the {f.component} is part {by_id_ids[0]}, but '{loc.text}' is "
+                    f"part {other[0]}. Which part is the {f.component}?")
+            return by_id_ids, None
+        if other is None:
+            return [], None
+        return other, None
+
+    def _anchor(self, r: Mention | int, f: Fact, by_id: dict[int, spatial.Point],
+                assign: dict[str, int], resolve: Resolver
+                ) -> spatial.Point | tuple[list[int] | None, Issue | None]:
+        """The point a relation hangs on, or what :meth:`_locate` returns while it cannot."""
+        if isinstance(r, int):
+            if r not in by_id:
+                return [], Issue(IssueCode.NO_MATCH, f"There is no part {r}.")
+            return by_id[r]
+        name, iss = resolve(r)
+        if iss:
+            return None, iss
+        if name is None:
+            return None, None
+        if name == f.component:
+            return None, Issue(IssueCode.UNRESOLVED_REFERENCE,
+                               f"You placed the {name} relative to itself. Where is it?")
+        if name not in assign:
+            return None, Issue(
+                IssueCode.UNRESOLVED_REFERENCE,
+                f"You described the {f.component} as {f.locator.text}, but did not say where "
+                f"the {name} is. Which part is the {name}?")
+        return by_id[assign[name]]
+
+
+def _line(points: list[spatial.Point], sel: RowMember) -> list[spatial.Point] | None:
+    """The row (top to bottom) or column (left to right) ``sel`` names, if there is one."""
+    groups = spatial.lines(points, sel.axis)
+    line = sel.line
+    if isinstance(line, int):
+        idx = line - 1 if line > 0 else len(groups) - 1
+        return groups[idx] if 0 <= idx < len(groups) else None
+    if line in ("top", "left"):
+        return groups[0]
+    if line in ("bottom", "right"):
+        return groups[-1]
+    return groups[len(groups) // 2] if len(groups) % 2 == 1 else None
+
+
+def _pick(sel: Selector, cands: list[spatial.Point], tol: float, margin: float) -> list[int]:
+    """The ids one pick selects among ``cands`` (see :mod:`covillm.grounding.spatial`)."""
+    if isinstance(sel, Ordinal):
+        return spatial.ranked(cands, sel.side, sel.k, tol)
+    if isinstance(sel, Region):
+        return spatial.anchored(cands, sel.horizontal, sel.vertical, margin)
+    if isinstance(sel, Extreme):
+        return spatial.extreme(cands, sel.side, tol)
+    if isinstance(sel, Superlative):
+        return spatial.by_size(cands, sel.largest, min(sel.k, len(cands)))
+    return [p.id for p in cands]
+
+
+def _halfplane(points: list[spatial.Point], ref: spatial.Point, direction: str,
+               tol: float) -> set[int]:
+    du, dv = {"right": (1, 0), "left": (-1, 0), "above": (0, -1), "below": (0, 1)}[direction]
+    return {p.id for p in points
+            if p.id != ref.id and (p.u - ref.u) * du + (p.v - ref.v) * dv > tol}

@@ -1,0 +1,80 @@
+"""Cutting one message's tokens into clauses, and numbered lists into ``listN`` markers.
+
+A clause ends at ``. ; ! ? , / |``, a line break, "and", "then" or "finally" (outside brackets);
+"between A and B" keeps its "and" as ``&``. A numbered item ("1.", "2)", "step 3:") opens a
+clause of its own.
+"""
+
+from __future__ import annotations
+
+from covillm.grounding.vocabulary import LINKERS
+
+SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&"}
+SENTENCE = {".", ";", "!", "?", "\n"}
+_NOUN = {"gear", "pin"}
+
+
+def split(tokens: list[str]) -> list[tuple[list[str], str]]:
+    """Clauses with the separator that opened them ("." for the first one)."""
+    out: list[tuple[list[str], str]] = []
+    cur: list[str] = []
+    opener = "."
+    in_between = False
+    depth = 0
+    for t in tokens:
+        depth += {"(": 1, ")": -1}.get(t, 0)
+        if t == "between":
+            in_between = True
+        if t == "and" and in_between:
+            cur.append("&")
+            in_between = False
+            continue
+        if t.startswith("list") and t[4:].isdigit():
+            if cur:
+                out.append((cur, opener))
+            cur = [t]
+            opener = "\n"  # a numbered item starts a sentence of its own
+            continue
+        if t in SEP and depth <= 0:
+            if cur:
+                out.append((cur, opener))
+            cur = []
+            opener = t
+            if t in SENTENCE:
+                in_between = False
+            if t in ("then", "finally"):
+                cur.append(t)
+            continue
+        cur.append(t)
+    if cur:
+        out.append((cur, opener))
+    return out
+
+
+def list_markers(tokens: list[str]) -> list[str]:
+    """``1.`` / ``1)`` / ``step 1:`` at a line start or after a listed part become ``listN``."""
+    out: list[str] = []
+    i = 0
+    expect = -1  # the next list number once a list has started
+    while i < len(tokens):
+        t = tokens[i]
+        start = not out or out[-1] in (".", "\n", ";", ",", ":")
+        if t == "step" and i + 1 < len(tokens) and tokens[i + 1].isdigit():
+            out.append(f"list{tokens[i + 1]}")
+            i += 3 if i + 2 < len(tokens) and tokens[i + 2] in (":", ".", ")", ",") else 2
+            continue
+        nxt = tokens[i + 1] if i + 1 < len(tokens) else ""
+        after = tokens[i + 2] if i + 2 < len(tokens) else ""
+        line_start = not out or out[-1] in ("\n", ":", ".")
+        if (t.isdigit() and nxt in (".", ")") and after and not after.isdigit()
+                and after not in LINKERS
+                and ((int(t) == 1 and (line_start or nxt == ")")) or int(t) == expect)
+                and (start or out[-1] in _NOUN or out[-1] == "\n")):
+            out.append(f"list{t}")
+            expect = int(t) + 1
+            i += 2
+            continue
+        out.append(t)
+        i += 1
+    return out
+
