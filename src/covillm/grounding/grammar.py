@@ -7,7 +7,9 @@ reads the longest run of tokens at the cursor that forms a whole selector:
 .. code-block:: text
 
     ordinal      ORD [filler] FROM [THE] SIDE             "second one from the left"
+                 ORD [FILLER] (ON|AT) [THE] SIDE          "the second one on the left"
     from_end     LAST [filler] FROM [THE] SIDE            "the last one from the right"
+                 LAST [FILLER] (ON|AT) [THE] SIDE         "the last one on the right" (= rightmost)
                  ORD TO LAST [filler] FROM [THE] SIDE     "second to last from the top"
                  NEAR LAST [filler] FROM [THE] SIDE       "next to last from the left"
     superlative  [ORD] SUPER [FILLER] [IN [THE] PICTURE]  "the second biggest", "largest one"
@@ -34,14 +36,16 @@ from covillm.grounding.vocabulary import ORDINALS
 _GRAMMAR = r"""
 start: ordinal | from_end | superlative | remaining
 ordinal: ORD filler? FROM THE? SIDE
+       | ORD FILLER? (ON | AT) THE? SIDE
 from_end: LAST filler? FROM THE? SIDE              -> last_from
+        | LAST FILLER? (ON | AT) THE? SIDE         -> last_on
         | ORD TO LAST filler? FROM THE? SIDE       -> kth_last_from
         | NEAR LAST filler? FROM THE? SIDE         -> next_last_from
 superlative: ORD? SUPER FILLER? scope?
 remaining: LAST? REMAINING FILLER?
 filler: FILLER | NOUN
 scope: IN THE? PICTURE
-%declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE
+%declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE ON AT
 """
 
 TERMINALS: dict[str, str] = {
@@ -51,7 +55,7 @@ TERMINALS: dict[str, str] = {
     **{w: "FILLER" for w in ("one", "part", "piece", "object", "item")},
     "gear": "NOUN", "pin": "NOUN",
     **{w: "REMAINING" for w in ("remaining", "other", "leftover")},
-    "to": "TO", "near": "NEAR", "in": "IN",
+    "to": "TO", "near": "NEAR", "in": "IN", "on": "ON", "at": "AT",
     **{w: "PICTURE" for w in ("picture", "image", "photo", "overlay", "frame", "scene",
                               "workspace", "view")},
 }
@@ -84,6 +88,9 @@ class _ToSelector(Transformer[Token, Selector]):
 
     def last_from(self, items: list[Token]) -> Selector:
         return Ordinal(1, Side(_side(items)).opposite)
+
+    def last_on(self, items: list[Token]) -> Selector:
+        return Ordinal(1, Side(_side(items)))
 
     def kth_last_from(self, items: list[Token]) -> Selector:
         return Ordinal(ORDINALS[items[0]], Side(_side(items)).opposite)

@@ -19,17 +19,25 @@ cannot parse become non-blocking issues: still a question, never a silently shor
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import spatial
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
-from covillm.grounding.language import Mention
-from covillm.grounding.order import ANY_ORDER, IN_ORDER, ORDER_ALL, ORDER_NAMED, find_sort
+from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
+from covillm.grounding.order import (
+    ANY_ORDER,
+    IN_ORDER,
+    ORDER_ALL,
+    ORDER_NAMED,
+    ORDER_REST,
+    find_sort,
+)
 from covillm.grounding.parse import Clause, ClauseParser, Locator
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
 from covillm.grounding.reading import Reading
-from covillm.grounding.resolve import Fact, Resolving
+from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
 from covillm.grounding.segment import list_markers, split
 from covillm.grounding.vocabulary import tokenize, vocabulary_for
 from covillm.perception.detections import DetectionsFile
@@ -132,7 +140,8 @@ class Grounder(Reading, Resolving):
             seq = self._order(items)
             ordered = len(seq) >= 2 and not ANY_ORDER.search(text)
             sort = find_sort(text)
-            quantified = bool(ORDER_ALL.search(text) or ORDER_NAMED.search(text))
+            quantified = bool(ORDER_ALL.search(text) or ORDER_NAMED.search(text)
+                              or ORDER_REST.search(text))
             if not seq and (ORDER_ALL.search(text) or sort):
                 all_parts = True
                 ordered = bool(IN_ORDER.search(text) or sort) and not ANY_ORDER.search(text)
@@ -182,31 +191,9 @@ class Grounder(Reading, Resolving):
             if f.pending and idx not in superseded:
                 issues.append(Issue(pending_code(f.pending), f.pending))
 
-        instructed: list[str] = []
-        repeated: list[str] = []
-        for _, it in seq:
-            if isinstance(it, Mention):
-                item_name, iss = resolve(it)
-                if iss:
-                    issues.append(iss)
-                elif item_name and item_name not in instructed:
-                    instructed.append(item_name)
-                elif item_name:
-                    repeated.append(item_name)
-            else:
-                ids, _problem = self._locate(Fact(Mention(), it, 0, component="?"), points,
-                                             by_id, assign, resolve)
-                det = ids[0] if ids and len(ids) == 1 else None
-                name = next((c for c, d in assign.items() if d == det), None)
-                if name is None:
-                    issues.append(Issue(
-                        IssueCode.UNNAMED_LOCATION,
-                        f"Which part is '{it.text}'? Tell me what it is "
-                        f"(for example 'part {det or 1} is the small gear')."))
-                elif name not in instructed:
-                    instructed.append(name)
-                else:
-                    repeated.append(name)
+        instructed, repeated = self._instructed(seq, parsed[instr_msgs[-1][0]] if instr_msgs
+                                                else [], points, by_id, assign, full,
+                                                names_in_items, resolve, issues)
         if repeated:
             issues.append(Issue(
                 IssueCode.REPEATED_IN_ORDER,
@@ -270,6 +257,111 @@ class Grounder(Reading, Resolving):
             return Grounding(cues=cues, question=question, code=first[0].code)
         return Grounding(cues=cues, steps=tuple((n, assign[n]) for n in instructed))
 
+
+
+    # ---------------------------------------------------------------- the instructed parts
+    def _instructed(self, seq: list[tuple[Clause, Mention | Locator]],
+                    clauses: list[tuple[Clause, str]], points: list[spatial.Point],
+                    by_id: dict[int, spatial.Point], assign: dict[str, int], full: list[str],
+                    names_in_items: list[str], resolve: Resolver, issues: list[Issue]
+                    ) -> tuple[list[str], list[str]]:
+        """The components the ordered items name, and those named twice.
+
+        A mention names its part ("the pins", ambiguous, with a sort in its clause: every pin,
+        sorted); a locator names the part placed there; "the other one"
+        (:class:`~.language.Remaining`) the one detection no other item takes; a row or column
+        (:class:`~.language.RowMember`) its parts in the direction said for it.
+        """
+        instructed: list[str] = []
+        repeated: list[str] = []
+        owner = {d: c for c, d in assign.items()}
+
+        def add(name: str) -> None:
+            (repeated if name in instructed else instructed).append(name)
+
+        for c, it in seq:
+            if isinstance(it, Mention):
+                item_name, iss = resolve(it)
+                fits = [n for n in full if self._fits(it, n)]
+                start = c.sort
+                if (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and start
+                        and all(n in assign for n in fits)):
+                    for n in self._sorted(fits, assign, by_id, (start, start), issues):
+                        add(n)
+                elif iss:
+                    issues.append(iss)
+                elif item_name:
+                    add(item_name)
+                continue
+            sels = it.selectors
+            if sels == (Remaining(),):
+                taken = {assign[n] for n in [*instructed, *names_in_items] if n in assign}
+                left = [p.id for p in points if p.id not in taken]
+                name = owner.get(left[0]) if len(left) == 1 else None
+                if name is None:
+                    issues.append(Issue(
+                        IssueCode.AMBIGUOUS_REFERENCE,
+                        f"Which part is '{' '.join(c.tokens)}'? Please name it."))
+                else:
+                    add(name)
+                continue
+            if len(sels) == 1 and isinstance(sels[0], RowMember):
+                for n in self._line_order(c, sels[0], clauses, points, owner, issues):
+                    add(n)
+                continue
+            ids, _problem = self._locate(Fact(Mention(), it, 0, component="?"), points,
+                                         by_id, assign, resolve)
+            det = ids[0] if ids and len(ids) == 1 else None
+            name = owner.get(det) if det is not None else None
+            if name is None:
+                issues.append(Issue(
+                    IssueCode.UNNAMED_LOCATION,
+                    f"Which part is '{it.text}'? Tell me what it is "
+                    f"(for example 'part {det or 1} is the small gear')."))
+            else:
+                add(name)
+        return instructed, repeated
+
+    def _line_order(self, c: Clause, sel: RowMember, clauses: list[tuple[Clause, str]],
+                    points: list[spatial.Point], owner: dict[int, str], issues: list[Issue]
+                    ) -> list[str]:
+        """ "the bottom row first, right to left": the row's parts from the side said for it (in
+        its clause or the clause right after), every one of them named."""
+        group = line_of(points, sel)
+        if group is None:
+            issues.append(Issue(IssueCode.NO_MATCH, f"I see no {describe(sel)[4:]}."))
+            return []
+        start = c.sort
+        at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
+        if start is None and at is not None and at + 1 < len(clauses):
+            nxt = clauses[at + 1][0]
+            if nxt.sort and not nxt.mentions and nxt.locator.empty:
+                start = nxt.sort
+        axis = "u" if sel.axis == "row" else "v"
+        if len(group) > 1 and (start is None or Side(start).axis != axis):
+            issues.append(Issue(
+                IssueCode.AMBIGUOUS_ORDER,
+                f"In which order should I assemble {describe(sel)}?"))
+            return []
+        if start is not None and len(group) > 1:
+            sign = 1.0 if start in ("left", "top") else -1.0
+            group = sorted(group, key=lambda p: sign * getattr(p, axis))
+            vals = sorted(getattr(p, axis) for p in group)
+            if any(b - a <= self.tol for a, b in itertools.pairwise(vals)):
+                issues.append(Issue(
+                    IssueCode.AMBIGUOUS_ORDER,
+                    f"Two parts in {describe(sel)} are level. In which order should I "
+                    "assemble them?"))
+                return []
+        names = [owner.get(p.id) for p in group]
+        if any(n is None for n in names):
+            missing = [p.id for p in group if p.id not in owner]
+            issues.append(Issue(
+                IssueCode.UNNAMED_LOCATION,
+                f"Which parts are in {describe(sel)}? Tell me what {ids_phrase(missing)} "
+                f"{'are' if len(missing) > 1 else 'is'}."))
+            return []
+        return [n for n in names if n is not None]
 
 
 _GROUNDERS: dict[int, tuple[Catalog, Grounder]] = {}

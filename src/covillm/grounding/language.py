@@ -115,6 +115,8 @@ class Mention:
     shape: str | None = None
     noun: str | None = None
     unknown: str | None = None
+    demonstrative: bool = False
+    """Said with "that"/"this" ("that pin"): the part of that kind named last."""
 
     @property
     def text(self) -> str:

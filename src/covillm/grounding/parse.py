@@ -41,6 +41,7 @@ RELS = {"rightof", "leftof", "above", "below", "near", "between"}
 _SIZE = {"small", "medium", "big"}
 _SHAPE = {"circular", "rectangular"}
 _NOUN = {"gear", "pin"}
+_SIZE_ENDS = {"biggest", "smallest", "big", "small"}
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {"rightof": "right of", "leftof": "left of", "above": "above", "below": "below",
@@ -127,6 +128,7 @@ class Clause:
     numbers: list[int]
     last: Mention | None  # the last part named in the clause, reference or not
     negated: bool = False
+    sort: str | None = None  # "(from) right to left", "big to small": the side or size it starts
 
 
 class ClauseParser:
@@ -147,6 +149,7 @@ class ClauseParser:
         self.asides: list[tuple[Mention, Locator]] = []
         self.numbers: list[int] = []
         self.last: Mention | None = None
+        self.sort: str | None = None
 
     def at(self, k: int = 0) -> str:
         j = self.i + k
@@ -189,7 +192,9 @@ class ClauseParser:
         return m
 
     def ref(self) -> Mention | int | None:
+        demonstrative = False
         while self.at() in _ARTICLES or self.at() == "of":
+            demonstrative = self.at() in ("that", "this")
             if self.at() == "one" and self.at(1) not in _SIZE | _SHAPE | _NOUN:
                 break
             self.i += 1
@@ -203,7 +208,10 @@ class ClauseParser:
         if t in ("it", "that", "this"):
             self.i += 1
             return Mention(noun="it")
-        return self.mention()
+        m = self.mention()
+        if m is not None and demonstrative and m.unknown is None:
+            m.demonstrative = True
+        return m
 
     def parse(self) -> Clause:
         loc = self.loc
@@ -225,7 +233,7 @@ class ClauseParser:
                 self.i += 1
             elif t in RELS and not (t == "near" and self.at(1) == "last"):
                 self._relation(t)
-            elif (t in DIRS | {"biggest", "smallest"} and self._sort_phrase()) or (
+            elif (t in DIRS | _SIZE_ENDS and self._sort_phrase()) or (
                     t in TRIGGERS and self._selector()):
                 pass
             elif t in ORDINALS or t == "last":
@@ -278,7 +286,7 @@ class ClauseParser:
                 self.i += 1
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
-                      self.asides, self.numbers, self.last, negated)
+                      self.asides, self.numbers, self.last, negated, self.sort)
 
     def _selector(self) -> bool:
         """A selector phrase the grammar (:mod:`covillm.grounding.grammar`) reads at the cursor."""
@@ -345,6 +353,7 @@ class ClauseParser:
         """ "(from) left to right", "biggest to smallest", "bottom up": an ordering, not a place."""
         if self.at() in ("top", "bottom") and self.at(1) in ("up", "upwards", "down", "downwards"):
             self.instr = True
+            self.sort = self.at()
             self.i += 2
             return True
         j = 1
@@ -355,9 +364,11 @@ class ClauseParser:
         j += 1
         if self.at(j) == "the":
             j += 1
-        if self.at(j) not in DIRS | {"biggest", "smallest"}:
+        ends = _SIZE_ENDS if self.at() in _SIZE_ENDS else DIRS | _SIZE_ENDS
+        if self.at(j) not in ends or (self.at() in _SIZE and self.at(j + 1) in _NOUN):
             return False
         self.instr = True
+        self.sort = self.at()
         self.i += j + 1
         return True
 

@@ -7,7 +7,7 @@ import itertools
 from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import Mention
-from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, Ordering
+from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause, Locator
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
@@ -33,6 +33,14 @@ class Reading(Ordering):
         noun, shape, size = self._attrs[name]
         return (m.noun in (noun, "*") and (m.size is None or m.size == size)
                 and (m.shape is None or noun == "gear" or m.shape == shape))
+
+    def _latest(self, m: Mention, seen: list[Mention]) -> Mention:
+        """ "that pin": the part named last that ``m`` fits (``m`` itself when none does)."""
+        for x in reversed(seen):
+            name = self._canonical(x)
+            if name is not None and self._fits(m, name):
+                return x
+        return m
 
     def _read_message(self, k: int, clauses: list[tuple[Clause, str]],
                       points: list[spatial.Point], resolve: Resolver, facts: list[Fact],
@@ -75,6 +83,8 @@ class Reading(Ordering):
                 if isinstance(r, Mention) and r.is_anaphor:
                     back = 1 if r.noun == "it" else 2
                     r = seen[-back] if len(seen) >= back else r
+                elif isinstance(r, Mention) and r.demonstrative:
+                    r = self._latest(r, seen)
                 refs_now.append(r)
             c.locator.refs = refs_now
             # "the pin at the top right is the small circular one": one part, two names
@@ -138,7 +148,8 @@ class Reading(Ordering):
                 elif c.numbers and not c.mentions:
                     for n in c.numbers:  # "assemble 3, 1, 4"
                         items.append((c, Locator(words=[f"part {n}"], id=n)))
-                if len(items) == n_items and any(t in GENERIC for t in c.tokens):
+                if len(items) == n_items and any(t in GENERIC for t in c.tokens) and not (
+                        ORDER_REST.search(" ".join(c.tokens))):
                     unparsed.append(" ".join(c.tokens))  # "... and the other one"
                 if pending_first is not None and pending_first is not c and items:
                     # "First, the gear": the marker applies to the next item

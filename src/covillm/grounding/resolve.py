@@ -166,7 +166,7 @@ class Resolving:
                         f"{join_ids(sorted(by_id))}. Which part is the {f.component}?")
                 by_id_ids = [sel.id]
             elif isinstance(sel, RowMember):
-                group = _line(cands, sel)
+                group = line_of(cands, sel)
                 if group is None:
                     return [], None
                 cands = group
@@ -235,7 +235,7 @@ class Resolving:
         return by_id[assign[name]]
 
 
-def _line(points: list[spatial.Point], sel: RowMember) -> list[spatial.Point] | None:
+def line_of(points: list[spatial.Point], sel: RowMember) -> list[spatial.Point] | None:
     """The row (top to bottom) or column (left to right) ``sel`` names, if there is one."""
     groups = spatial.lines(points, sel.axis)
     line = sel.line
