@@ -5,10 +5,10 @@ Normalization, in order:
 1. lower case; catalog synonyms with digits ("20-tooth gear", "8x7 pin") become canonical names;
 2. tokens (words, numbers, ``#n``, punctuation that separates clauses);
 3. typo repair: an unknown word becomes the grammar word (same first letter, or the first two
-   swapped) :func:`difflib.get_close_matches` proposes
-   (ratio ≥ ``cutoff``) that is within one edit (two for words of eight letters or more, and only
-   a swap for three-letter words; edits are insertions, deletions, substitutions and swaps of
-   neighbours) when that choice is unique
+   swapped) among those :mod:`rapidfuzz` finds similar (Indel ratio ≥ ``cutoff``) with the
+   smallest optimal-string-alignment distance, when that is within one edit (two for words of
+   eight letters or more, and only a swap for three-letter words; edits are insertions,
+   deletions, substitutions and swaps of neighbours) and the choice is unique
    (ordinary English words and the names of parts the catalog does not hold are never "repaired"
    into grammar words);
 4. synonyms: large→big, little/tiny→small, middle-sized→medium, round→circular,
@@ -22,10 +22,12 @@ Components are ``[size] [shape] noun`` with the catalog's sizes, shapes and noun
 
 from __future__ import annotations
 
-import difflib
 import re
 from dataclasses import dataclass
 from functools import lru_cache
+
+from rapidfuzz import fuzz, process
+from rapidfuzz.distance import OSA
 
 from covillm.catalog import Catalog
 from covillm.grounding.language import (
@@ -180,12 +182,11 @@ class Vocabulary:
         if len(word) == 3:
             # three letters: only a swap ("pni"); one changed letter is often a real word
             # ("too" is not "top")
-            near = [g for g in near if sorted(g) == sorted(word)]
-            pool = near
+            pool = [g for g in near if sorted(g) == sorted(word)]
         else:
-            pool = difflib.get_close_matches(word, near, n=6, cutoff=self.cutoff)
-        scored = sorted((osa_distance(word, g), -difflib.SequenceMatcher(None, word, g).ratio(), g)
-                        for g in pool)
+            pool = [g for g, _, _ in process.extract(word, near, scorer=fuzz.ratio, limit=6,
+                                                     score_cutoff=100 * self.cutoff)]
+        scored = sorted((osa_distance(word, g), -fuzz.ratio(word, g), g) for g in pool)
         if not scored or scored[0][0] > limit:
             return word
         best = scored[0][2]
@@ -203,18 +204,7 @@ def _repair(vocab: Vocabulary, word: str) -> str:
 
 def osa_distance(a: str, b: str) -> int:
     """Optimal-string-alignment edit distance (insert, delete, substitute, swap neighbours)."""
-    d = [[0] * (len(b) + 1) for _ in range(len(a) + 1)]
-    for i in range(len(a) + 1):
-        d[i][0] = i
-    for j in range(len(b) + 1):
-        d[0][j] = j
-    for i in range(1, len(a) + 1):
-        for j in range(1, len(b) + 1):
-            cost = 0 if a[i - 1] == b[j - 1] else 1
-            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost)
-            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
-                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
-    return d[len(a)][len(b)]
+    return int(OSA.distance(a, b))
 
 
 _TOKEN = re.compile(
