@@ -3,7 +3,7 @@
     python bench/grounding.py [--scenes 300] [--planners rules,local,openai] [--seed 0]
 
 For 2, 3 and 4 parts: ``--scenes`` random scenes (scatter, row, column and grid layouts) with an
-operator request phrased by :mod:`covillm.grounding.phrasing`; a plan counts when its steps
+operator request phrased by :mod:`covillm.synth.phrasing`; a plan counts when its steps
 (component, detection) equal the truth in order. Then impossible requests (unknown part, no
 instruction, contradiction, ambiguous name or location, pointing at nothing, an instructed part
 never located) that must come back as a question. Then the hand-written requests in
@@ -30,8 +30,8 @@ from pathlib import Path
 
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
-from covillm.grounding import phrasing
-from covillm.grounding.scenes import Scene, build_scene, random_scene
+from covillm.synth import phrasing
+from covillm.synth.scenes import Scene, build_scene, random_scene
 from covillm.planning.plan import Plan
 from covillm.planning.planner import Planner, PlanningError, PlanOutcome, make_planner
 

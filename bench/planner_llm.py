@@ -1,7 +1,7 @@
 """LLM planner benchmark on generated scenes: how often the model is right, and how fast.
 
-Scenes come from ``covillm.grounding.scenes.random_scene`` (2-4 parts, shuffled ids), requests from
-``covillm.grounding.phrasing``: solvable ones (the expected plan is known) and, with
+Scenes come from ``covillm.synth.scenes.random_scene`` (2-4 parts, shuffled ids), requests from
+``covillm.synth.phrasing``: solvable ones (the expected plan is known) and, with
 ``--impossible``, requests that must be answered with a question. Per request the script records:
 
 - ``model right``: the model's *first* reply, before any check, is exactly the expected plan
@@ -26,8 +26,8 @@ import sys
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.errors import CovillmError
-from covillm.grounding.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
-from covillm.grounding.scenes import Scene, random_scene
+from covillm.synth.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
+from covillm.synth.scenes import Scene, random_scene
 from covillm.planning.llm_planner import make_llm_planner
 from covillm.planning.plan import Plan, PlannerReply
 from covillm.planning.validate import parse_reply

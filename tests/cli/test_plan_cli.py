@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from covillm.catalog import load_catalog
-from covillm.grounding.scenes import build_scene
+from covillm.synth.scenes import build_scene
 from covillm.perception.detections import write_detections
 
 TEXT = ("The leftmost one is the small gear, the one at the top right is a big round pin, the part "

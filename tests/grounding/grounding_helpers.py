@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from covillm.catalog import load_catalog
 from covillm.grounding import Grounding, ground
-from covillm.grounding.scenes import Scene, build_scene
+from covillm.synth.scenes import Scene, build_scene
 
 CATALOG = load_catalog()
 

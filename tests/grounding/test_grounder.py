@@ -7,7 +7,7 @@ import random
 import pytest
 
 from covillm.grounding import GroundingError, phrasing
-from covillm.grounding.scenes import product_scene, random_scene
+from covillm.synth.scenes import product_scene, random_scene
 from covillm.products import load_products
 from tests.grounding.grounding_helpers import CATALOG, run, scene, steps
 

@@ -10,7 +10,7 @@ import pytest
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.grounding.cues import GroundingError
-from covillm.grounding.scenes import build_scene
+from covillm.synth.scenes import build_scene
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlanStep
 from covillm.planning.planner import (

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from covillm.catalog import load_catalog
 from covillm.grounding import ground
-from covillm.grounding.scenes import build_scene
+from covillm.synth.scenes import build_scene
 from covillm.grounding.spatial import points_of, singled_out
 from covillm.planning.plan import PlannerReply, ReplyStep
 from covillm.planning.prompt import reply_text

@@ -2,7 +2,7 @@
 
 A person at the cell knows the parts by sight. In the twin that knowledge is the ground truth:
 each detection is matched to the staged part whose top-face centre lies nearest to its base-frame
-position (within ``max_distance``), and :func:`covillm.grounding.phrasing.request` then phrases
+position (within ``max_distance``), and :func:`covillm.synth.phrasing.request` then phrases
 classification cues and the instruction in the image's terms, as an operator looking at the
 numbered overlay would.
 """
@@ -16,8 +16,8 @@ import numpy as np
 
 from covillm.cell.operator import Operator
 from covillm.errors import CovillmError
-from covillm.grounding.phrasing import Request, request
-from covillm.grounding.scenes import Scene
+from covillm.synth.phrasing import Request, request
+from covillm.synth.scenes import Scene
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Plan
 

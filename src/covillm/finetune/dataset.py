@@ -18,10 +18,10 @@ One example is one line ``{"messages": [system, user, assistant]}``:
   ``trace`` the reply fits the strict schema that OpenAI models are held to.
 
 Example ``k`` of a set is drawn from its own generator ``random.Random(seed)``: a scene of 2-4
-parts (:func:`covillm.grounding.scenes.random_scene`), then with probability ``impossible_rate``
+parts (:func:`covillm.synth.scenes.random_scene`), then with probability ``impossible_rate``
 (0.15) a request that must be answered with a question (kind drawn uniformly,
-:func:`covillm.grounding.phrasing.impossible`), else a solvable request
-(:func:`covillm.grounding.phrasing.request`).
+:func:`covillm.synth.phrasing.impossible`), else a solvable request
+(:func:`covillm.synth.phrasing.request`).
 A draw whose gold reply the project's validator would not accept is drawn again from the same
 generator, so every gold reply passes the same guard the planners pass.
 
@@ -56,8 +56,8 @@ from typing import Any
 from covillm.catalog import Catalog, load_catalog
 from covillm.finetune import FinetuneError
 from covillm.grounding.grounder import ground
-from covillm.grounding.phrasing import IMPOSSIBLE_KINDS, impossible, request
-from covillm.grounding.scenes import Scene, random_scene
+from covillm.synth.phrasing import IMPOSSIBLE_KINDS, impossible, request
+from covillm.synth.scenes import Scene, random_scene
 from covillm.planning.plan import PlannerReply
 from covillm.planning.prompt import build_messages, reply_text
 from covillm.planning.validate import parse_reply, validate

@@ -1,8 +1,11 @@
 """Grounding: the operator's words → which detection is which catalog part, and in what order.
 
-Deterministic and offline: :func:`ground` parses the messages (:mod:`.vocabulary`, :mod:`.grounder`)
-against spatial facts of the detections (:mod:`.spatial`). :mod:`.scenes` and :mod:`.phrasing`
-generate synthetic scenes and operator messages for benchmarks and fine-tuning data.
+Deterministic and offline: :func:`ground` reads the messages into the typed language of
+:mod:`.language` (:mod:`.vocabulary` → :mod:`.segment` → :mod:`.parse` with the lark grammar of
+:mod:`.grammar`), resolves the references over the spatial facts of the detections
+(:mod:`.resolve`, :mod:`.spatial`), orders them (:mod:`.order`) and asks back
+(:mod:`.questions`) where the words do not fix a plan. Synthetic scenes and words live in
+:mod:`covillm.synth`, outside the runtime path.
 """
 
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue

@@ -9,7 +9,7 @@ import numpy as np
 
 from covillm.geometry.eye2hand import camera_to_base
 from covillm.geometry.transforms import as_T
-from covillm.grounding.scenes import (
+from covillm.synth.scenes import (
     LAYOUTS,
     T_base_flange_scan,
     build_scene,

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from covillm.catalog import Catalog
 from covillm.grounding import spatial
-from covillm.grounding.scenes import Scene, build_scene
+from covillm.synth.scenes import Scene, build_scene
 
 STRICT_PX = 40.0
 IMPOSSIBLE_KINDS = ("unknown_part", "no_instruction", "contradiction", "ambiguous_reference",
@@ -556,6 +556,6 @@ def _pix(scene: Scene, component: str) -> tuple[float, float]:
 
 
 def _rebuild(scene: Scene, names: list[str], catalog: Catalog, rng: random.Random) -> Scene:
-    from covillm.grounding.scenes import random_scene
+    from covillm.synth.scenes import random_scene
 
     return random_scene(rng, len(names), catalog, components=names)
