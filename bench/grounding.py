@@ -30,10 +30,10 @@ from pathlib import Path
 
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
-from covillm.synth import phrasing
-from covillm.synth.scenes import Scene, build_scene, random_scene
 from covillm.planning.plan import Plan
 from covillm.planning.planner import Planner, PlanningError, PlanOutcome, make_planner
+from covillm.synth import phrasing
+from covillm.synth.scenes import Scene, build_scene, random_scene
 
 HERE = Path(__file__).resolve().parents[1]
 DATA = HERE / "tests" / "grounding" / "data"

@@ -26,11 +26,11 @@ import sys
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.errors import CovillmError
-from covillm.synth.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
-from covillm.synth.scenes import Scene, random_scene
 from covillm.planning.llm_planner import make_llm_planner
 from covillm.planning.plan import Plan, PlannerReply
 from covillm.planning.validate import parse_reply
+from covillm.synth.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
+from covillm.synth.scenes import Scene, random_scene
 
 
 def cases(n: int, n_impossible: int, seed: int) -> list[tuple[Scene, Request]]:

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from covillm.catalog import load_catalog
-from covillm.synth.scenes import build_scene
 from covillm.perception.detections import write_detections
+from covillm.synth.scenes import build_scene
 
 TEXT = ("The leftmost one is the small gear, the one at the top right is a big round pin, the part "
         "below the gear is the small rectangular pin. Assemble the gear first, then the square "

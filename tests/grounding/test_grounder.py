@@ -6,9 +6,10 @@ import random
 
 import pytest
 
-from covillm.grounding import GroundingError, phrasing
-from covillm.synth.scenes import product_scene, random_scene
+from covillm.grounding import GroundingError
 from covillm.products import load_products
+from covillm.synth import phrasing
+from covillm.synth.scenes import product_scene, random_scene
 from tests.grounding.grounding_helpers import CATALOG, run, scene, steps
 
 # 2 x 2 grid

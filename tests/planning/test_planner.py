@@ -10,7 +10,6 @@ import pytest
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.grounding.cues import GroundingError
-from covillm.synth.scenes import build_scene
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Clarify, Plan, PlanStep
 from covillm.planning.planner import (
@@ -21,6 +20,7 @@ from covillm.planning.planner import (
     RulesPlanner,
     make_planner,
 )
+from covillm.synth.scenes import build_scene
 
 CATALOG = load_catalog()
 SCENE = build_scene([("small gear", 100, 300), ("big circular pin", 520, 90),

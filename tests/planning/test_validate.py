@@ -8,12 +8,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from covillm.catalog import load_catalog
-from covillm.grounding import ground
-from covillm.synth.scenes import build_scene
+from covillm.grounding import Cues, Issue, ground
+from covillm.grounding.cues import IssueCode
 from covillm.grounding.spatial import points_of, singled_out
 from covillm.planning.plan import PlannerReply, ReplyStep
 from covillm.planning.prompt import reply_text
 from covillm.planning.validate import validate
+from covillm.synth.scenes import build_scene
 
 CATALOG = load_catalog()
 SCENE = build_scene([("small gear", 100, 300), ("big circular pin", 520, 90),
@@ -200,3 +201,40 @@ def test_malformed_replies_are_schema_findings(raw: object) -> None:
     text = raw if isinstance(raw, str) else json.dumps(raw)
     v = validate(text, SCENE.detections, TEXT, CATALOG, cues=CUES)
     assert v.plan is None or [(s.component, s.detection_id) for s in v.plan.steps] == GOOD
+
+
+def test_where_the_grounder_did_not_understand_it_guards_without_capping() -> None:
+    # the grounder understood the gear and the square pin but not the words about the round pin
+    text = ("The leftmost one is the small gear, the part below the gear is the small rectangular "
+            "pin, and the big round pin is the fellow up at the far corner. Assemble the gear "
+            "first, then the square pin, then the round pin.")
+    cues = ground(SCENE.detections, [text], CATALOG).cues
+    assert cues.unsure and not cues.blocking and "big circular pin" not in cues.assignments
+    v = validate(reply(GOOD), SCENE.detections, text, CATALOG, cues=cues)
+    assert v.ok and v.plan is not None
+    assert v.plan.review == ["step 1: the small gear (part 1)",
+                             "step 2: the small rectangular pin (part 3)",
+                             "step 3: the big circular pin (part 2)"]
+    # the confident cues still hold: the order, and where it placed the parts it understood
+    swapped = [GOOD[1], GOOD[0], GOOD[2]]
+    assert "wrong_order" in {f.code for f in validate(reply(swapped), SCENE.detections, text,
+                                                       CATALOG, cues=cues).findings}
+    moved = [("small gear", 2), ("small rectangular pin", 3), ("big circular pin", 1)]
+    assert "cue_mismatch" in {f.code for f in validate(reply(moved), SCENE.detections, text,
+                                                        CATALOG, cues=cues).findings}
+
+
+def test_a_part_beyond_the_instructed_ones_only_where_words_went_unread() -> None:
+    unread = Issue(IssueCode.UNPARSED, "I did not understand 'and the other fellow'.",
+                   blocking=False)
+    partial = Cues(assignments={"small gear": 1}, instructed=("small gear",), ordered=False,
+                   issues=(unread,))
+    v = validate(reply(GOOD), SCENE.detections, TEXT, CATALOG, cues=partial)
+    assert v.plan is not None and len(v.plan.review) == 3
+    full = Cues(assignments={"small gear": 1}, instructed=("small gear",), ordered=False)
+    got = validate(reply(GOOD), SCENE.detections, TEXT, CATALOG, cues=full)
+    assert got.plan is None and "not_instructed" in {f.code for f in got.findings}
+    # a hard rule stays absolute either way
+    twice = validate(reply([("small gear", 1), ("big circular pin", 1)]), SCENE.detections,
+                     TEXT, CATALOG, cues=partial)
+    assert "duplicate_detection" in {f.code for f in twice.findings}

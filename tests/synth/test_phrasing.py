@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import random
 
+from covillm.grounding.spatial import points_of, singled_out
 from covillm.synth import phrasing
 from covillm.synth.scenes import random_scene
-from covillm.grounding.spatial import points_of, singled_out
 from tests.grounding.grounding_helpers import CATALOG
 
 

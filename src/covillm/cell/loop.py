@@ -187,6 +187,11 @@ class AssemblyLoop:
             )
             table.add_row(str(s.step), s.component, f"#{s.detection_id}", pick, s.target)
         self.console.print(table)
+        if plan.review:
+            self.console.print("[bold]The rules did not understand every word; the planner "
+                               "read them as:[/bold]")
+            for line in plan.review:
+                self.console.print(f"  {line}")
 
     def execute(self, plan: Plan, reports: list[StepReport]) -> None:
         for step in plan.steps:

@@ -16,10 +16,10 @@ import numpy as np
 
 from covillm.cell.operator import Operator
 from covillm.errors import CovillmError
-from covillm.synth.phrasing import Request, request
-from covillm.synth.scenes import Scene
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.plan import Plan
+from covillm.synth.phrasing import Request, request
+from covillm.synth.scenes import Scene
 
 
 class OperatorError(CovillmError):

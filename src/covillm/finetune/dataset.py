@@ -56,11 +56,11 @@ from typing import Any
 from covillm.catalog import Catalog, load_catalog
 from covillm.finetune import FinetuneError
 from covillm.grounding.grounder import ground
-from covillm.synth.phrasing import IMPOSSIBLE_KINDS, impossible, request
-from covillm.synth.scenes import Scene, random_scene
 from covillm.planning.plan import PlannerReply
 from covillm.planning.prompt import build_messages, reply_text
 from covillm.planning.validate import parse_reply, validate
+from covillm.synth.phrasing import IMPOSSIBLE_KINDS, impossible, request
+from covillm.synth.scenes import Scene, random_scene
 
 TEST_SEED_BASE = 1_000_000
 TUNE_SEED_BASE = 2_000_000  # scenes for choosing decoding settings: neither trained nor tested on

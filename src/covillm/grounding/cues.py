@@ -74,6 +74,12 @@ class Cues:
     def blocking(self) -> tuple[Issue, ...]:
         return tuple(i for i in self.issues if i.blocking)
 
+    @property
+    def unsure(self) -> tuple[Issue, ...]:
+        """Words the grounder did not understand (non-blocking issues): its ``instructed`` may
+        then be incomplete, so a planner that read more is held only to the confident cues."""
+        return tuple(i for i in self.issues if not i.blocking)
+
 
 @dataclass(frozen=True)
 class Grounding:

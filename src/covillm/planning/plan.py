@@ -67,10 +67,15 @@ class PlanStep(BaseModel):
 
 
 class Plan(BaseModel):
+    """A validated plan. ``review`` is empty when the rules grounder understood every word;
+    otherwise the plan rests on the planner's own reading, and ``review`` says which words it
+    mapped to which part, for the operator to approve."""
+
     model_config = ConfigDict(extra="forbid")
 
     status: Literal["ok"] = "ok"
     steps: list[PlanStep]
+    review: list[str] = []
 
 
 class Clarify(BaseModel):

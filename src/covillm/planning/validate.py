@@ -11,6 +11,11 @@ Rules (each broken rule is one :class:`Finding` with a stable ``code``):
   catalog name with a slot on the board, and appears once;
 - ``missing_component`` / ``not_instructed``: the steps are exactly the instructed components;
 - ``wrong_order``: the steps follow the instructed order when the words give one;
+
+  where the grounder did not understand some words (:attr:`Cues.unsure`), its instructed list
+  may be short, so the steps must hold every part it found, in its order, but may add parts
+  (the validated :class:`Plan` then carries ``review``: which words the planner mapped to which
+  part, shown to the operator for approval);
 - ``cue_mismatch``: the reply's associations agree with every cue the grounder resolved;
 - ``unsupported_place`` / ``trace_mismatch``: when the reply lists its ``parts`` (association
   and evidence), every ``where`` is a phrase the localization list gives that detection (or
@@ -205,13 +210,17 @@ def validate(
                 f"the operator asked for {', '.join(missing)} but your steps leave "
                 f"{'it' if len(missing) == 1 else 'them'} out",
             ))
-        if extra and not cues.all_parts:
+        partial = bool(cues.unsure)
+        if extra and not cues.all_parts and not partial:
             findings.append(Finding(
                 "not_instructed",
                 f"the operator did not ask to assemble {', '.join(extra)}; plan only "
                 f"{', '.join(cues.instructed)}",
             ))
-        if cues.ordered and not missing and not extra and seen_components != list(cues.instructed):
+        kept = [c for c in seen_components if c in cues.instructed] if partial else \
+            seen_components
+        if cues.ordered and not missing and (partial or not extra) and \
+                kept != list(cues.instructed):
             findings.append(Finding(
                 "wrong_order",
                 f"the instructed order is {' → '.join(cues.instructed)}, your steps give "
@@ -235,7 +244,18 @@ def validate(
             step=i, component=name, detection_id=step.detection_id,
             target=catalog.slot_of(name).name, pick_base_m=det.base_m,
         ))
-    return ValidationResult(reply=parsed, plan=Plan(steps=steps))
+    review = explain(parsed) if cues.unsure else []
+    return ValidationResult(reply=parsed, plan=Plan(steps=steps, review=review))
+
+
+def explain(reply: PlannerReply) -> list[str]:
+    """Which of the operator's words the reply mapped to which part, one line each."""
+    lines = [f"'{p.said or p.where}' → the {_name(p.component)} (part {p.detection_id}, "
+             f"{p.where})" for p in reply.parts]
+    for i, s in enumerate(reply.steps, start=1):
+        said = f"'{s.said}' → " if s.said else ""
+        lines.append(f"step {i}: {said}the {_name(s.component)} (part {s.detection_id})")
+    return lines
 
 
 def trace_findings(reply: PlannerReply, detections: DetectionsFile) -> list[Finding]:
