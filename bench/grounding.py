@@ -8,9 +8,8 @@ operator request phrased by :mod:`covillm.synth.phrasing`; a plan counts when it
 instruction, contradiction, ambiguous name or location, pointing at nothing, an instructed part
 never located) that must come back as a question. Then the hand-written requests in
 ``tests/grounding/data/requests.jsonl`` (set A, written before the grounder was tuned),
-``requests_b.jsonl``, ``requests_c.jsonl`` and ``requests_d.jsonl`` (sets B, C and D, each
-written before the round of fixes that followed it; their first, untuned scores are in
-``tests/grounding/data/README.md``). Prints a table per planner:
+``requests_b.jsonl`` … ``requests_g.jsonl`` (sets B to G, each written before the round of fixes
+that followed it; their first, untuned scores are in ``tests/grounding/data/README.md``). Prints a table per planner:
 accuracy, questions asked when needed, wrong plans (a plan that is not the truth: never
 acceptable), wall-clock latency median and p95, and the p95 of CPU time (on a shared machine the
 wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases per set for LLM planners.
@@ -38,7 +37,9 @@ from covillm.synth.scenes import Scene, build_scene, random_scene
 HERE = Path(__file__).resolve().parents[1]
 DATA = HERE / "tests" / "grounding" / "data"
 HAND = {"hand-written A": DATA / "requests.jsonl", "hand-written B": DATA / "requests_b.jsonl",
-        "hand-written C": DATA / "requests_c.jsonl", "hand-written D": DATA / "requests_d.jsonl"}
+        "hand-written C": DATA / "requests_c.jsonl", "hand-written D": DATA / "requests_d.jsonl",
+        "hand-written E": DATA / "requests_e.jsonl", "hand-written F": DATA / "requests_f.jsonl",
+        "hand-written G": DATA / "requests_g.jsonl"}
 
 
 @dataclass

@@ -211,6 +211,18 @@ class Grounder(Reading, Resolving):
                 head = [n for n in instructed if n not in lasts]
                 instructed = head + rest + lasts
                 ordered = ordered and len(rest) <= 1
+        elif len(seq) == 1 and seq[0][0].position == "first" and instructed:
+            # "pin first please": the other named part follows; with several, ask their order
+            named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
+            rest = [n for n in named if n not in instructed]
+            if len(rest) == 1:
+                instructed += rest
+                ordered = True
+            elif rest:
+                issues.append(Issue(
+                    IssueCode.AMBIGUOUS_ORDER,
+                    f"The {instructed[0]} goes first; in which order should the "
+                    f"{' and the '.join(rest)} follow?"))
         if all_parts:
             if sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)

@@ -36,14 +36,16 @@ _SORT_UPDOWN = re.compile(r"\b(?:from )?(?:the )?(bottom|top) (up|upwards|down|d
 
 
 def find_sort(text: str) -> tuple[str, str] | None:
-    """The side an ordering starts from and its words: "from left to right" → ("left", ...)."""
-    m = _SORT.search(text)
-    if m is not None:
-        return m.group(2), m.group(0)
-    m2 = _SORT_UPDOWN.search(text)
-    if m2 is not None:
-        return m2.group(1), m2.group(0)
-    return None
+    """The side an ordering starts from and its words: "from left to right" → ("left", ...).
+
+    The last such phrase counts: "From left to right: A, B, C. Assemble them from right to
+    left" orders from the right."""
+    found = [(m.start(), m.group(2), m.group(0)) for m in _SORT.finditer(text)]
+    found += [(m.start(), m.group(1), m.group(0)) for m in _SORT_UPDOWN.finditer(text)]
+    if not found:
+        return None
+    _, side, words = max(found)
+    return side, words
 
 
 class Ordering:

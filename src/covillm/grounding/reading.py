@@ -166,8 +166,10 @@ class Reading(Ordering):
                     seen.append(said)
             prev_instr = instr
         whole = " ".join(" ".join(c.tokens) for c, _ in clauses)
-        if items or ((ORDER_ALL.search(whole) or IN_ORDER.search(whole)
-                     or ORDER_NAMED.search(whole)) and any(c.instr for c, _ in clauses)):
+        sorted_by = any(c.sort and id(c) not in listed for c, _ in clauses)
+        if items or sorted_by or ((ORDER_ALL.search(whole) or IN_ORDER.search(whole)
+                                   or ORDER_NAMED.search(whole))
+                                  and any(c.instr for c, _ in clauses)):
             instr_msgs.append((k, items))
         for c, _ in clauses:
             if not c.mentions and c.locator.empty and c.instr is False and not c.negated and any(
