@@ -63,7 +63,10 @@ class Side(StrEnum):
 _OPPOSITE = {Side.LEFT: Side.RIGHT, Side.RIGHT: Side.LEFT, Side.TOP: Side.BOTTOM,
              Side.BOTTOM: Side.TOP}
 
-DEPTH_SIDES: dict[str, Side] = {"front": Side.BOTTOM, "back": Side.TOP, "rear": Side.TOP}
+DEPTH_SIDES: dict[str, Side] = {
+    "front": Side.BOTTOM, "frontmost": Side.BOTTOM, "foremost": Side.BOTTOM,
+    "back": Side.TOP, "rear": Side.TOP, "rearmost": Side.TOP, "backmost": Side.TOP,
+}
 """Depth words as image sides: the operator's side (the front) is the bottom of the overlay."""
 
 FAR_WORDS = frozenset({"far", "farther", "further", "farthest", "furthest"})
@@ -71,7 +74,9 @@ FAR_WORDS = frozenset({"far", "farther", "further", "farthest", "furthest"})
 
 NEAR_WORDS = frozenset({"near", "nearer", "nearest", "closest", "close", "closer"})
 """Towards the operator (:attr:`Side.BOTTOM`) when said of the operator ("closest to me", "the
-near side"); otherwise "near X" is the relation *next to* X."""
+near side", "the near one", "near left"); otherwise "near X" is the relation *next to* X.
+"Far left" is the leftmost part, unless the same words also say "near left": then it is the
+back left."""
 
 OPERATOR_WORDS = frozenset({"me", "us", "myself", "operator", "you"})
 """Who "near"/"far" are measured from when they name a side."""

@@ -410,6 +410,8 @@ def _depth(w: list[str], i: int) -> tuple[str, int] | None:
         while j < len(w) and w[j] in ("to", "the", "on", "towards", "toward", "at", "over"):
             j += 1
         if j < len(w) and (w[j] in DIR_WORDS or w[j] == "corner"):
+            if j == i + 1 and w[j] in ("left", "right") and _says_near_side(w):
+                return Side.TOP.value, 1  # "far left" against "near left": the back left
             return None  # "furthest to the right": an intensifier of the side
         if nxt == "from":
             if after in OPERATOR_WORDS:
@@ -427,7 +429,18 @@ def _depth(w: list[str], i: int) -> tuple[str, int] | None:
             return Side.BOTTOM.value, 4
         if t == "near" and nxt in ("side", "end", "edge"):
             return Side.BOTTOM.value, 2
+        if nxt in _NEAR_FOLLOWERS and after != "to":
+            return Side.BOTTOM.value, 1  # "the near one", "near left", "Near: ...", "the close one"
     return None
+
+
+_NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":", ",", ".", "",
+                             "corner", "lefthand", "righthand", "leftmost", "rightmost"})
+
+
+def _says_near_side(w: list[str]) -> bool:
+    """Whether the words use "near" for the operator's side next to a side ("near left")."""
+    return any(a in NEAR_WORDS and b in ("left", "right") for a, b in zip(w, w[1:], strict=False))
 
 
 def _noun_follows(w: list[str], k: int) -> bool:
