@@ -23,7 +23,7 @@ import itertools
 from collections.abc import Sequence
 
 from covillm.catalog import Catalog
-from covillm.grounding import spatial
+from covillm.grounding import sizes, spatial
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.order import (
@@ -191,6 +191,15 @@ class Grounder(Reading, Resolving):
             if f.pending and idx not in superseded:
                 issues.append(Issue(pending_code(f.pending), f.pending))
 
+        for comp, det in sorted(assign.items(), key=lambda x: x[1]):
+            seen, part = detections.by_id(det), self.catalog.get(comp)
+            if not sizes.fits(seen, part, detections):
+                ratio = sizes.size_ratio(seen, part, detections) or 1.0
+                bigger = "bigger" if ratio > 1 else "smaller"
+                issues.append(Issue(
+                    IssueCode.CONTRADICTION,
+                    f"You said part {det} is the {comp}, but part {det} is far {bigger} than a "
+                    f"{comp}. Which part is the {comp}?"))
         instructed, repeated = self._instructed(seq, parsed[instr_msgs[-1][0]] if instr_msgs
                                                 else [], points, by_id, assign, full,
                                                 names_in_items, resolve, issues)

@@ -5,6 +5,7 @@ spatial or size sorts ("from left to right", "biggest to smallest") and bare lis
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from collections.abc import Callable
 
@@ -35,11 +36,24 @@ _SORT = re.compile(
 _SORT_UPDOWN = re.compile(r"\b(?:from )?(?:the )?(bottom|top) (up|upwards|down|downwards)\b")
 
 
+_CIRCULAR = re.compile(r"\b(clockwise|counterclockwise|anticlockwise|counter clockwise"
+                       r"|anti clockwise)\b")
+_CIRCLE_START = re.compile(r"\b(?:from|at|with) the (top|bottom|left|right)(?: (left|right))?")
+_CORNER_DIRS = {"top": (0.0, -1.0), "bottom": (0.0, 1.0), "left": (-1.0, 0.0),
+                "right": (1.0, 0.0)}
+
+
 def find_sort(text: str) -> tuple[str, str] | None:
     """The side an ordering starts from and its words: "from left to right" → ("left", ...).
 
     The last such phrase counts: "From left to right: A, B, C. Assemble them from right to
     left" orders from the right."""
+    circ = _CIRCULAR.search(text)
+    if circ is not None:
+        start = _CIRCLE_START.search(text, circ.start() - 40 if circ.start() > 40 else 0)
+        where = ("-".join(g for g in start.groups() if g) if start else "")
+        turn = "clockwise" if circ.group(1) == "clockwise" else "counterclockwise"
+        return f"{turn}:{where}", circ.group(0) + (f" {start.group(0)}" if start else "")
     found = [(m.start(), m.group(2), m.group(0)) for m in _SORT.finditer(text)]
     found += [(m.start(), m.group(1), m.group(0)) for m in _SORT_UPDOWN.finditer(text)]
     if not found:
@@ -131,12 +145,46 @@ class Ordering:
                     IssueCode.AMBIGUOUS_ORDER,
                     f"Two parts are level, so '{m[1]}' does not fix the order. "
                     "In which order should I assemble them?"))
+        elif ":" in start:
+            return self._around(names, assign, by_id, start, m[1], issues)
         else:
             sign = -1.0 if start in ("biggest", "big") else 1.0
             key = {}
             for n in names:
                 w, h = self.catalog.get(n).footprint
                 key[n] = sign * w * h
+        return sorted(names, key=lambda n: key[n])
+
+    def _around(self, names: list[str], assign: dict[str, int],
+                by_id: dict[int, spatial.Point], start: str, words: str, issues: list[Issue]
+                ) -> list[str]:
+        """ "Clockwise from the top left": by the angle about the parts' centroid, starting at
+        the part nearest the named direction. Image ``v`` grows downwards, so clockwise on the
+        screen is increasing ``atan2(v - v̄, u - ū)``."""
+        turn, where = start.split(":")
+        pts = [by_id[assign[n]] for n in names]
+        if not where or len(pts) < 2:
+            issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
+                                f"Where should '{words}' start? Tell me the first part."))
+            return names
+        cu = sum(p.u for p in pts) / len(pts)
+        cv = sum(p.v for p in pts) / len(pts)
+        du = sum(_CORNER_DIRS[w][0] for w in where.split("-"))
+        dv = sum(_CORNER_DIRS[w][1] for w in where.split("-"))
+        a0 = math.atan2(dv, du)
+        sign = 1.0 if turn == "clockwise" else -1.0
+        angle = {n: math.atan2(by_id[assign[n]].v - cv, by_id[assign[n]].u - cu) for n in names}
+
+        def off(a: float, b: float) -> float:
+            return (sign * (a - b)) % (2 * math.pi)
+
+        first = min(names, key=lambda n: min(off(angle[n], a0), off(a0, angle[n])))
+        key = {n: off(angle[n], angle[first]) for n in names}
+        vals = sorted(key.values())
+        if any(b - a < 0.15 for a, b in itertools.pairwise(vals)):
+            issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
+                                f"Two parts lie in the same direction, so '{words}' does not fix "
+                                "the order. In which order should I assemble them?"))
         return sorted(names, key=lambda n: key[n])
 
     def _order(self, items: list[tuple[Clause, Mention | Locator]]

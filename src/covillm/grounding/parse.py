@@ -172,8 +172,8 @@ class ClauseParser:
                 m.noun = w
                 j += 1
                 break
-            elif w in ("one", "part", "piece") and m.size and not unknown:
-                m.noun = "*"  # "the big one": any part of that size
+            elif w in ("one", "part", "piece") and (m.size or m.shape) and not unknown:
+                m.noun = "*"  # "the big one", "the round one": any part of that size or shape
                 j += 1
                 break
             elif w in UNKNOWN_PART_WORDS:
@@ -184,6 +184,9 @@ class ClauseParser:
             else:
                 break
             j += 1
+        if (m.noun is None and m.unknown is None and not unknown and (m.size or m.shape)
+                and (j == len(self.t) or self.t[j] in ORDINALS or self.t[j] == "last")):
+            m.noun = "*"  # "... then rectangular": the adjective closes the clause
         if m.noun is None and m.unknown is None:
             return None
         if unknown and m.unknown is None:
@@ -236,6 +239,13 @@ class ClauseParser:
             elif (t in DIRS | _SIZE_ENDS and self._sort_phrase()) or (
                     t in TRIGGERS and self._selector()):
                 pass
+            elif t in ("clockwise", "counterclockwise", "anticlockwise"):
+                # "clockwise from the top left": an ordering; its start is not a place
+                self.instr = True
+                self.sort = t
+                self.i += 1
+                while self.at() in {"from", "the", "at", "starting", "start", "with"} | DIRS:
+                    self.i += 1
             elif t in ORDINALS or t == "last":
                 self._ordinal()
             elif t in ("biggest", "smallest"):
@@ -351,6 +361,11 @@ class ClauseParser:
 
     def _sort_phrase(self) -> bool:
         """ "(from) left to right", "biggest to smallest", "bottom up": an ordering, not a place."""
+        if self.at() in ("biggest", "smallest") and self.at(1) == "first":
+            self.instr = True  # "the gears, biggest first"
+            self.sort = self.at()
+            self.i += 2
+            return True
         if self.at() in ("top", "bottom") and self.at(1) in ("up", "upwards", "down", "downwards"):
             self.instr = True
             self.sort = self.at()

@@ -31,8 +31,9 @@ class Reading(Ordering):
 
     def _fits(self, m: Mention, name: str) -> bool:
         noun, shape, size = self._attrs[name]
+        # a gear's name has no shape ("round gear" is the gear), but "the round one" is a pin
         return (m.noun in (noun, "*") and (m.size is None or m.size == size)
-                and (m.shape is None or noun == "gear" or m.shape == shape))
+                and (m.shape is None or (noun == "gear" and m.noun != "*") or m.shape == shape))
 
     def _latest(self, m: Mention, seen: list[Mention]) -> Mention:
         """ "that pin": the part named last that ``m`` fits (``m`` itself when none does)."""
@@ -62,8 +63,16 @@ class Reading(Ordering):
             if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
                     and nxt.instr):
                 c.instr = True
+        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+            # "the small round pin, top right": a name, then its place in a clause of its own
+            if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
+                    and not nxt.mentions and not nxt.locator.empty and not nxt.instr
+                    and not nxt.locator.remaining and id(nxt) not in listed
+                    and id(c) not in listed):
+                c.locator = nxt.locator
+                listed.add(id(nxt))
         for c, opener in clauses:
-            if id(c) in listed or c.negated:
+            if id(c) in listed or c.negated or _dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is
             if opener in SENTENCE:
                 scope = None
@@ -115,6 +124,14 @@ class Reading(Ordering):
             if only_line and c.asides:
                 scope = c.locator  # "Top row: medium gear (left), big pin (right)."
                 located = False
+            group = _group_line(c)
+            if group is not None and (c.asides or (not c.mentions and not instr)):
+                # "the two on the left are A (top) and B (bottom)", "of the two upper parts, ..."
+                scope = Locator(words=list(c.locator.words), line=group)
+                if not c.asides:
+                    prev_instr = instr
+                    continue
+                located = False
             if scope is not None:
                 for loc in [c.locator, *(a for _, a in c.asides)]:
                     if not loc.empty and loc.line is None:
@@ -145,6 +162,10 @@ class Reading(Ordering):
                         items.append((c, m))
                 elif located and not c.mentions:
                     items.append((c, c.locator))
+                elif (not c.mentions and not located and not c.numbers and not items
+                      and last_mention is not None and not IN_ORDER.search(" ".join(c.tokens))
+                      and any(t in ("it", "that", "this") for t in c.tokens)):
+                    items.append((c, last_mention))  # "assemble just that one"
                 elif c.numbers and not c.mentions:
                     for n in c.numbers:  # "assemble 3, 1, 4"
                         items.append((c, Locator(words=[f"part {n}"], id=n)))
@@ -192,3 +213,28 @@ def _merge_mentions(a: Mention, b: Mention) -> Mention | None:
     if out.noun is None or out.noun in ("it", "it2", "them"):
         return None
     return out
+
+
+_NEED = {"need", "needed", "want", "wanted", "required", "necessary", "use", "used", "touch"}
+
+
+def _dismissal(tokens: list[str]) -> bool:
+    """ "The other two are not needed", "the rest you don't need": says nothing to plan."""
+    return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
+        t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
+                                                for t in tokens)
+
+
+def _group_line(c: Clause) -> tuple[str, str] | None:
+    """The row or column a clause names as a group by one side only: "the two parts in the
+    back" (the top row), "the two on the left" (the left column)."""
+    loc = c.locator
+    if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
+        return None
+    if not (c.asides or any(t in ("two", "three", "both") for t in c.tokens)):
+        return None
+    if loc.v in ("top", "bottom") and loc.h is None:
+        return ("row", loc.v)
+    if loc.h in ("left", "right") and loc.v is None:
+        return ("column", loc.h)
+    return None

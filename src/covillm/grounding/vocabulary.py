@@ -22,6 +22,7 @@ Components are ``[size] [shape] noun`` with the catalog's sizes, shapes and noun
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass
 from functools import lru_cache
@@ -440,7 +441,7 @@ _NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":"
 
 def _says_near_side(w: list[str]) -> bool:
     """Whether the words use "near" for the operator's side next to a side ("near left")."""
-    return any(a in NEAR_WORDS and b in ("left", "right") for a, b in zip(w, w[1:], strict=False))
+    return any(a in NEAR_WORDS and b in ("left", "right") for a, b in itertools.pairwise(w))
 
 
 def _noun_follows(w: list[str], k: int) -> bool:

@@ -1,0 +1,45 @@
+"""Whether a detection is the size of the part the words name (words that contradict the layout).
+
+The pinhole model: a pixel at depth ``Z`` spans ``Z/fx`` by ``Z/fy`` metres, so a blob of
+``area_px`` pixels on a face at depth ``Z`` covers ``area_px · Z² / (fx · fy)`` square metres.
+A part's top face covers ``w · h`` (rectangular pins) or ``π/4 · w · h`` (gears and round pins)
+from the catalog's footprint. "Part 1 is the small rectangular pin" where part 1 covers fifty
+times a small pin's face is a contradiction: asked, never planned. The tolerance
+(:data:`SIZE_FACTOR`, a ratio either way) is wide, so contour noise never trips it; it separates
+gears from pins, not one pin size from the next.
+"""
+
+from __future__ import annotations
+
+import math
+
+from covillm.catalog import Part
+from covillm.perception.detections import Detection, DetectionsFile
+
+SIZE_FACTOR = 3.0
+
+
+def face_area_m2(part: Part) -> float:
+    """The catalog part's top face, m²."""
+    w, h = part.footprint
+    return w * h * (1.0 if part.category == "rectangular pin" else math.pi / 4)
+
+
+def seen_area_m2(det: Detection, detections: DetectionsFile) -> float:
+    """The detection's face in m², from its pixel area and depth (pinhole model)."""
+    intr = detections.frame.intrinsics
+    return det.area_px * det.depth_m ** 2 / (intr.fx * intr.fy)
+
+
+def size_ratio(det: Detection, part: Part, detections: DetectionsFile) -> float | None:
+    """Seen over expected face area, or ``None`` when the detection carries no area."""
+    if det.area_px <= 0:
+        return None
+    return seen_area_m2(det, detections) / face_area_m2(part)
+
+
+def fits(det: Detection, part: Part, detections: DetectionsFile,
+         factor: float = SIZE_FACTOR) -> bool:
+    """Whether ``det`` could be ``part`` by its size (within ``factor`` either way)."""
+    r = size_ratio(det, part, detections)
+    return r is None or 1.0 / factor <= r <= factor
