@@ -10,9 +10,9 @@ never located) that must come back as a question. Then the hand-written requests
 ``tests/grounding/data/requests.jsonl`` (set A, written before the grounder was tuned),
 ``requests_b.jsonl`` … ``requests_g.jsonl`` (sets B to G, each written before the round of
 fixes that followed it; their first, untuned scores are in ``tests/grounding/data/README.md``).
-Prints a table per planner: accuracy, questions asked when needed, wrong plans (a plan that is not the truth: never
-acceptable), wall-clock latency median and p95, and the p95 of CPU time (on a shared machine the
-wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases per set for LLM planners.
+Prints a table per planner: accuracy, questions asked when needed, wrong plans (a plan that is
+not the truth: never acceptable), wall-clock latency median and p95, and the p95 of CPU time (on
+a shared machine the wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases per set for LLM planners.
 """
 
 from __future__ import annotations

@@ -33,7 +33,8 @@ _SORT = re.compile(
     r"\b(?:from )?(the )?(left|right|top|bottom|biggest|smallest|big|small)( one| part)?"
     r"( to| towards| through| ->) (the )?(left|right|top|bottom|biggest|smallest|big|small)\b"
 )
-_SORT_UPDOWN = re.compile(r"\b(?:from )?(?:the )?(bottom|top) (up|upwards|down|downwards)\b")
+_SORT_UPDOWN = re.compile(
+    r"\b(?:from )?(?:the )?(bottom(?= up)|top(?= down)) (?:up|upwards|down|downwards)\b")
 
 
 _CIRCULAR = re.compile(r"\b(clockwise|counterclockwise|anticlockwise|counter clockwise"

@@ -366,7 +366,8 @@ class ClauseParser:
             self.sort = self.at()
             self.i += 2
             return True
-        if self.at() in ("top", "bottom") and self.at(1) in ("up", "upwards", "down", "downwards"):
+        if (self.at(), self.at(1)) in (("top", "down"), ("top", "downwards"), ("bottom", "up"),
+                                        ("bottom", "upwards")):
             self.instr = True
             self.sort = self.at()
             self.i += 2
