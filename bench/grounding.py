@@ -12,7 +12,8 @@ never located) that must come back as a question. Then the hand-written requests
 fixes that followed it; their first, untuned scores are in ``tests/grounding/data/README.md``).
 Prints a table per planner: accuracy, questions asked when needed, wrong plans (a plan that is
 not the truth: never acceptable), wall-clock latency median and p95, and the p95 of CPU time (on
-a shared machine the wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases per set for LLM planners.
+a shared machine the wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases
+per set for LLM planners.
 """
 
 from __future__ import annotations
