@@ -117,11 +117,14 @@ class Grounder(Reading, Resolving):
             self._read_message(k, clauses, points, resolve, facts, bare, instr_msgs, issues,
                                unparsed, unparsed_names)
 
-        # components of facts
+        # components of facts ("the pin on the left" with two pins named: settled by its place)
+        deferred: list[tuple[Fact, Issue]] = []
         for f in facts:
             if f.component is None:
                 f.component, iss = resolve(f.mention)
-                if iss:
+                if iss and iss.code is IssueCode.AMBIGUOUS_REFERENCE:
+                    deferred.append((f, iss))
+                elif iss:
                     issues.append(iss)
 
         # locate: absolute cues first, relations once their references are placed
@@ -191,6 +194,17 @@ class Grounder(Reading, Resolving):
             if f.pending and idx not in superseded:
                 issues.append(Issue(pending_code(f.pending), f.pending))
 
+        by_place: dict[int, str] = {}
+        owner = {d: c for c, d in assign.items()}
+        for f, iss in deferred:
+            ids, _ = self._locate(Fact(Mention(), f.locator, 0, component="?"), points, by_id,
+                                  assign, resolve)
+            name = owner.get(ids[0]) if ids and len(ids) == 1 else None
+            if name is not None and self._fits(f.mention, name):
+                by_place[id(f.mention)] = name
+            else:
+                issues.append(iss)
+
         for comp, det in sorted(assign.items(), key=lambda x: x[1]):
             seen, part = detections.by_id(det), self.catalog.get(comp)
             if not sizes.fits(seen, part, detections):
@@ -202,7 +216,8 @@ class Grounder(Reading, Resolving):
                     f"{comp}. Which part is the {comp}?"))
         instructed, repeated = self._instructed(seq, parsed[instr_msgs[-1][0]] if instr_msgs
                                                 else [], points, by_id, assign, full,
-                                                names_in_items, resolve, issues)
+                                                names_in_items, resolve, issues, facts,
+                                                by_place)
         if repeated:
             issues.append(Issue(
                 IssueCode.REPEATED_IN_ORDER,
@@ -284,7 +299,8 @@ class Grounder(Reading, Resolving):
     def _instructed(self, seq: list[tuple[Clause, Mention | Locator]],
                     clauses: list[tuple[Clause, str]], points: list[spatial.Point],
                     by_id: dict[int, spatial.Point], assign: dict[str, int], full: list[str],
-                    names_in_items: list[str], resolve: Resolver, issues: list[Issue]
+                    names_in_items: list[str], resolve: Resolver, issues: list[Issue],
+                    facts: list[Fact], by_place: dict[int, str]
                     ) -> tuple[list[str], list[str]]:
         """The components the ordered items name, and those named twice.
 
@@ -309,6 +325,8 @@ class Grounder(Reading, Resolving):
                         and all(n in assign for n in fits)):
                     for n in self._sorted(fits, assign, by_id, (start, start), issues):
                         add(n)
+                elif iss and id(it) in by_place:
+                    add(by_place[id(it)])  # "do the peg on the left first"
                 elif iss:
                     issues.append(iss)
                 elif item_name:
@@ -316,6 +334,12 @@ class Grounder(Reading, Resolving):
                 continue
             sels = it.selectors
             if sels == (Remaining(),):
+                # "the remaining one is X ... do the remaining one first": the same part
+                called = {f.component for f in facts if f.component and f.ids
+                          and len(f.ids) == 1 and f.locator.selectors == (Remaining(),)}
+                if len(called) == 1:
+                    add(called.pop())
+                    continue
                 taken = {assign[n] for n in [*instructed, *names_in_items] if n in assign}
                 left = [p.id for p in points if p.id not in taken]
                 name = owner.get(left[0]) if len(left) == 1 else None
