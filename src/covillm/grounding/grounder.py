@@ -38,7 +38,7 @@ from covillm.grounding.parse import Clause, ClauseParser, Locator
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
 from covillm.grounding.reading import Reading
 from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
-from covillm.grounding.segment import list_markers, split
+from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.vocabulary import tokenize, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -61,7 +61,7 @@ class Grounder(Reading, Resolving):
 
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
-        tokens = list_markers(tokenize(message, self.vocab))
+        tokens = list_markers(counting_scope(tokenize(message, self.vocab)))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main

@@ -7,7 +7,7 @@ clause of its own.
 
 from __future__ import annotations
 
-from covillm.grounding.vocabulary import LINKERS
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS
 
 SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&"}
 SENTENCE = {".", ";", "!", "?", "\n"}
@@ -77,4 +77,56 @@ def list_markers(tokens: list[str]) -> list[str]:
         out.append(t)
         i += 1
     return out
+
+
+_COUNTING = {"counting", "count", "counted", "numbering", "numbered", "going"}
+_SIDES = {"left", "right", "top", "bottom"}
+_FILLERS = {"one", "part", "piece"}
+_NOT_BARE = {"from", "row", "column", "to", "in", "on", "at", "biggest", "smallest", "near",
+             *_SIDES, "middle"}
+
+
+def counting_scope(tokens: list[str]) -> list[str]:
+    """ "Counting from the left: the first is A, the second B, the last one C" → each bare
+    ordinal gets "from the left" (in a sentence with a verb only after "the": "assemble the
+    last one first" keeps its ordering "first"). The scope runs to the end of the message."""
+    out: list[str] = []
+    side: str | None = None
+    i = 0
+    while i < len(tokens):
+        t = tokens[i]
+        nxt = tokens[i + 1: i + 4]
+        if t in _COUNTING and nxt[:1] == ["from"]:
+            rest = nxt[1:] if nxt[1:2] != ["the"] else nxt[2:]
+            if rest and rest[0] in _SIDES:
+                side = rest[0]
+                i += 2 + (nxt[1:2] == ["the"]) + 1
+                if i < len(tokens) and tokens[i] in (":", ","):
+                    i += 1
+                continue
+        out.append(t)
+        i += 1
+        if side is None or not (t in ORDINALS or t == "last"):
+            continue
+        j = i
+        while j < len(tokens) and tokens[j] in _FILLERS:
+            j += 1
+        if j < len(tokens) and tokens[j] in _NOT_BARE:
+            continue
+        if _in_verb_sentence(tokens, i - 1) and (len(out) < 2 or out[-2] != "the"):
+            continue
+        out.extend(tokens[i:j])
+        out.extend(["from", "the", side])
+        i = j
+    return out
+
+
+def _in_verb_sentence(tokens: list[str], i: int) -> bool:
+    a = i
+    while a > 0 and tokens[a - 1] not in SENTENCE:
+        a -= 1
+    b = i
+    while b < len(tokens) and tokens[b] not in SENTENCE:
+        b += 1
+    return any(t in VERBS for t in tokens[a:b])
 
