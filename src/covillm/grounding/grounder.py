@@ -38,7 +38,7 @@ from covillm.grounding.parse import Clause, ClauseParser, Locator
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
 from covillm.grounding.reading import Reading
 from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
-from covillm.grounding.segment import counting_scope, list_markers, split
+from covillm.grounding.segment import SENTENCE, counting_scope, list_markers, split
 from covillm.grounding.vocabulary import tokenize, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -378,10 +378,14 @@ class Grounder(Reading, Resolving):
             return []
         start = c.sort
         at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
-        if start is None and at is not None and at + 1 < len(clauses):
-            nxt = clauses[at + 1][0]
-            if nxt.sort and not nxt.mentions and nxt.locator.empty:
-                start = nxt.sort
+        for j in range(at + 1 if at is not None else len(clauses), len(clauses)):
+            nxt, opener = clauses[j]
+            if start is not None or (opener in SENTENCE and j > (at or 0) + 1):
+                break
+            if nxt.sort and not nxt.mentions and nxt.locator.empty and (
+                    j == (at or 0) + 1 or any(t in ("each", "both", "all", "every")
+                                              for t in nxt.tokens)):
+                start = nxt.sort  # "..., right to left" or "..., each from left to right"
         axis = "u" if sel.axis == "row" else "v"
         if len(group) > 1 and (start is None or Side(start).axis != axis):
             issues.append(Issue(

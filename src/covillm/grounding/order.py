@@ -12,10 +12,10 @@ from collections.abc import Callable
 from covillm.catalog import Catalog
 from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
-from covillm.grounding.language import Mention
+from covillm.grounding.language import Mention, RowMember
 from covillm.grounding.parse import Clause, Locator
 from covillm.grounding.questions import join_ids
-from covillm.grounding.resolve import Fact
+from covillm.grounding.resolve import Fact, line_of
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import VERBS
 
@@ -107,13 +107,21 @@ class Ordering:
             if len(names) < 2:
                 continue
             used.update(id(c) for c in sent)
-            if len(names) != len(points):
+            pts = points
+            line = next((c.locator for c in sent if c.locator.line is not None
+                         and len(c.locator.selectors) == 1), None)
+            if line is not None:
+                # "Front row, left to right: A, B": the listing runs along that row
+                axis, sel = line.line  # type: ignore[misc]
+                group = line_of(points, RowMember("row" if axis == "row" else "column", sel))
+                pts = group or []
+            if len(names) != len(pts):
                 issues.append(Issue(
                     IssueCode.LISTING_COUNT,
-                    f"You listed {len(names)} parts '{m[1]}', but I see {len(points)}. "
+                    f"You listed {len(names)} parts '{m[1]}', but I see {len(pts)}. "
                     "Which part is which?"))
                 continue
-            order = sorted(points, key=key)
+            order = sorted(pts, key=key)
             gaps = [abs(key(b) - key(a)) for a, b in itertools.pairwise(order)]
             if any(g <= self.tol for g in gaps):
                 issues.append(Issue(
