@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from covillm.grounding.grammar import selector_at
-from covillm.grounding.language import Ordinal, Remaining, Side, Superlative
+from covillm.grounding.language import Ordinal, Remaining, RowMember, Side, Superlative
 
 
 @pytest.mark.parametrize(
@@ -25,7 +25,7 @@ from covillm.grounding.language import Ordinal, Remaining, Side, Superlative
     ],
 )
 def test_reads_the_longest_selector_phrase(words: str, selector: object, span: int) -> None:
-    assert selector_at(words.split(), 0) == (selector, span)
+    assert selector_at(words.split(), 0) == ((selector,), span)
 
 
 @pytest.mark.parametrize("words", ["first the gear on the left", "last", "then the gear",
@@ -33,4 +33,16 @@ def test_reads_the_longest_selector_phrase(words: str, selector: object, span: i
 def test_leaves_other_words_to_the_clause_parser(words: str) -> None:
     got = selector_at(words.split(), 0)
     # "first ..." is an ordering word; a noun after a superlative stays a mention
-    assert got is None or (words == "biggest pin" and got == (Superlative(True, 1), 1))
+    assert got is None or (words == "biggest pin" and got == ((Superlative(True, 1),), 1))
+
+
+@pytest.mark.parametrize(
+    ("words", "selectors"),
+    [
+        ("first one in the top row", (RowMember("row", "top"), Ordinal(1, Side.LEFT))),
+        ("last one in the bottom row", (RowMember("row", "bottom"), Ordinal(1, Side.RIGHT))),
+        ("second in the left column", (RowMember("column", "left"), Ordinal(2, Side.TOP))),
+    ],
+)
+def test_ranks_within_a_line(words: str, selectors: tuple[object, ...]) -> None:
+    assert selector_at(words.split(), 0) == (selectors, len(words.split()))

@@ -14,27 +14,38 @@ reads the longest run of tokens at the cursor that forms a whole selector:
                  NEAR LAST [filler] FROM [THE] SIDE       "next to last from the left"
     superlative  [ORD] SUPER [FILLER] [IN [THE] PICTURE]  "the second biggest", "largest one"
     remaining    [LAST] REMAINING [FILLER]                "the remaining one", "the other part"
+    in_line      (ORD|LAST) [FILLER] IN [THE] SIDE LINE   "the first one in the top row" (rows
+                                                          count from the left, columns from the
+                                                          top)
 
 A part noun after a superlative or "remaining" is left to the mention parser ("the largest
 pin" names a pin); after an ordinal it is a filler ("the second pin from the left").
-The result is a :data:`~covillm.grounding.language.Selector` and the number of tokens read.
+The result is the phrase's selectors (one, or a line and a rank within it) and the number of
+tokens read.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
-from typing import Any
+from typing import Any, Literal
 
 from lark import Lark, Token, Transformer
 from lark.exceptions import LarkError
 from lark.lexer import Lexer
 
-from covillm.grounding.language import Ordinal, Remaining, Selector, Side, Superlative
+from covillm.grounding.language import (
+    Ordinal,
+    Remaining,
+    RowMember,
+    Selector,
+    Side,
+    Superlative,
+)
 from covillm.grounding.vocabulary import ORDINALS
 
 _GRAMMAR = r"""
-start: ordinal | from_end | superlative | remaining
+start: ordinal | from_end | superlative | remaining | in_line
 ordinal: ORD filler? FROM THE? SIDE
        | ORD FILLER? (ON | AT) THE? SIDE
 from_end: LAST filler? FROM THE? SIDE              -> last_from
@@ -43,9 +54,10 @@ from_end: LAST filler? FROM THE? SIDE              -> last_from
         | NEAR LAST filler? FROM THE? SIDE         -> next_last_from
 superlative: ORD? SUPER FILLER? scope?
 remaining: LAST? REMAINING FILLER?
+in_line: (ORD | LAST) FILLER? IN THE? (SIDE | MIDDLE) LINE
 filler: FILLER | NOUN
 scope: IN THE? PICTURE
-%declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE ON AT
+%declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE ON AT MIDDLE LINE
 """
 
 TERMINALS: dict[str, str] = {
@@ -55,7 +67,8 @@ TERMINALS: dict[str, str] = {
     **{w: "FILLER" for w in ("one", "part", "piece", "object", "item")},
     "gear": "NOUN", "pin": "NOUN",
     **{w: "REMAINING" for w in ("remaining", "other", "leftover")},
-    "to": "TO", "near": "NEAR", "in": "IN", "on": "ON", "at": "AT",
+    "to": "TO", "near": "NEAR", "in": "IN", "on": "ON", "at": "AT", "middle": "MIDDLE",
+    "row": "LINE", "column": "LINE",
     **{w: "PICTURE" for w in ("picture", "image", "photo", "overlay", "frame", "scene",
                               "workspace", "view")},
 }
@@ -79,9 +92,19 @@ class _Tokens(Lexer):
             yield Token(TERMINALS[w], w)
 
 
-class _ToSelector(Transformer[Token, Selector]):
-    def start(self, items: list[Selector]) -> Selector:
-        return items[0]
+class _ToSelector(Transformer[Token, Any]):
+    def start(self, items: list[Any]) -> tuple[Selector, ...]:
+        got = items[0]
+        return got if isinstance(got, tuple) else (got,)
+
+    def in_line(self, items: list[Token]) -> tuple[Selector, ...]:
+        line = next(t for t in items if t.type == "LINE")
+        where = next(str(t) for t in items if t.type in ("SIDE", "MIDDLE"))
+        axis: Literal["row", "column"] = "row" if line == "row" else "column"
+        first = Side.LEFT if axis == "row" else Side.TOP
+        if items[0].type == "LAST":
+            return (RowMember(axis, where), Ordinal(1, first.opposite))
+        return (RowMember(axis, where), Ordinal(ORDINALS[items[0]], first))
 
     def ordinal(self, items: list[Token]) -> Selector:
         return Ordinal(ORDINALS[items[0]], Side(_side(items)))
@@ -117,16 +140,16 @@ def _parser() -> Lark:
 
 
 @lru_cache(maxsize=2048)
-def _parse(words: tuple[str, ...]) -> Selector | None:
+def _parse(words: tuple[str, ...]) -> tuple[Selector, ...] | None:
     try:
         tree = _parser().parse(words)  # type: ignore[arg-type]
     except LarkError:
         return None
-    out: Selector = _ToSelector().transform(tree)
+    out: tuple[Selector, ...] = _ToSelector().transform(tree)
     return out
 
 
-def selector_at(tokens: Sequence[str], i: int) -> tuple[Selector, int] | None:
+def selector_at(tokens: Sequence[str], i: int) -> tuple[tuple[Selector, ...], int] | None:
     """The selector phrase that starts at ``tokens[i]`` and how many tokens it spans (the
     longest that parses), or ``None``."""
     if i >= len(tokens) or tokens[i] not in TRIGGERS:

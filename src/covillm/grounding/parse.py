@@ -303,14 +303,17 @@ class ClauseParser:
         got = selector_at(self.t, self.i)
         if got is None:
             return False
-        sel, n = got
+        sels, n = got
         loc = self.loc
-        if isinstance(sel, Ordinal):
-            loc.ordinal = (sel.k, sel.side.value)
-        elif isinstance(sel, Superlative):
-            loc.size = (sel.largest, sel.k)
-        elif isinstance(sel, Remaining):
-            loc.remaining = True
+        for sel in sels:
+            if isinstance(sel, Ordinal):
+                loc.ordinal = (sel.k, sel.side.value)
+            elif isinstance(sel, Superlative):
+                loc.size = (sel.largest, sel.k)
+            elif isinstance(sel, Remaining):
+                loc.remaining = True
+            elif isinstance(sel, RowMember):
+                loc.line = (sel.axis, sel.line)
         loc.words.append(" ".join(self.t[self.i:self.i + n]))
         self.i += n
         return True
