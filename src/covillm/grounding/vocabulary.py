@@ -222,6 +222,13 @@ _HYPHEN_WORDS = (
 )
 
 
+_ARRANGEMENT = re.compile(
+    r"\b(?:one (?:behind|above|below|under|beneath|over|after|in front of|next to|beside) "
+    r"(?:the )?(?:other|another)|(?:next to|beside|behind) each other|side by side"
+    r"|in a (?:row|line|column)|in a line)\b")
+"""How the parts stand as a whole ("three parts stand one behind the other"): no part's place."""
+
+
 @lru_cache(maxsize=8)
 def _phrase_re(phrases: tuple[tuple[str, str], ...]) -> re.Pattern[str]:
     alternatives = "|".join(re.escape(p) for p, _ in phrases)  # longest first
@@ -250,6 +257,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         s = _phrase_re(vocab.phrase_synonyms).sub(lambda m: f" {names[m.group(0)]} ", s)
     for pat, rep in _HYPHEN_WORDS:
         s = re.sub(pat, rep, s)
+    s = _ARRANGEMENT.sub(" ", s)
     s = re.sub(r"(\d)\.(?!\d)", r"\1 .", s)
     s = re.sub(r"\b(no|nr|num)\.", r"\1", s)
     s = s.replace("->", " \u21d2 ").replace("=>", " \u21d2 ").replace("-", " ")
