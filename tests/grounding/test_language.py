@@ -133,3 +133,31 @@ def test_phrase_families(sc: object, text: str, expected: list[tuple[str, int]] 
 )
 def test_asks_when_the_words_do_not_fix_it(sc: object, text: str) -> None:
     assert steps(sc, text) is None  # type: ignore[arg-type]
+
+
+SQUARE = scene((1, "small gear", 150, 120), (2, "big circular pin", 480, 110),
+               (3, "medium circular pin", 160, 370), (4, "big gear", 470, 360))
+SQUARE_NAMES = ("the small gear is top left, the big circular pin top right, the medium circular "
+                "pin bottom left and the big gear bottom right. ")
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("assemble everything clockwise from the top left",
+         [("small gear", 1), ("big circular pin", 2), ("big gear", 4), ("medium circular pin", 3)]),
+        ("assemble everything counterclockwise from the top left",
+         [("small gear", 1), ("medium circular pin", 3), ("big gear", 4), ("big circular pin", 2)]),
+        ("assemble everything clockwise", None),  # where to start was never said
+    ],
+)
+def test_orders_around_the_parts(text: str, expected: list[tuple[str, int]] | None) -> None:
+    assert steps(SQUARE, SQUARE_NAMES + text) == expected
+
+
+def test_a_row_listing_and_rows_in_turn() -> None:
+    text = ("Front row, left to right: medium circular pin, big gear. Back row, left to right: "
+            "small gear, big circular pin. Assemble the front row first, then the back row, each "
+            "from left to right.")
+    assert steps(SQUARE, text) == [("medium circular pin", 3), ("big gear", 4), ("small gear", 1),
+                                   ("big circular pin", 2)]

@@ -1,0 +1,23 @@
+"""Clauses, numbered lists and the counting scope."""
+
+from __future__ import annotations
+
+from covillm.grounding.segment import counting_scope, list_markers, split
+
+
+def test_counting_scope_gives_bare_ordinals_their_side() -> None:
+    got = counting_scope("counting from the left : the first is the gear , the last one is "
+                         "the pin . assemble the last one first".split())
+    assert " ".join(got) == ("the first from the left is the gear , the last one from the left "
+                             "is the pin . assemble the last one from the left first")
+
+
+def test_without_a_scope_nothing_changes() -> None:
+    words = "the first is the gear . assemble it first".split()
+    assert counting_scope(words) == words
+
+
+def test_clauses_and_lists() -> None:
+    assert [c for c, _ in split("the gear is left and the pin right".split())] == [
+        ["the", "gear", "is", "left"], ["the", "pin", "right"]]
+    assert list_markers("1 . gear 2 . pin".split())[:2] == ["list1", "gear"]
