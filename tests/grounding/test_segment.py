@@ -6,18 +6,17 @@ from covillm.grounding.segment import counting_scope, list_markers, split
 
 
 def test_counting_scope_gives_bare_ordinals_their_side() -> None:
-    got = counting_scope("counting from the left : the first is the gear , the last one is "
-                         "the pin . assemble the last one first".split())
+    got = counting_scope(["counting", "from", "the", "left", ":", "the", "first", "is", "the", "gear", ",", "the", "last", "one", "is", "the", "pin", ".", "assemble", "the", "last", "one", "first"])
     assert " ".join(got) == ("the first from the left is the gear , the last one from the left "
                              "is the pin . assemble the last one from the left first")
 
 
 def test_without_a_scope_nothing_changes() -> None:
-    words = "the first is the gear . assemble it first".split()
+    words = ["the", "first", "is", "the", "gear", ".", "assemble", "it", "first"]
     assert counting_scope(words) == words
 
 
 def test_clauses_and_lists() -> None:
-    assert [c for c, _ in split("the gear is left and the pin right".split())] == [
+    assert [c for c, _ in split(["the", "gear", "is", "left", "and", "the", "pin", "right"])] == [
         ["the", "gear", "is", "left"], ["the", "pin", "right"]]
-    assert list_markers("1 . gear 2 . pin".split())[:2] == ["list1", "gear"]
+    assert list_markers(["1", ".", "gear", "2", ".", "pin"])[:2] == ["list1", "gear"]
