@@ -6,7 +6,9 @@ from covillm.grounding.segment import counting_scope, list_markers, split
 
 
 def test_counting_scope_gives_bare_ordinals_their_side() -> None:
-    got = counting_scope(["counting", "from", "the", "left", ":", "the", "first", "is", "the", "gear", ",", "the", "last", "one", "is", "the", "pin", ".", "assemble", "the", "last", "one", "first"])
+    words = ("counting from the left : the first is the gear , the last one is the pin . "
+             "assemble the last one first")
+    got = counting_scope(words.split(" "))
     assert " ".join(got) == ("the first from the left is the gear , the last one from the left "
                              "is the pin . assemble the last one from the left first")
 
