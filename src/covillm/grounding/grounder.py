@@ -117,6 +117,11 @@ class Grounder(Reading, Resolving):
             self._read_message(k, clauses, points, resolve, facts, bare, instr_msgs, issues,
                                unparsed, unparsed_names)
 
+        for f in facts:  # names completed while reading ("the gear ... is the medium one")
+            name = self._canonical(f.mention)
+            if name and name not in full:
+                full.append(name)
+
         # components of facts ("the pin on the left" with two pins named: settled by its place)
         deferred: list[tuple[Fact, Issue]] = []
         for f in facts:
@@ -214,8 +219,8 @@ class Grounder(Reading, Resolving):
                     IssueCode.CONTRADICTION,
                     f"You said part {det} is the {comp}, but part {det} is far {bigger} than a "
                     f"{comp}. Which part is the {comp}?"))
-        instructed, repeated = self._instructed(seq, parsed[instr_msgs[-1][0]] if instr_msgs
-                                                else [], points, by_id, assign, full,
+        order_clauses = parsed[instr_msgs[-1][0]] if instr_msgs else []
+        instructed, repeated = self._instructed(seq, order_clauses, points, by_id, assign, full,
                                                 names_in_items, resolve, issues, facts,
                                                 by_place)
         if repeated:
