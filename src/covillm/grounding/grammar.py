@@ -12,6 +12,8 @@ reads the longest run of tokens at the cursor that forms a whole selector:
                  LAST [FILLER] (ON|AT) [THE] SIDE         "the last one on the right" (= rightmost)
                  ORD TO LAST [filler] FROM [THE] SIDE     "second to last from the top"
                  NEAR LAST [filler] FROM [THE] SIDE       "next to last from the left"
+                 LAST BUT FILLER FROM [THE] SIDE          "the last but one from the left"
+                 PENULTIMATE [filler] FROM [THE] SIDE     "the penultimate one from the right"
     superlative  [ORD] SUPER [FILLER] [IN [THE] PICTURE]  "the second biggest", "largest one"
     remaining    [LAST] REMAINING [FILLER]                "the remaining one", "the other part"
     in_line      (ORD|LAST) [FILLER] IN [THE] SIDE LINE   "the first one in the top row" (rows
@@ -52,12 +54,15 @@ from_end: LAST filler? FROM THE? SIDE              -> last_from
         | LAST FILLER? (ON | AT) THE? SIDE         -> last_on
         | ORD TO LAST filler? FROM THE? SIDE       -> kth_last_from
         | NEAR LAST filler? FROM THE? SIDE         -> next_last_from
+        | LAST BUT FILLER FROM THE? SIDE           -> next_last_from
+        | PENULTIMATE filler? FROM THE? SIDE       -> next_last_from
 superlative: ORD? SUPER FILLER? scope?
 remaining: LAST? REMAINING FILLER?
 in_line: (ORD | LAST) FILLER? IN THE? (SIDE | MIDDLE) LINE
 filler: FILLER | NOUN
 scope: IN THE? PICTURE
 %declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE ON AT MIDDLE LINE
+%declare BUT PENULTIMATE
 """
 
 TERMINALS: dict[str, str] = {
@@ -68,14 +73,14 @@ TERMINALS: dict[str, str] = {
     "gear": "NOUN", "pin": "NOUN",
     **{w: "REMAINING" for w in ("remaining", "other", "leftover")},
     "to": "TO", "near": "NEAR", "in": "IN", "on": "ON", "at": "AT", "middle": "MIDDLE",
-    "row": "LINE", "column": "LINE",
+    "row": "LINE", "column": "LINE", "but": "BUT", "penultimate": "PENULTIMATE",
     **{w: "PICTURE" for w in ("picture", "image", "photo", "overlay", "frame", "scene",
                               "workspace", "view")},
 }
 """Canonical token → terminal of the grammar (a token not listed ends the phrase)."""
 
 TRIGGERS = frozenset(w for w, t in TERMINALS.items() if t in ("ORD", "LAST", "SUPER", "NEAR",
-                                                               "REMAINING"))
+                                                               "REMAINING", "PENULTIMATE"))
 """Tokens a selector phrase can start with."""
 
 _LONGEST = 8

@@ -28,10 +28,12 @@ from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, Issue
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.order import (
     ANY_ORDER,
+    BY_SIZE,
     IN_ORDER,
     ORDER_ALL,
     ORDER_NAMED,
     ORDER_REST,
+    SIZE_STARTS,
     find_sort,
 )
 from covillm.grounding.parse import Clause, ClauseParser, Locator
@@ -148,6 +150,9 @@ class Grounder(Reading, Resolving):
             seq = self._order(items)
             ordered = len(seq) >= 2 and not ANY_ORDER.search(text)
             sort = find_sort(text)
+            if BY_SIZE.search(text) and (sort is None or sort[0] not in SIZE_STARTS):
+                issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
+                                    "By size from the biggest or from the smallest?"))
             quantified = bool(ORDER_ALL.search(text) or ORDER_NAMED.search(text)
                               or ORDER_REST.search(text))
             if not seq and (ORDER_ALL.search(text) or sort):

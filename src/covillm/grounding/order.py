@@ -37,6 +37,10 @@ _SORT_UPDOWN = re.compile(
     r"\b(?:from )?(?:the )?(bottom(?= up)|top(?= down)) (?:up|upwards|down|downwards)\b")
 
 
+SIZE_STARTS = ("biggest", "smallest", "big", "small")
+_SIZE_FIRST = re.compile(r"\b(biggest|smallest)(?: one| part)? first\b")
+BY_SIZE = re.compile(r"\b(?:(?:in )?order of size|by size|sorted by size|according to size)\b")
+"""An order by size whose direction still has to be said ("biggest first")."""
 _CIRCULAR = re.compile(r"\b(clockwise|counterclockwise|anticlockwise|counter clockwise"
                        r"|anti clockwise)\b")
 _CIRCLE_START = re.compile(r"\b(?:from|at|with) the (top|bottom|left|right)(?: (left|right))?")
@@ -57,6 +61,7 @@ def find_sort(text: str) -> tuple[str, str] | None:
         return f"{turn}:{where}", circ.group(0) + (f" {start.group(0)}" if start else "")
     found = [(m.start(), m.group(2), m.group(0)) for m in _SORT.finditer(text)]
     found += [(m.start(), m.group(1), m.group(0)) for m in _SORT_UPDOWN.finditer(text)]
+    found += [(m.start(), m.group(1), m.group(0)) for m in _SIZE_FIRST.finditer(text)]
     if not found:
         return None
     _, side, words = max(found)

@@ -197,7 +197,7 @@ class ClauseParser:
     def ref(self) -> Mention | int | None:
         demonstrative = False
         while self.at() in _ARTICLES or self.at() == "of":
-            demonstrative = self.at() in ("that", "this")
+            demonstrative = demonstrative or self.at() in ("that", "this")
             if self.at() == "one" and self.at(1) not in _SIZE | _SHAPE | _NOUN:
                 break
             self.i += 1
@@ -205,6 +205,9 @@ class ClauseParser:
         if t.startswith("id") and t[2:].isdigit():
             self.i += 1
             return int(t[2:])
+        if demonstrative and t in ("one", "part", "piece"):
+            self.i += 1
+            return Mention(noun="it")  # "left of that one": the part named just before
         if t in ("them", "those", "these", "both"):
             self.i += 1
             return Mention(noun="them")

@@ -71,6 +71,13 @@ class Reading(Ordering):
                     and id(c) not in listed):
                 c.locator = nxt.locator
                 listed.add(id(nxt))
+        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+            # "the one in the middle, that's the small rectangular pin": a place, then its name
+            if (nopener == "," and not c.mentions and not c.locator.empty and not c.instr
+                    and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this")
+                    and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
+                nxt.locator = c.locator
+                listed.add(id(c))
         for c, opener in clauses:
             if id(c) in listed or c.negated or _dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is
