@@ -161,3 +161,26 @@ def test_a_row_listing_and_rows_in_turn() -> None:
             "from left to right.")
     assert steps(SQUARE, text) == [("medium circular pin", 3), ("big gear", 4), ("small gear", 1),
                                    ("big circular pin", 2)]
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("the last but one from the left is the small rectangular pin, big gear on the left, "
+         "medium circular pin on the right. do the square pin then the gear then the round pin",
+         [("small rectangular pin", 2), ("big gear", 1), ("medium circular pin", 3)]),
+        ("the penultimate one from the right is the small rectangular pin, big gear leftmost, "
+         "medium circular pin rightmost. do the square pin then the gear then the round pin",
+         [("small rectangular pin", 2), ("big gear", 1), ("medium circular pin", 3)]),
+        ("The part on the far right is the medium circular pin. Directly left of it is the small "
+         "rectangular pin, and left of that one is the big gear. Assemble in order of size, "
+         "biggest first.",
+         [("big gear", 1), ("medium circular pin", 3), ("small rectangular pin", 2)]),
+        # a size order without its direction is asked, not guessed
+        ("The part on the far right is the medium circular pin. Directly left of it is the small "
+         "rectangular pin, and left of that one is the big gear. Assemble in order of size.",
+         None),
+    ],
+)
+def test_more_counting_and_chains(text: str, expected: list[tuple[str, int]] | None) -> None:
+    assert steps(LINE, text) == expected, run(LINE, text).question
