@@ -147,7 +147,7 @@ def _parser() -> Lark:
 @lru_cache(maxsize=2048)
 def _parse(words: tuple[str, ...]) -> tuple[Selector, ...] | None:
     try:
-        tree = _parser().parse(words)  # type: ignore[arg-type]
+        tree = _parser().parse(words)
     except LarkError:
         return None
     out: tuple[Selector, ...] = _ToSelector().transform(tree)

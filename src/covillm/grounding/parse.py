@@ -97,8 +97,9 @@ class Locator:
                           None if self.v == "middle" else self.v)  # type: ignore[arg-type]
         if self.h == "middle" or self.v == "middle":
             return Region(None, None)
-        if self.h or self.v:
-            return Extreme(Side(self.h or self.v))
+        side = self.h or self.v
+        if side:
+            return Extreme(Side(side))
         if self.size is not None:
             return Superlative(self.size[0], self.size[1])
         return None
