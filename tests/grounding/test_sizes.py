@@ -19,7 +19,7 @@ def test_a_built_scene_shows_each_part_at_its_catalog_size() -> None:
 
 def test_a_gear_named_as_a_small_pin_is_a_contradiction() -> None:
     g = run(SC, "The biggest part is the small rectangular pin. Assemble it.")
-    assert not g.ok and g.code == "contradiction" and "far bigger" in (g.question or "")
+    assert not g.ok and g.code == "contradiction" and "does not fit" in (g.question or "")
     # the same words where they fit the layout make a plan
     assert steps(SC, "The biggest part is the big gear. Assemble it.") == [("big gear", 1)]
 
@@ -27,4 +27,5 @@ def test_a_gear_named_as_a_small_pin_is_a_contradiction() -> None:
 def test_no_area_no_check() -> None:
     det = SC.detections.detections[0].model_copy(update={"area_px": 0.0})
     assert sizes.size_ratio(det, CATALOG.get("small gear"), SC.detections) is None
-    assert sizes.fits(det, CATALOG.get("small gear"), SC.detections)
+    faces = [sizes.face_area_m2(p) for p in CATALOG.parts]
+    assert sizes.fits(det, CATALOG.get("small gear"), SC.detections, faces)

@@ -55,6 +55,7 @@ class Grounder(Reading, Resolving):
         self.tol = tol_px
         self.margin = margin_px
         self._names = set(catalog.names())
+        self._faces = [sizes.face_area_m2(p) for p in catalog.parts]
         self._attrs = {
             p.name: (p.category.split()[-1],
                      p.category.split()[0] if " " in p.category else None, p.size)
@@ -217,13 +218,11 @@ class Grounder(Reading, Resolving):
 
         for comp, det in sorted(assign.items(), key=lambda x: x[1]):
             seen, part = detections.by_id(det), self.catalog.get(comp)
-            if not sizes.fits(seen, part, detections):
-                ratio = sizes.size_ratio(seen, part, detections) or 1.0
-                bigger = "bigger" if ratio > 1 else "smaller"
+            if not sizes.fits(seen, part, detections, self._faces):
                 issues.append(Issue(
                     IssueCode.CONTRADICTION,
-                    f"You said part {det} is the {comp}, but part {det} is far {bigger} than a "
-                    f"{comp}. Which part is the {comp}?"))
+                    f"You said part {det} is the {comp}, but its size next to the other parts "
+                    f"does not fit a {comp}. Which part is the {comp}?"))
         order_clauses = parsed[instr_msgs[-1][0]] if instr_msgs else []
         instructed, repeated = self._instructed(seq, order_clauses, points, by_id, assign, full,
                                                 names_in_items, resolve, issues, facts,
@@ -324,6 +323,8 @@ class Grounder(Reading, Resolving):
         owner = {d: c for c, d in assign.items()}
 
         def add(name: str) -> None:
+            if instructed and instructed[-1] == name:
+                return  # "assemble it... assemble the big round pin": said again, one step
             (repeated if name in instructed else instructed).append(name)
 
         for c, it in seq:

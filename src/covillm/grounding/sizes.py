@@ -3,10 +3,10 @@
 The pinhole model: a pixel at depth ``Z`` spans ``Z/fx`` by ``Z/fy`` metres, so a blob of
 ``area_px`` pixels on a face at depth ``Z`` covers ``area_px · Z² / (fx · fy)`` square metres.
 A part's top face covers ``w · h`` (rectangular pins) or ``π/4 · w · h`` (gears and round pins)
-from the catalog's footprint. "Part 1 is the small rectangular pin" where part 1 covers fifty
-times a small pin's face is a contradiction: asked, never planned. The tolerance
-(:data:`SIZE_FACTOR`, a ratio either way) is wide, so contour noise never trips it; it separates
-gears from pins, not one pin size from the next.
+from the catalog's footprint. The check is relative, so the camera's scale cancels: "part 1 is
+the small rectangular pin" where another detection is thirty times smaller than part 1 (smaller
+than any catalog part could be) is a contradiction: asked, never planned. The tolerance
+(:data:`SIZE_FACTOR`, a ratio either way) is wide, so contour noise never trips it.
 """
 
 from __future__ import annotations
@@ -38,8 +38,23 @@ def size_ratio(det: Detection, part: Part, detections: DetectionsFile) -> float 
     return seen_area_m2(det, detections) / face_area_m2(part)
 
 
-def fits(det: Detection, part: Part, detections: DetectionsFile,
+def fits(det: Detection, part: Part, detections: DetectionsFile, catalog_faces: list[float],
          factor: float = SIZE_FACTOR) -> bool:
-    """Whether ``det`` could be ``part`` by its size (within ``factor`` either way)."""
-    r = size_ratio(det, part, detections)
-    return r is None or 1.0 / factor <= r <= factor
+    """Whether ``det`` could be ``part`` by its size relative to the other detections.
+
+    The camera's scale cancels: if ``det`` is ``part``, every other detection ``o`` is some
+    catalog part, so ``seen(o) / seen(det)`` must lie within
+    ``[min face / face(part), max face / face(part)]`` (widened by ``factor`` either way).
+    """
+    own = seen_area_m2(det, detections)
+    if det.area_px <= 0 or own <= 0:
+        return True
+    face = face_area_m2(part)
+    lo, hi = min(catalog_faces) / face / factor, max(catalog_faces) / face * factor
+    for o in detections.detections:
+        if o.id == det.id or o.area_px <= 0:
+            continue
+        r = seen_area_m2(o, detections) / own
+        if not lo <= r <= hi:
+            return False
+    return True
