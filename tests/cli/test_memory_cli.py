@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from covillm.catalog import load_catalog
-from covillm.grounding.scenes import build_scene
+from covillm.synth.scenes import build_scene
 from covillm.memory.signature import Signature
 from covillm.memory.store import ComponentMemory
 from covillm.perception.detections import write_detections

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from covillm.catalog import load_catalog
-from covillm.grounding.scenes import build_scene
+from covillm.synth.scenes import build_scene
 from covillm.memory.confirm import confirmation_messages, is_confirmation
 from covillm.perception.detections import DetectionsFile, Suggestion
 from covillm.planning.planner import RulesPlanner

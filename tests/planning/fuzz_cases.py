@@ -24,8 +24,8 @@ from typing import Any
 
 from covillm.catalog import Catalog, load_catalog
 from covillm.errors import CovillmError
-from covillm.grounding.phrasing import request
-from covillm.grounding.scenes import Scene, product_scene
+from covillm.synth.phrasing import request
+from covillm.synth.scenes import Scene, product_scene
 from covillm.perception.detections import DetectionsFile
 from covillm.planning.llm.base import LLMBackend, LLMCall
 from covillm.planning.llm_planner import LLMPlanner

@@ -38,6 +38,11 @@ class ConsolePrinter:
             c.print(f"[bold cyan]operator:[/] {escape(event.text)}")
         elif isinstance(event, PlanReady):
             c.print(plan_table(event.plan))
+            if event.plan.review:  # the validator's account of words the rules did not read
+                c.print("[bold]The rules did not understand every word; the planner read them "
+                        "as:[/bold]")
+                for line in event.plan.review:
+                    c.print(f"  {line}")
         elif isinstance(event, StepDone):
             mark = "checked" if event.verified else "not checked"
             if event.verified is False:

@@ -5,10 +5,10 @@ Normalization, in order:
 1. lower case; catalog synonyms with digits ("20-tooth gear", "8x7 pin") become canonical names;
 2. tokens (words, numbers, ``#n``, punctuation that separates clauses);
 3. typo repair: an unknown word becomes the grammar word (same first letter, or the first two
-   swapped) :func:`difflib.get_close_matches` proposes
-   (ratio ≥ ``cutoff``) that is within one edit (two for words of eight letters or more, and only
-   a swap for three-letter words; edits are insertions, deletions, substitutions and swaps of
-   neighbours) when that choice is unique
+   swapped) among those :mod:`rapidfuzz` finds similar (Indel ratio ≥ ``cutoff``) with the
+   smallest optimal-string-alignment distance, when that is within one edit (two for words of
+   eight letters or more, and only a swap for three-letter words; edits are insertions,
+   deletions, substitutions and swaps of neighbours) and the choice is unique
    (ordinary English words and the names of parts the catalog does not hold are never "repaired"
    into grammar words);
 4. synonyms: large→big, little/tiny→small, middle-sized→medium, round→circular,
@@ -22,12 +22,23 @@ Components are ``[size] [shape] noun`` with the catalog's sizes, shapes and noun
 
 from __future__ import annotations
 
-import difflib
+import itertools
 import re
 from dataclasses import dataclass
 from functools import lru_cache
 
+from rapidfuzz import fuzz, process
+from rapidfuzz.distance import OSA
+
 from covillm.catalog import Catalog
+from covillm.grounding.language import (
+    DEPTH_RELATIONS,
+    DEPTH_SIDES,
+    FAR_WORDS,
+    NEAR_WORDS,
+    OPERATOR_WORDS,
+    Side,
+)
 
 SIZE_WORDS = {
     "small": "small", "little": "small", "tiny": "small", "mini": "small", "smaller": "small",
@@ -140,8 +151,9 @@ class Vocabulary:
             | set(SUPERLATIVES) | {w for w in ORDINALS if w.isalpha()} | VERBS | ID_PREFIXES
             | {"between", "above", "below", "under", "beneath", "underneath", "beside", "nearest",
                "closest", "adjacent", "then", "finally", "lastly", "after", "before", "next",
-               "row", "column", "order", "everything", "corner", "from", "the", "one"}
-            | UNKNOWN_PART_WORDS
+               "row", "column", "order", "everything", "corner", "from", "the", "one",
+               "remaining", "other", "last", "behind", "front"}
+            | set(DEPTH_SIDES) | FAR_WORDS | NEAR_WORDS | UNKNOWN_PART_WORDS
         )
         return cls(sizes, shapes, nouns, tuple(phrases), tuple(w for w in grammar if len(w) >= 3))
 
@@ -171,12 +183,11 @@ class Vocabulary:
         if len(word) == 3:
             # three letters: only a swap ("pni"); one changed letter is often a real word
             # ("too" is not "top")
-            near = [g for g in near if sorted(g) == sorted(word)]
-            pool = near
+            pool = [g for g in near if sorted(g) == sorted(word)]
         else:
-            pool = difflib.get_close_matches(word, near, n=6, cutoff=self.cutoff)
-        scored = sorted((osa_distance(word, g), -difflib.SequenceMatcher(None, word, g).ratio(), g)
-                        for g in pool)
+            pool = [g for g, _, _ in process.extract(word, near, scorer=fuzz.ratio, limit=6,
+                                                     score_cutoff=100 * self.cutoff)]
+        scored = sorted((osa_distance(word, g), -fuzz.ratio(word, g), g) for g in pool)
         if not scored or scored[0][0] > limit:
             return word
         best = scored[0][2]
@@ -194,18 +205,7 @@ def _repair(vocab: Vocabulary, word: str) -> str:
 
 def osa_distance(a: str, b: str) -> int:
     """Optimal-string-alignment edit distance (insert, delete, substitute, swap neighbours)."""
-    d = [[0] * (len(b) + 1) for _ in range(len(a) + 1)]
-    for i in range(len(a) + 1):
-        d[i][0] = i
-    for j in range(len(b) + 1):
-        d[0][j] = j
-    for i in range(1, len(a) + 1):
-        for j in range(1, len(b) + 1):
-            cost = 0 if a[i - 1] == b[j - 1] else 1
-            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost)
-            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
-                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
-    return d[len(a)][len(b)]
+    return int(OSA.distance(a, b))
 
 
 _TOKEN = re.compile(
@@ -220,6 +220,13 @@ _HYPHEN_WORDS = (
     (r"\bleft[- ]hand\b", "lefthand"), (r"\bright[- ]hand\b", "righthand"),
     (r"\bup[- ]?top\b", "top"),
 )
+
+
+_ARRANGEMENT = re.compile(
+    r"\b(?:one (?:behind|above|below|under|beneath|over|after|in front of|next to|beside) "
+    r"(?:the )?(?:other|another)|(?:next to|beside|behind) each other|side by side"
+    r"|in a (?:row|line|column)|in a line)\b")
+"""How the parts stand as a whole ("three parts stand one behind the other"): no part's place."""
 
 
 @lru_cache(maxsize=8)
@@ -250,6 +257,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         s = _phrase_re(vocab.phrase_synonyms).sub(lambda m: f" {names[m.group(0)]} ", s)
     for pat, rep in _HYPHEN_WORDS:
         s = re.sub(pat, rep, s)
+    s = _ARRANGEMENT.sub(" ", s)
     s = re.sub(r"(\d)\.(?!\d)", r"\1 .", s)
     s = re.sub(r"\b(no|nr|num)\.", r"\1", s)
     s = s.replace("->", " \u21d2 ").replace("=>", " \u21d2 ").replace("-", " ")
@@ -282,6 +290,12 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
 
     while i < n:
         t = w[i]
+        # depth: the operator stands at the bottom edge (covillm.grounding.language)
+        depth = _depth(w, i)
+        if depth is not None:
+            out.append(depth[0])
+            i += depth[1]
+            continue
         # "right next to", "just above", "directly below": intensifiers of a relation
         if t in ("right", "just", "directly", "immediately", "straight") and at(i + 1) in (
             "next", "above", "below", "under", "beneath", "underneath", "beside", "over", "by",
@@ -385,6 +399,57 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append(t)
         i += 1
     return out
+
+
+def _depth(w: list[str], i: int) -> tuple[str, int] | None:
+    """A depth phrase at ``w[i]`` as ``(canonical token, words read)``, else ``None``:
+    "in front of" → ``below``, "behind" → ``above``, "front"/"back"/"rear" → a side, "far"
+    (not before a side: "far left" stays left) and "closest to me" / "the near side" → a side."""
+    t = w[i]
+    nxt = w[i + 1] if i + 1 < len(w) else ""
+    after = w[i + 2] if i + 2 < len(w) else ""
+    if t == "in" and nxt == "front" and after == "of":
+        return DEPTH_RELATIONS["in front of"], 3
+    if t == "behind":
+        return DEPTH_RELATIONS["behind"], 1
+    if t in DEPTH_SIDES:
+        return DEPTH_SIDES[t].value, 1
+    if t in FAR_WORDS:
+        j = i + 1
+        while j < len(w) and w[j] in ("to", "the", "on", "towards", "toward", "at", "over"):
+            j += 1
+        if j < len(w) and (w[j] in DIR_WORDS or w[j] == "corner"):
+            if j == i + 1 and w[j] in ("left", "right") and _says_near_side(w):
+                return Side.TOP.value, 1  # "far left" against "near left": the back left
+            return None  # "furthest to the right": an intensifier of the side
+        if nxt == "from":
+            if after in OPERATOR_WORDS:
+                return Side.TOP.value, 3
+            if after == "the" and i + 3 < len(w) and w[i + 3] in OPERATOR_WORDS:
+                return Side.TOP.value, 4
+            return None
+        return Side.TOP.value, 2 if nxt in ("away", "end", "side", "edge") else 1
+    if t in NEAR_WORDS:
+        if nxt in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 2
+        if nxt == "to" and after in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 3
+        if nxt == "to" and after == "the" and i + 3 < len(w) and w[i + 3] in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 4
+        if t == "near" and nxt in ("side", "end", "edge"):
+            return Side.BOTTOM.value, 2
+        if nxt in _NEAR_FOLLOWERS and after != "to":
+            return Side.BOTTOM.value, 1  # "the near one", "near left", "Near: ...", "the close one"
+    return None
+
+
+_NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":", ",", ".", "",
+                             "corner", "lefthand", "righthand", "leftmost", "rightmost"})
+
+
+def _says_near_side(w: list[str]) -> bool:
+    """Whether the words use "near" for the operator's side next to a side ("near left")."""
+    return any(a in NEAR_WORDS and b in ("left", "right") for a, b in itertools.pairwise(w))
 
 
 def _noun_follows(w: list[str], k: int) -> bool:
