@@ -162,10 +162,13 @@ class RobotSettings(_Section):
         return self
 
 
+DEFAULT_ADAPTER_DIR = "adapters/smollm2-lora"  # where `covillm finetune local` writes
+
+
 class PlannerSettings(_Section):
     """Which planner turns the operator's words into a plan, and how the LLMs are reached."""
 
-    planner: Literal["rules", "openai", "local", "local-ft", "auto"] = "rules"
+    planner: Literal["rules", "openai", "local", "local-ft", "local-ft-gguf", "auto"] = "rules"
     openai_model: str = "gpt-4.1-mini"
     base_url: str | None = Field(None, description="OpenAI-compatible server, e.g. Ollama or vLLM")
     local_model_path: str | None = Field(None, description="GGUF file; None = SmolLM2 from PyPI")

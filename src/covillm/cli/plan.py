@@ -57,7 +57,9 @@ def plan_command(
         list[str] | None, typer.Option("--say", "-s", help="operator message (repeatable)")
     ] = None,
     planner: Annotated[
-        str | None, typer.Option(help="rules | openai | local | auto (default: config, rules)")
+        str | None,
+        typer.Option(help="rules | openai | local | local-ft | local-ft-gguf | auto "
+                     "(default: config, rules)"),
     ] = None,
     config: Annotated[Path | None, typer.Option(help="cell TOML (planner section)")] = None,
     model: Annotated[

@@ -17,6 +17,9 @@ JSON followed by ``<|im_end|>``; labels of the prompt tokens are ``-100``:
 
 Optimizer: AdamW, linear warm-up over ``warmup`` steps then linear decay to 0, one example per
 step (no padding), examples visited in a shuffled order, reshuffled each epoch.
+
+Precision: the forward pass runs under bf16 autocast only where the CPU multiplies bf16 natively
+(``precision="auto"``, :mod:`covillm.finetune.precision`); the weights and the optimizer stay fp32.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from covillm.finetune import FinetuneError
+from covillm.finetune.precision import resolve
 
 LORA_TARGETS = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj")
 END_OF_TURN = "<|im_end|>"
@@ -139,15 +143,18 @@ class TrainConfig:
     weight_decay: float = 0.0
     seed: int = 0
     threads: int | None = 1
-    bf16: bool = True
+    precision: str = "auto"  # auto | bf16 | fp32 (auto: bf16 where the CPU runs it natively)
     targets: tuple[str, ...] = LORA_TARGETS
 
 
 @dataclass
 class TrainResult:
-    """Per-step training loss, the final validation loss (if any) and the wall time."""
+    """Per-step training loss and wall time, the final validation loss (if any), the total
+    wall time and the precision the steps ran in."""
 
     losses: list[float] = field(default_factory=list)
+    step_seconds: list[float] = field(default_factory=list)
+    precision: str = ""
     val_loss: float | None = None
     val_loss_before: float | None = None
     seconds: float = 0.0
@@ -243,12 +250,13 @@ def train(
     out_dir: Path,
     cfg: TrainConfig | None = None,
     val_rows: Sequence[dict[str, Any]] = (),
-    progress: Callable[[int, int, float], None] | None = None,
+    progress: Callable[[int, int, TrainResult], None] | None = None,
     base: tuple[Any, Any] | None = None,
 ) -> TrainResult:
     """Train a LoRA adapter on ``rows`` (``{"messages": [...]}``) and save it to ``out_dir``.
 
-    ``progress(step, steps, loss)`` is called after every step; the log (``train_log.json``) is
+    ``progress(step, steps, result)`` is called after every step (``result.losses`` and
+    ``result.step_seconds`` hold the steps so far); the log (``train_log.json``) is
     rewritten every 10 steps so a background run can be watched.
     """
     cfg = cfg or TrainConfig()
@@ -258,6 +266,7 @@ def train(
         raise FinetuneError("no training examples")
     torch, transformers, _ = _require()
     set_threads(cfg.threads)
+    bf16 = resolve(cfg.precision) == "bf16"
     torch.manual_seed(cfg.seed)
     model, tok = base if base is not None else load_base()
     encoded = [encode_example(tok, r["messages"]) for r in rows]
@@ -265,10 +274,11 @@ def train(
     model = lora_model(model, cfg)
     prefix = PrefixCache(model, tok, rows[0]["messages"][0]["content"])
     result = TrainResult(n_train=len(rows), adapter=str(out_dir),
+                         precision="bf16" if bf16 else "fp32",
                          config={k: (list(v) if isinstance(v, tuple) else v)
                                  for k, v in asdict(cfg).items()})
     if val:
-        result.val_loss_before = mean_loss(model, val, prefix, cfg.bf16)
+        result.val_loss_before = mean_loss(model, val, prefix, bf16)
     params = [p for p in model.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
     sched = transformers.get_linear_schedule_with_warmup(opt, min(cfg.warmup, cfg.steps - 1),
@@ -283,20 +293,22 @@ def train(
             order = list(range(len(encoded)))
             rng.shuffle(order)
         ids, labels = encoded[order.pop()]
-        loss = reply_loss(model, ids, labels, prefix, cfg.bf16)
+        t_step = time.perf_counter()
+        loss = reply_loss(model, ids, labels, prefix, bf16)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(params, 1.0)
         opt.step()
         sched.step()
         opt.zero_grad(set_to_none=True)
         result.losses.append(float(loss.detach()))
+        result.step_seconds.append(time.perf_counter() - t_step)
         result.seconds = time.perf_counter() - t0
         if progress is not None:
-            progress(step, cfg.steps, result.losses[-1])
+            progress(step, cfg.steps, result)
         if step % 10 == 0:
             result.save(out_dir / LOG_NAME)
     if val:
-        result.val_loss = mean_loss(model, val, prefix, cfg.bf16)
+        result.val_loss = mean_loss(model, val, prefix, bf16)
     result.seconds = time.perf_counter() - t0
     model.save_pretrained(out_dir)
     result.save(out_dir / LOG_NAME)

@@ -198,7 +198,12 @@ def make_planner(
         from covillm.finetune.ft_backend import make_ft_planner
 
         return make_ft_planner(settings, catalog)
+    if name == "local-ft-gguf":
+        from covillm.planning.llm.gguf_ft import make_gguf_ft_planner
+
+        return make_gguf_ft_planner(settings, catalog)
     if name == "auto":
         backend = _auto_backend(settings)
         return AutoPlanner(RulesPlanner(catalog), lambda: _llm(backend, settings, catalog))
-    raise PlanningError(f"unknown planner {name!r}; choose rules, openai, local or auto")
+    raise PlanningError(f"unknown planner {name!r}; choose rules, openai, local, local-ft, "
+                        "local-ft-gguf or auto")

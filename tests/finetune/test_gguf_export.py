@@ -1,0 +1,124 @@
+"""A trained adapter written as a GGUF LoRA adapter: llama.cpp computes what torch computes, and
+decodes grammar-valid replies."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from covillm.finetune import FinetuneError
+from covillm.finetune.gguf_export import export_adapter, rope_permute
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("peft")
+pytest.importorskip("llama_cpp")
+
+pytestmark = pytest.mark.slow
+
+
+def test_rope_permute_interleaves_the_halves_of_each_head() -> None:
+    # 2 heads of 4 rows: per head the halves (a0 a1 | b0 b1) become a0 b0 a1 b1
+    w = np.arange(8).reshape(8, 1)
+    assert rope_permute(w, 2)[:, 0].tolist() == [0, 2, 1, 3, 4, 6, 5, 7]
+    with pytest.raises(FinetuneError):
+        rope_permute(np.zeros((6, 2)), 2)
+
+
+@pytest.fixture(scope="module")
+def exported(tiny_adapter: tuple[Path, Any]) -> tuple[Path, Path]:
+    adapter, _ = tiny_adapter
+    result = export_adapter(adapter)
+    assert result.path == adapter / "adapter.gguf" and result.rank == 4
+    assert result.n_tensors == 2 * 7 * 30  # A and B of 7 projections in 30 blocks
+    return adapter, result.path
+
+
+@pytest.fixture(scope="module")
+def backend(exported: tuple[Path, Path]) -> Any:
+    from covillm.planning.llm.gguf_ft import GgufFtBackend
+
+    return GgufFtBackend(exported[1], n_threads=2)
+
+
+@pytest.fixture(scope="module")
+def request_messages() -> tuple[list[dict[str, str]], Any]:
+    from covillm.catalog import load_catalog
+    from covillm.grounding.phrasing import request
+    from covillm.grounding.scenes import random_scene
+    from covillm.planning.prompt import build_messages
+
+    catalog = load_catalog()
+    rng = random.Random(3)
+    scene = random_scene(rng, 3, catalog)
+    req = request(scene, rng)
+    return build_messages(scene.detections, req.messages, catalog), scene
+
+
+def _torch_logprobs(adapter: Path | None, messages: list[dict[str, str]]) -> tuple[Any, Any]:
+    import peft
+
+    from covillm.finetune import lora
+
+    model, tok = lora.load_base()
+    if adapter is not None:
+        model = peft.PeftModel.from_pretrained(model, str(adapter))
+    model.eval()
+    ids = tok(lora.prompt_text(tok, messages), add_special_tokens=False)["input_ids"]
+    prefix = lora.PrefixCache(model, tok, messages[0]["content"])
+    past, rest = prefix.split(ids)
+    assert past is not None
+    with torch.no_grad():
+        out = model(input_ids=torch.tensor([rest]), past_key_values=past, logits_to_keep=1)
+    return torch.log_softmax(out.logits[0, -1].double(), -1).numpy(), ids
+
+
+def test_gguf_logits_match_torch(exported: tuple[Path, Path], backend: Any,
+                                 request_messages: tuple[list[dict[str, str]], Any]) -> None:
+    messages, _ = request_messages
+    tuned, hf_ids = _torch_logprobs(exported[0], messages)
+    base, _ = _torch_logprobs(None, messages)
+    ids, n_system = backend.prompt_ids(messages)
+    assert ids == hf_ids and n_system > 100  # same tokens as training, system prompt split
+    got = backend.evaluate(ids, n_system)
+    top = np.argsort(tuned)[::-1][:20]
+    err = float(np.max(np.abs(got[top] - tuned[top])))
+    effect = float(np.max(np.abs(base[top] - tuned[top])))
+    assert int(np.argmax(got)) == int(np.argmax(tuned))
+    assert err < 0.25, f"GGUF vs torch log-probabilities differ by {err:.3f} nats"
+    assert effect > 4 * err, f"the adapter moves log-probs by {effect:.3f}, error {err:.3f}"
+    backend.adapter_on(False)  # with the adapter off llama.cpp is the base model again
+    backend.llm.n_tokens = 0
+    backend.llm.eval(ids)
+    plain = backend._last_logits()[0]
+    plain = plain - np.log(np.sum(np.exp(plain - plain.max()))) - plain.max()
+    assert float(np.max(np.abs(plain[top] - base[top]))) < 0.25
+    backend.llm.n_tokens = 0  # the next request evaluates the system prompt again
+
+
+def test_gguf_reply_is_grammar_valid(backend: Any,
+                                     request_messages: tuple[list[dict[str, str]], Any]) -> None:
+    from covillm.catalog import load_catalog
+    from covillm.planning.prompt import places_in, reply_schema, words_in
+    from covillm.planning.validate import parse_reply
+
+    messages, scene = request_messages
+    ids = [d.id for d in scene.detections.detections]
+    schema = reply_schema(ids, load_catalog())
+    call = backend.complete(messages, schema, ids)
+    reply = parse_reply(call.text)  # a finished reply always parses
+    assert set(backend.openings) >= {"ask", "bare", "plan"}
+    words, places = words_in(messages[1]["content"]), places_in(messages[1]["content"])
+    body = call.parsed
+    for part in body.get("parts", []):
+        assert part["where"] in places[part["detection_id"]]
+        assert part.get("said", "") in words
+    for step in reply.steps:
+        assert step.detection_id in ids
+    for step in body["steps"]:
+        assert step.get("said", "") in words
+    again = backend.complete(messages, schema, ids)  # cached system prompt: same reply
+    assert again.text == call.text
