@@ -29,12 +29,24 @@ def test_rope_permute_interleaves_the_halves_of_each_head() -> None:
 
 
 @pytest.fixture(scope="module")
-def exported(tiny_adapter: tuple[Path, Any]) -> tuple[Path, Path]:
-    adapter, _ = tiny_adapter
-    result = export_adapter(adapter)
-    assert result.path == adapter / "adapter.gguf" and result.rank == 4
+def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Two steps at a high learning rate: every A and B of the adapter non-zero, cheaply."""
+    from covillm.finetune import lora
+
+    from .conftest import short_rows
+
+    out = tmp_path_factory.mktemp("lora") / "two-steps"
+    cfg = lora.TrainConfig(steps=2, rank=4, alpha=8, lr=2e-2, warmup=0, dropout=0.0)
+    lora.train(short_rows(2), out, cfg)
+    return out
+
+
+@pytest.fixture(scope="module")
+def exported(trained: Path) -> tuple[Path, Path]:
+    result = export_adapter(trained)
+    assert result.path == trained / "adapter.gguf" and result.rank == 4
     assert result.n_tensors == 2 * 7 * 30  # A and B of 7 projections in 30 blocks
-    return adapter, result.path
+    return trained, result.path
 
 
 @pytest.fixture(scope="module")
@@ -58,29 +70,33 @@ def request_messages() -> tuple[list[dict[str, str]], Any]:
     return build_messages(scene.detections, req.messages, catalog), scene
 
 
-def _torch_logprobs(adapter: Path | None, messages: list[dict[str, str]]) -> tuple[Any, Any]:
+def _torch_logprobs(adapter: Path, messages: list[dict[str, str]]) -> tuple[Any, Any, Any]:
+    """Next-token log-probabilities at the prompt's end, tuned and base, and the prompt ids."""
     import peft
 
     from covillm.finetune import lora
 
     model, tok = lora.load_base()
-    if adapter is not None:
-        model = peft.PeftModel.from_pretrained(model, str(adapter))
+    model = peft.PeftModel.from_pretrained(model, str(adapter))
     model.eval()
     ids = tok(lora.prompt_text(tok, messages), add_special_tokens=False)["input_ids"]
     prefix = lora.PrefixCache(model, tok, messages[0]["content"])
-    past, rest = prefix.split(ids)
-    assert past is not None
-    with torch.no_grad():
-        out = model(input_ids=torch.tensor([rest]), past_key_values=past, logits_to_keep=1)
-    return torch.log_softmax(out.logits[0, -1].double(), -1).numpy(), ids
+    out = []
+    for tuned in (True, False):
+        past, rest = prefix.split(ids)
+        assert past is not None
+        ctx = model.disable_adapter() if not tuned else torch.no_grad()
+        with torch.no_grad(), ctx:
+            logits = model(input_ids=torch.tensor([rest]), past_key_values=past,
+                           logits_to_keep=1).logits[0, -1]
+        out.append(torch.log_softmax(logits.double(), -1).numpy())
+    return out[0], out[1], ids
 
 
 def test_gguf_logits_match_torch(exported: tuple[Path, Path], backend: Any,
                                  request_messages: tuple[list[dict[str, str]], Any]) -> None:
     messages, _ = request_messages
-    tuned, hf_ids = _torch_logprobs(exported[0], messages)
-    base, _ = _torch_logprobs(None, messages)
+    tuned, base, hf_ids = _torch_logprobs(exported[0], messages)
     ids, n_system = backend.prompt_ids(messages)
     assert ids == hf_ids and n_system > 100  # same tokens as training, system prompt split
     got = backend.evaluate(ids, n_system)

@@ -73,13 +73,18 @@ def test_grammar_names_every_piece() -> None:
 
 def test_llama_cpp_compiles_every_opening() -> None:
     llama_cpp = pytest.importorskip("llama_cpp")
+    from covillm.planning.llm.base import LLMError
+    from covillm.planning.llm.embedded import default_model_path
+    from covillm.planning.llm.gguf_ft import compile_grammar
+
+    vocab = llama_cpp.Llama(model_path=str(default_model_path()), vocab_only=True, verbose=False)
     catalog = load_catalog()
     places = {1: ["id 1", "leftmost", "2nd from top"], 4: ["id 4", "below #1"]}
     schema = reply_schema([1, 4], catalog)
-    words = "first the large gear at the left; after that the peg below it"
+    words = 'first the large gear at the left; after that the "peg" below it'
     for opening in rg.allowed_openings(schema, places, words):
         head = rg.OPENINGS[opening]
         for written in ("", head[: len(head) // 2], head):
-            grammar = llama_cpp.LlamaGrammar.from_string(
-                rg.reply_gbnf(schema, places, words, opening, written), verbose=False)
-            assert grammar is not None
+            assert compile_grammar(vocab, rg.reply_gbnf(schema, places, words, opening, written))
+    with pytest.raises(LLMError, match="does not parse"):
+        compile_grammar(vocab, "root ::= undefined-rule")

@@ -160,8 +160,9 @@ def finetune_local(
             loss = res.losses[-1]
             if step == min(ETA_AFTER, total):
                 eta = prec.expected_seconds(res.step_seconds, total)
+                each = prec.clock(prec.steady_seconds(res.step_seconds))
                 bar.console.print(f"expected duration {prec.clock(eta)} for {total} steps "
-                                  f"({prec.clock(prec.steady_seconds(res.step_seconds))} a step, {chosen})")
+                                  f"({each} a step, {chosen})")
             if console.is_terminal:
                 bar.update(task, completed=step, description=f"loss {loss:.4f}")
             elif step % log_every == 0 or step == total:

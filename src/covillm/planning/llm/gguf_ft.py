@@ -156,7 +156,7 @@ class GgufFtBackend(LLMBackend):
         schema: dict[str, Any],
         allowed_ids: Sequence[int],
     ) -> LLMCall:
-        llama_cpp = _import_llama()
+        _import_llama()
         t0 = time.perf_counter()
         user = next((m["content"] for m in messages if m.get("role") == "user"), "")
         places, words = places_in(user), words_in(user)
@@ -171,8 +171,7 @@ class GgufFtBackend(LLMBackend):
                    key=lambda o: self.openings[o] - (self.clarify_margin if o == "ask" else 0.0))
         head = opening_ids[best]
         written = self.llm.detokenize(head).decode("utf-8")
-        grammar = llama_cpp.LlamaGrammar.from_string(
-            reply_gbnf(schema, places, words, best, written), verbose=False)
+        grammar = compile_grammar(self.llm, reply_gbnf(schema, places, words, best, written))
         eos = self.llm.token_eos()
         new: list[int] = []
         for token in self.llm.generate(ids + head, temp=0.0, repeat_penalty=1.0,
@@ -190,6 +189,18 @@ class GgufFtBackend(LLMBackend):
 
     def close(self) -> None:
         self.llm.close()
+
+
+def compile_grammar(llm: Any, text: str) -> Any:
+    """``text`` as a ``LlamaGrammar`` for ``llm``'s vocabulary, parsed here once so that a bad
+    grammar is an :class:`LLMError` rather than a null sampler inside llama.cpp."""
+    llama_cpp = _import_llama()
+    sampler = llama_cpp.llama_sampler_init_grammar(llm._model.vocab, text.encode("utf-8"),
+                                                   b"root")
+    if not sampler:
+        raise LLMError("the reply grammar does not parse (llama.cpp refused it)")
+    llama_cpp.llama_sampler_free(sampler)
+    return llama_cpp.LlamaGrammar.from_string(text, verbose=False)
 
 
 def _log_softmax(x: Any) -> Any:

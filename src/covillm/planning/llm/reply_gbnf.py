@@ -99,7 +99,7 @@ def reply_gbnf(schema: dict[str, Any], places: Mapping[int, Sequence[str]], word
     if starts:
         rules.append(f"quote ::= {_alt(starts)}")
         said = f"({lit(_K_SAID)} quote {lit(_Q_END)})? "
-    ident = _alt(ids) if ids else "[0-9]+"
+    ident = _alt([lit(i) for i in ids]) if ids else "[0-9]+"
     component = f"{lit(_K_COMPONENT[1:])} {names} {lit(_K_ID)} {ident} {lit('}')}"
     rules.append(f"step ::= {lit('{')} {said}{lit(chr(34))} {component}")
     steps_tail = f"({lit(', ')} step){more} {lit(_STEPS_END)}"
