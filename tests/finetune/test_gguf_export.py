@@ -53,7 +53,7 @@ def exported(trained: Path) -> tuple[Path, Path]:
 def backend(exported: tuple[Path, Path]) -> Any:
     from covillm.planning.llm.gguf_ft import GgufFtBackend
 
-    return GgufFtBackend(exported[1], n_threads=2)
+    return GgufFtBackend(exported[1], n_threads=2, timeout_s=300)
 
 
 @pytest.fixture(scope="module")
