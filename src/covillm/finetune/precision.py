@@ -2,8 +2,8 @@
 
 bf16 autocast halves the bytes a matmul moves, but only pays off where the CPU multiplies bf16
 natively: AVX512-BF16 (``vdpbf16ps``) or AMX (tile ``tdpbf16ps``). Elsewhere (an AVX2-only
-CPU) oneDNN emulates bf16 by converting element by element and a step is ~20× slower than in
-fp32 (measured in docs/finetune.md), so ``auto`` picks bf16 only where one of those is present.
+CPU) bf16 is emulated and a step costs many times the fp32 step (docs/finetune.md: 12.8× the
+CPU time on this project's AVX2 EPYC), so ``auto`` picks bf16 only where one of those is present.
 
 The flags come from ``/proc/cpuinfo`` (Linux: ``avx512_bf16``, ``amx_bf16``); elsewhere from
 torch's own checks (``torch.cpu._is_avx512_bf16_supported``, ``torch.cpu._is_amx_tile_supported``).
