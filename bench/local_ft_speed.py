@@ -23,10 +23,10 @@ from typing import Any
 from covillm.catalog import load_catalog
 from covillm.config import DEFAULT_ADAPTER_DIR, PlannerSettings
 from covillm.errors import CovillmError
-from covillm.grounding.phrasing import Request, request
-from covillm.grounding.scenes import Scene, random_scene
 from covillm.planning.llm_planner import LLMPlanner
 from covillm.planning.plan import Plan
+from covillm.synth.phrasing import Request, request
+from covillm.synth.scenes import Scene, random_scene
 
 
 def cases(n: int, seed: int, parts: int) -> list[tuple[Scene, Request]]:

@@ -9,10 +9,10 @@ import sys
 from pathlib import Path
 
 from covillm.catalog import load_catalog
-from covillm.synth.scenes import build_scene
 from covillm.memory.signature import Signature
 from covillm.memory.store import ComponentMemory
 from covillm.perception.detections import write_detections
+from covillm.synth.scenes import build_scene
 
 SIG = Signature(3.3e-4, 0.022, 0.022, 0.020, 0.93, 1.0, (0.85, 3.0, 5, 5, 10, 7, 10))
 

@@ -59,9 +59,9 @@ def backend(exported: tuple[Path, Path]) -> Any:
 @pytest.fixture(scope="module")
 def request_messages() -> tuple[list[dict[str, str]], Any]:
     from covillm.catalog import load_catalog
-    from covillm.grounding.phrasing import request
-    from covillm.grounding.scenes import random_scene
     from covillm.planning.prompt import build_messages
+    from covillm.synth.phrasing import request
+    from covillm.synth.scenes import random_scene
 
     catalog = load_catalog()
     rng = random.Random(3)

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from covillm.catalog import load_catalog
-from covillm.synth.scenes import build_scene
 from covillm.memory.confirm import confirmation_messages, is_confirmation
 from covillm.perception.detections import DetectionsFile, Suggestion
 from covillm.planning.planner import RulesPlanner
+from covillm.synth.scenes import build_scene
 
 
 def _suggested() -> DetectionsFile:
