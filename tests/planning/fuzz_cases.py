@@ -79,8 +79,10 @@ def violations(result: object, detections: DetectionsFile, catalog: Catalog) -> 
     by_id = {d.id: d for d in detections.detections}
     names = set(catalog.names())
     dump = result.model_dump()
-    if set(dump) != {"status", "steps"}:
+    if set(dump) != {"status", "steps", "review"}:
         bad.append(f"plan has fields {sorted(dump)}")
+    if not all(isinstance(line, str) for line in result.review):
+        bad.append("review lines that are not text")
     if not result.steps:
         bad.append("a plan without steps")
     for k, s in enumerate(result.steps, 1):
