@@ -269,3 +269,30 @@ def test_bottom_up_and_level_parts() -> None:
     tri = " ".join(f"Part {i} is the {c}." for i, c in TRI.truth.items())
     g = run(TRI, tri + " Assemble all of them from top to bottom.")
     assert not g.ok and g.code == "ambiguous_order"
+
+
+def test_a_sort_after_the_listed_parts_orders_them() -> None:
+    from tests.grounding.grounding_helpers import scene, steps
+
+    sc = scene((1, "medium gear", 100, 120), (2, "small circular pin", 300, 250),
+               (3, "big rectangular pin", 520, 100), (4, "small gear", 480, 400))
+    said = ("Take all four: medium gear top left, small circular pin in the middle, big "
+            "rectangular pin top right, small gear bottom right.")
+    assert steps(sc, said + " Go by size, largest first.") == [
+        ("medium gear", 1), ("small gear", 4), ("big rectangular pin", 3),
+        ("small circular pin", 2)]
+    # without a sort, the listing's own order stands
+    assert steps(sc, said) == [("medium gear", 1), ("small circular pin", 2),
+                               ("big rectangular pin", 3), ("small gear", 4)]
+
+
+def test_an_instruction_that_opens_with_then_asks_what_comes_first() -> None:
+    from tests.grounding.grounding_helpers import scene, steps
+
+    sc = scene((2, "small gear", 200, 150), (3, "medium circular pin", 560, 140),
+               (1, "big gear", 380, 300))
+    said = "The small gear, the leftmost part; then the medium circular pin, rightmost."
+    assert steps(sc, said) is None
+    assert steps(sc, "The small gear is the leftmost part. Assemble it, then the medium "
+                     "circular pin, the rightmost.") == [("small gear", 2),
+                                                         ("medium circular pin", 3)]

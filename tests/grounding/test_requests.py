@@ -21,7 +21,8 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_d.jsonl", 18),
                                                 ("requests_e.jsonl", 25),
                                                 ("requests_f.jsonl", 29),
-                                                ("requests_g.jsonl", 28)])
+                                                ("requests_g.jsonl", 28),
+                                                ("requests_h.jsonl", 23)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

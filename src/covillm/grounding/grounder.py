@@ -45,6 +45,11 @@ from covillm.grounding.vocabulary import tokenize, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
 
+_SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
+                             "second", "third", "fourth", "lastly"})
+"""Words that give an order of their own, beside a sort phrase."""
+
+
 class Grounder(Reading, Resolving):
     """Parses operator messages against one catalog (reuse it: the vocabulary is built once)."""
 
@@ -256,6 +261,26 @@ class Grounder(Reading, Resolving):
                     IssueCode.AMBIGUOUS_ORDER,
                     f"The {instructed[0]} goes first; in which order should the "
                     f"{' and the '.join(rest)} follow?"))
+        at = next((i for i, (c, _) in enumerate(order_clauses) if seq and c is seq[0][0]), None)
+        after = "" if at is None else " ".join(" ".join(c.tokens) for c, _ in order_clauses[at:])
+        sort_after = find_sort(after)  # a sort said from the instruction on, not a listing's
+        if (sort_after and not all_parts and len(instructed) >= 2
+                and all(n in assign for n in instructed)
+                and not _SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())):
+            # "Take all four: A, B, C, D. Go by size, largest first": with no order words of
+            # their own, the parts the words list are ordered by the sort
+            scratch: list[Issue] = []
+            by_sort = self._sorted(list(instructed), assign, by_id, sort_after, scratch)
+            if by_sort != instructed:
+                instructed = by_sort
+                issues.extend(scratch)
+        if seq and not all_parts:
+            opener = next((o for c, o in order_clauses if c is seq[0][0]), None)
+            if opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
+                issues.append(Issue(
+                    IssueCode.AMBIGUOUS_ORDER,
+                    f"You said what comes {opener == 'then' and 'next' or 'last'}, but not what "
+                    "comes first. In which order should I assemble the parts?"))
         if all_parts:
             if sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)
