@@ -44,7 +44,6 @@ from covillm.grounding.segment import SENTENCE, counting_scope, list_markers, sp
 from covillm.grounding.vocabulary import tokenize, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
-
 _SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
                              "second", "third", "fourth", "lastly"})
 """Words that give an order of their own, beside a sort phrase."""
@@ -279,7 +278,7 @@ class Grounder(Reading, Resolving):
             if opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
                 issues.append(Issue(
                     IssueCode.AMBIGUOUS_ORDER,
-                    f"You said what comes {opener == 'then' and 'next' or 'last'}, but not what "
+                    f"You said what comes {(opener == 'then' and 'next') or 'last'}, but not what "
                     "comes first. In which order should I assemble the parts?"))
         if all_parts:
             if sort:
