@@ -273,7 +273,9 @@ class Grounder(Reading, Resolving):
             if by_sort != instructed:
                 instructed = by_sort
                 issues.extend(scratch)
-        if seq and not all_parts:
+        if seq and not all_parts and not any(i.blocking for i in issues):
+            # asked only when nothing else is: an unknown first part ("the bearing, then B")
+            # already makes its own question
             opener = next((o for c, o in order_clauses if c is seq[0][0]), None)
             if opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
                 issues.append(Issue(
