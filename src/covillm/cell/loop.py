@@ -232,8 +232,9 @@ class AssemblyLoop:
         with self.stage("localize"):
             extrinsic = self.config.extrinsic.T_flange_camera
             loc = localize(self._p.frame, self.config.localization, extrinsic)
-            self._p.detections = loc.to_file()
-            if self.memory is not None:
+            if self.memory is None:
+                self._p.detections = loc.to_file()
+            else:  # the file with the memory's suggestions (built once, by annotate)
                 self._p.detections, self.signatures = memory_hooks.annotate(
                     self.memory, loc, self.config.localization.top_band_m
                 )
