@@ -24,6 +24,7 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
+from covillm.grounding.ellipsis import complete_kinds, names_a_group
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.order import (
@@ -68,7 +69,7 @@ class Grounder(Reading, Resolving):
 
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
-        tokens = list_markers(counting_scope(tokenize(message, self.vocab)))
+        tokens = list_markers(counting_scope(complete_kinds(tokenize(message, self.vocab))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main
@@ -160,7 +161,11 @@ class Grounder(Reading, Resolving):
                                     "By size from the biggest or from the smallest?"))
             quantified = bool(ORDER_ALL.search(text) or ORDER_NAMED.search(text)
                               or ORDER_REST.search(text))
-            if not seq and (ORDER_ALL.search(text) or sort):
+            if (not seq and sort and not ORDER_ALL.search(text)
+                    and names_a_group(text.split())):
+                named_in_order = True  # "both rectangular pins ... big to small": that group
+                ordered = not ANY_ORDER.search(text)
+            elif not seq and (ORDER_ALL.search(text) or sort):
                 all_parts = True
                 ordered = bool(IN_ORDER.search(text) or sort) and not ANY_ORDER.search(text)
             elif not seq and (IN_ORDER.search(text) or ORDER_NAMED.search(text)):
@@ -238,6 +243,8 @@ class Grounder(Reading, Resolving):
                 "order. In which order should I assemble the parts?", blocking=False))
         if all_parts or named_in_order:
             instructed = sorted(assign, key=lambda c: self._mention_rank(c, facts))
+            if named_in_order and sort:
+                instructed = self._sorted(instructed, assign, by_id, sort, issues)
         elif quantified and seq:
             # "assemble both, gear first": the items only order some of the named parts
             named = sorted(assign, key=lambda c: self._mention_rank(c, facts))

@@ -43,7 +43,7 @@ BY_SIZE = re.compile(r"\b(?:(?:in )?order of size|by size|sorted by size|accordi
 """An order by size whose direction still has to be said ("biggest first")."""
 _CIRCULAR = re.compile(r"\b(clockwise|counterclockwise|anticlockwise|counter clockwise"
                        r"|anti clockwise)\b")
-_CIRCLE_START = re.compile(r"\b(?:from|at|with) the (top|bottom|left|right)(?: (left|right))?")
+_CIRCLE_START = re.compile(r"\b(?:from|at|with) (?:the )?(top|bottom|left|right)(?: (left|right))?")
 _CORNER_DIRS = {"top": (0.0, -1.0), "bottom": (0.0, 1.0), "left": (-1.0, 0.0),
                 "right": (1.0, 0.0)}
 

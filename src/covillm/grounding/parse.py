@@ -38,9 +38,10 @@ from covillm.grounding.vocabulary import (
 
 DIRS = {"left", "right", "top", "bottom", "middle"}
 RELS = {"rightof", "leftof", "above", "below", "near", "between"}
-_SIZE = {"small", "medium", "big"}
-_SHAPE = {"circular", "rectangular"}
-_NOUN = {"gear", "pin"}
+SIZES = frozenset({"small", "medium", "big"})
+SHAPES = frozenset({"circular", "rectangular"})
+NOUNS = frozenset({"gear", "pin"})
+_SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
 _SIZE_ENDS = {"biggest", "smallest", "big", "small"}
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
@@ -280,7 +281,7 @@ class ClauseParser:
                     self.last = m
             elif t in ("before", "after"):
                 # "X after Y": Y first; "after X, Y" keeps the text order; "before X, Y": Y first
-                if self.mentions:
+                if self.mentions or self.loc.remaining:
                     self.after_swap = t == "after"
                 elif t == "before":
                     self.before_next = True

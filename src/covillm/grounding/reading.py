@@ -6,9 +6,10 @@ import itertools
 
 from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
-from covillm.grounding.language import Mention
+from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
-from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause, Locator
+from covillm.grounding.ellipsis import QUANTIFIERS
+from covillm.grounding.parse import NOUNS, DIRS, GENERIC, REL_TEXT, RELS, Clause, Locator
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import Vocabulary
@@ -103,6 +104,11 @@ class Reading(Ordering):
                     r = self._latest(r, seen)
                 refs_now.append(r)
             c.locator.refs = refs_now
+            # "the two gears are on the right", "the rectangular pins are both in the front row":
+            # a kind said of several parts (see :mod:`~covillm.grounding.ellipsis`) is a scope
+            topic = bool(c.mentions) and all(m.size is None and m.noun in NOUNS
+                                              for m in c.mentions[:1]) and any(
+                t in QUANTIFIERS for t in c.tokens)
             # "the pin at the top right is the small circular one": one part, two names
             if (len(c.mentions) == 2 and c.linker and "before" not in c.tokens
                     and "after" not in c.tokens and not any(m.unknown for m in c.mentions)):
@@ -132,7 +138,10 @@ class Reading(Ordering):
                 scope = c.locator  # "Top row: medium gear (left), big pin (right)."
                 located = False
             group = _group_line(c)
-            if group is not None and (c.asides or (not c.mentions and not instr)):
+            if topic and located and c.locator.line is not None and len(c.mentions) == 1:
+                scope = Locator(words=list(c.locator.words), line=c.locator.line)
+            if group is not None and (c.asides or (not c.mentions and not instr)
+                                      or (topic and len(c.mentions) == 1)):
                 # "the two on the left are A (top) and B (bottom)", "of the two upper parts, ..."
                 scope = Locator(words=list(c.locator.words), line=group)
                 if not c.asides:
@@ -150,7 +159,7 @@ class Reading(Ordering):
             elif located and len(targets) > 1:
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
-            elif (located and not c.mentions and c.tokens[0] in ("which", "that", "who")
+            elif (located and not c.mentions and c.tokens[0] in ("which", "that", "who", "it")
                   and last_mention is not None):
                 facts.append(Fact(last_mention, c.locator, k))  # "..., which is at the left"
             elif located and not c.mentions and not instr:
@@ -164,7 +173,14 @@ class Reading(Ordering):
                 if (c.position is not None and not targets and not c.numbers
                         and not (located and not c.mentions)):
                     pending_first = c
-                if targets:
+                if targets and c.locator.selectors == (Remaining(),) and any(
+                        t in ("after", "before", "then") for t in c.tokens):
+                    # "do the other one after the circular pin": two items, in the text's order
+                    here: list[tuple[Clause, Mention | Locator]] = [(c, m) for m in targets]
+                    rest_first = _first_index(c.tokens, GENERIC) < _first_index(
+                        c.tokens, {m.noun for m in targets if m.noun})
+                    items.extend([(c, c.locator), *here] if rest_first else [*here, (c, c.locator)])
+                elif targets:
                     for m in targets:
                         items.append((c, m))
                 elif located and not c.mentions:
@@ -205,6 +221,10 @@ class Reading(Ordering):
             ):
                 unparsed.append(" ".join(c.tokens))
 
+
+
+def _first_index(tokens: list[str], words: set[str]) -> int:
+    return next((i for i, t in enumerate(tokens) if t in words), len(tokens))
 
 
 def _merge_mentions(a: Mention, b: Mention) -> Mention | None:

@@ -260,6 +260,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     s = _ARRANGEMENT.sub(" ", s)
     s = re.sub(r"(\d)\.(?!\d)", r"\1 .", s)
     s = re.sub(r"\b(no|nr|num)\.", r"\1", s)
+    s = re.sub(r"\s-+\s", " , ", s)  # a spaced dash parts clauses: "medium gear - middle"
     s = s.replace("->", " \u21d2 ").replace("=>", " \u21d2 ").replace("-", " ")
     raw = _TOKEN.findall(s)
     words: list[str] = []

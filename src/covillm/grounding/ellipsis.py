@@ -1,0 +1,64 @@
+"""A kind said once for several parts: "all three gears: the small one is top left, the big one
+top middle", "the rectangular pins are both in the front row: small on the left, big in the
+middle".
+
+A *topic* is a kind phrase without a size (``[shape] noun``) said of several parts: after a
+quantifier ("two", "three", "both", "all") or followed by "are" or ":". Until another kind is named
+in full, a bare size word ("small", "the big one") stands for that size of the topic's kind, so
+the tokens are completed before the clauses are parsed: ``small`` → ``small rectangular pin``,
+``the big one`` → ``the big gear``. A size inside a sort ("big to small", "from small to big") is
+an order, not a part, and is left as it is.
+"""
+
+from __future__ import annotations
+
+from covillm.grounding.parse import SHAPES, SIZES, NOUNS
+
+QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})
+"""Words that make a kind phrase speak of several parts."""
+
+_SORT_WORDS = frozenset({"to", "from", "->", "towards"})
+
+
+def _topic_at(tokens: list[str], i: int) -> list[str] | None:
+    """The kind phrase ending at noun ``tokens[i]`` when it speaks of several parts."""
+    j = i - 1 if i > 0 and tokens[i - 1] in SHAPES else i
+    if j > 0 and tokens[j - 1] in SIZES:
+        return None
+    plural = any(t in QUANTIFIERS for t in tokens[max(0, j - 3):j]) or (
+        i + 1 < len(tokens) and tokens[i + 1] in ("are", ":"))
+    return tokens[j:i + 1] if plural else None
+
+
+def complete_kinds(tokens: list[str]) -> list[str]:
+    """``tokens`` with every bare size word completed by the topic's kind (module docstring)."""
+    out: list[str] = []
+    topic: list[str] | None = None
+    n = len(tokens)
+    for i, t in enumerate(tokens):
+        if t in NOUNS:
+            said = _topic_at(tokens, i)
+            if said is not None:
+                topic = said
+            elif topic is not None and i > 0 and tokens[i - 1] in SIZES | SHAPES and (
+                    t != topic[-1] or (tokens[i - 1] in SHAPES and tokens[i - 1] not in topic)):
+                topic = None  # another kind named in full ends the topic
+        nxt = tokens[i + 1] if i + 1 < n else ""
+        prev = tokens[i - 1] if i > 0 else ""
+        if (topic is not None and t in SIZES and nxt not in SHAPES | NOUNS
+                and nxt not in _SORT_WORDS and prev not in _SORT_WORDS):
+            out.append(t)
+            out.extend(topic)
+            continue
+        if topic is not None and t in ("one", "ones") and prev in SIZES and out[-1] in NOUNS:
+            continue  # "the big one": the topic's noun took its place
+        out.append(t)
+    return out
+
+
+def names_a_group(tokens: list[str]) -> bool:
+    """Whether the words speak of a group by its kind and count ("both rectangular pins", "the
+    two gears"): a bare sort then orders that group, not every part in view."""
+    return any(t in NOUNS and _topic_at(tokens, i) is not None
+               and any(q in QUANTIFIERS for q in tokens[max(0, i - 4):i + 3])
+               for i, t in enumerate(tokens))
