@@ -259,8 +259,14 @@ class Grounder(Reading, Resolving):
             # "pin first please": the other named part follows; with several, ask their order
             named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
             rest = [n for n in named if n not in instructed]
+            then_sort = find_sort(" ".join(" ".join(c.tokens) for c, _ in order_clauses
+                                           if c is not seq[0][0] and c.sort))
             if len(rest) == 1:
                 instructed += rest
+                ordered = True
+            elif rest and then_sort is not None:
+                # "do the remaining one first, then top to bottom": the rest by that sort
+                instructed += self._sorted(rest, assign, by_id, then_sort, issues)
                 ordered = True
             elif rest:
                 issues.append(Issue(

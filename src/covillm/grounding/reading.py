@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 
 from covillm.grounding import spatial
+from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
@@ -19,6 +20,7 @@ class Reading(Ordering):
     """The per-message step of :class:`~covillm.grounding.grounder.Grounder`."""
 
     vocab: Vocabulary
+    tol: float
     _names: set[str]
     _attrs: dict[str, tuple[str, str | None, str]]
 
@@ -162,6 +164,9 @@ class Reading(Ordering):
             elif (located and not c.mentions and c.tokens[0] in ("which", "that", "who", "it")
                   and last_mention is not None):
                 facts.append(Fact(last_mention, c.locator, k))  # "..., which is at the left"
+            elif (located and not c.mentions and not instr and _corrects(c.tokens)
+                  and facts and facts[-1].msg == k):
+                facts[-1].locator = c.locator  # "top left, sorry, I mean bottom left"
             elif located and not c.mentions and not instr:
                 bare.append((k, c.locator))
             elif targets and not located and not instr and not c.asides:
@@ -209,6 +214,7 @@ class Reading(Ordering):
                     seen[:] = [x for x in seen if (self._canonical(x) or x.text) != name]
                     seen.append(said)
             prev_instr = instr
+        facts.extend(continued(items, facts, points, k, self.tol))
         whole = " ".join(" ".join(c.tokens) for c, _ in clauses)
         sorted_by = any(c.sort and id(c) not in listed for c, _ in clauses)
         if items or sorted_by or ((ORDER_ALL.search(whole) or IN_ORDER.search(whole)
@@ -240,6 +246,15 @@ def _merge_mentions(a: Mention, b: Mention) -> Mention | None:
     if out.noun is None or out.noun in ("it", "it2", "them"):
         return None
     return out
+
+
+CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correction", "wait",
+                         "oops", "instead", "scratch"})
+"""Words that take back the place just said: "top left, sorry, I mean bottom left"."""
+
+
+def _corrects(tokens: list[str]) -> bool:
+    return any(t in CORRECTIONS for t in tokens[:3])
 
 
 _NEED = {"need", "needed", "want", "wanted", "required", "necessary", "use", "used", "touch"}
