@@ -400,6 +400,10 @@ class Grounder(Reading, Resolving):
                 else:
                     add(name)
                 continue
+            told = _told_by_relation(c.tokens, facts)
+            if told is not None:
+                add(told)  # "... small circular pin below it. Start with the one below."
+                continue
             if len(sels) == 1 and isinstance(sels[0], RowMember):
                 for n in self._line_order(c, sels[0], clauses, points, owner, issues):
                     add(n)
@@ -461,6 +465,16 @@ class Grounder(Reading, Resolving):
                 f"{'are' if len(missing) > 1 else 'is'}."))
             return []
         return [n for n in names if n is not None]
+
+
+def _told_by_relation(tokens: list[str], facts: list[Fact]) -> str | None:
+    """ "the one below" with no anchor: the one part a fact placed by that relation
+    ("the small circular pin below it"), if exactly one was."""
+    if not tokens or tokens[-1] not in ("above", "below", "leftof", "rightof"):
+        return None
+    called = {f.component for f in facts if f.component and f.locator.relation == tokens[-1]
+              and f.ids and len(f.ids) == 1}
+    return called.pop() if len(called) == 1 else None
 
 
 _GROUNDERS: dict[int, tuple[Catalog, Grounder]] = {}

@@ -92,6 +92,8 @@ class RelationKind(StrEnum):
     BELOW = "below"
     NEAR = "near"
     BETWEEN = "between"
+    OPPOSITE = "opposite"
+    """Diagonally opposite: nearest the anchor's reflection through the layout's centre."""
 
     @property
     def words(self) -> str:
@@ -104,7 +106,8 @@ class RelationKind(StrEnum):
 
 _REL_WORDS = {RelationKind.RIGHT_OF: "right of", RelationKind.LEFT_OF: "left of",
               RelationKind.ABOVE: "above", RelationKind.BELOW: "below",
-              RelationKind.NEAR: "next to", RelationKind.BETWEEN: "between"}
+              RelationKind.NEAR: "next to", RelationKind.BETWEEN: "between",
+              RelationKind.OPPOSITE: "diagonally opposite"}
 
 
 @dataclass

@@ -37,7 +37,7 @@ from covillm.grounding.vocabulary import (
 )
 
 DIRS = {"left", "right", "top", "bottom", "middle"}
-RELS = {"rightof", "leftof", "above", "below", "near", "between"}
+RELS = frozenset(k.value for k in RelationKind)
 SIZES = frozenset({"small", "medium", "big"})
 SHAPES = frozenset({"circular", "rectangular"})
 NOUNS = frozenset({"gear", "pin"})
@@ -45,8 +45,7 @@ _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
 _SIZE_ENDS = {"biggest", "smallest", "big", "small"}
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
-REL_TEXT = {"rightof": "right of", "leftof": "left of", "above": "above", "below": "below",
-             "near": "next to", "between": "between"}
+REL_TEXT = {k.value: k.words for k in RelationKind}
 
 
 @dataclass

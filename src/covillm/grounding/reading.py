@@ -74,13 +74,23 @@ class Reading(Ordering):
                     and id(c) not in listed):
                 c.locator = nxt.locator
                 listed.add(id(nxt))
-        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
-            # "the one in the middle, that's the small rectangular pin": a place, then its name
+        for j, ((c, _), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
+            # "the one in the middle, that's the small rectangular pin": a place, then its name;
+            # "next to the big pin, on its right, is the medium gear": the nearer words refine
             if (nopener == "," and not c.mentions and not c.locator.empty and not c.instr
-                    and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this")
+                    and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this", "is")
                     and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
                 nxt.locator = c.locator
                 listed.add(id(c))
+                before, bopener = clauses[j - 1] if j > 0 else (None, ".")
+                if (before is not None and clauses[j][1] == "," and before.locator.relation
+                        and not before.mentions and not before.instr
+                        and c.locator.relation is not None
+                        and any(isinstance(r, Mention) and r.is_anaphor for r in c.locator.refs)):
+                    listed.add(id(before))
+                    anchor = before.locator.refs[0] if before.locator.refs else None
+                    c.locator.refs = [anchor if isinstance(r, Mention) and r.is_anaphor
+                                      and anchor is not None else r for r in c.locator.refs]
         for c, opener in clauses:
             if id(c) in listed or c.negated or _dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is

@@ -315,6 +315,10 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append(at(i + 2) + "of")
             i += 4 if at(i + 3) == "of" else 5
             continue
+        if t in ("on", "to") and at(i + 1) == "its" and at(i + 2) in ("right", "left"):
+            out.extend([at(i + 2) + "of", "it"])  # "on its right": right of the part just named
+            i += 4 if at(i + 3) == "side" else 3
+            continue
         if t in ("right", "left") and at(i + 1) == "of":
             out.append(t + "of")
             i += 2
@@ -322,6 +326,13 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         if t == "on" and at(i + 1) == "top" and at(i + 2) == "of":
             out.append("above")
             i += 3
+            continue
+        if (t == "opposite" or (t == "diagonally" and at(i + 1) == "opposite")
+                or (t == "across" and at(i + 1) == "from")):
+            out.append("opposite")  # "diagonally opposite the gear", "across from it"
+            i += 2 if t != "opposite" else 1
+            if at(i) in ("to", "of", "from"):
+                i += 1
             continue
         if t in ("above", "over"):
             out.append("above")
@@ -366,6 +377,10 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
                                            and at(i + 2) == "end"):
             out.append("finally")
             i += 1 if t in ("finally", "lastly") else 3
+            continue
+        if t in ("start", "starting", "begin", "beginning") and at(i + 1) == "with":
+            out.append("first")  # "start with the one below": that one first
+            i += 2
             continue
         if t in ("firstly", "initially"):
             out.append("first")
