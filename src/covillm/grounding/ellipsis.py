@@ -12,7 +12,7 @@ an order, not a part, and is left as it is.
 
 from __future__ import annotations
 
-from covillm.grounding.parse import SHAPES, SIZES, NOUNS
+from covillm.grounding.parse import NOUNS, SHAPES, SIZES
 
 QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})
 """Words that make a kind phrase speak of several parts."""

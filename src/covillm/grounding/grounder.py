@@ -24,8 +24,8 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
-from covillm.grounding.ellipsis import complete_kinds, names_a_group
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
+from covillm.grounding.ellipsis import complete_kinds, names_a_group
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.order import (
     ANY_ORDER,

@@ -7,10 +7,10 @@ import itertools
 from covillm.grounding import spatial
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
-from covillm.grounding.ellipsis import QUANTIFIERS
-from covillm.grounding.parse import NOUNS, DIRS, GENERIC, REL_TEXT, RELS, Clause, Locator
+from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause, Locator
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import Vocabulary
@@ -82,7 +82,7 @@ class Reading(Ordering):
                     and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
                 nxt.locator = c.locator
                 listed.add(id(c))
-                before, bopener = clauses[j - 1] if j > 0 else (None, ".")
+                before = clauses[j - 1][0] if j > 0 else None
                 if (before is not None and clauses[j][1] == "," and before.locator.relation
                         and not before.mentions and not before.instr
                         and c.locator.relation is not None

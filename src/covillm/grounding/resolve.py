@@ -184,7 +184,7 @@ class Resolving:
                 elif sel.kind is RelationKind.NEAR:
                     ids = spatial.nearest(cands, refs[0], self.margin)
                 elif sel.kind is RelationKind.OPPOSITE:
-                    ids = spatial.opposite(cands, refs[0], self.margin)
+                    ids = spatial.opposite(cands, refs[0], self.tol, self.margin)
                 elif spatial_pick:
                     keep = _halfplane(cands, refs[0], sel.kind.removesuffix("of"), self.tol)
                     cands = [p for p in cands if p.id in keep]

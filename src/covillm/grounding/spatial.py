@@ -180,17 +180,22 @@ def nearest(points: Sequence[Point], ref: Point, margin: float = MARGIN_PX) -> l
                  margin)
 
 
-def opposite(points: Sequence[Point], ref: Point, margin: float = MARGIN_PX) -> list[int]:
+def opposite(points: Sequence[Point], ref: Point, tol: float = TOL_PX,
+             margin: float = MARGIN_PX) -> list[int]:
     """The part diagonally opposite ``ref``: nearest ``2 c - ref``, the reflection of ``ref``
-    through the centroid ``c`` of all the points, and on the other side of ``c`` on both axes."""
+    through the centroid ``c`` of all the points, among the parts more than ``tol`` beyond ``c``
+    on the other side on both axes (``ref`` itself more than ``tol`` off ``c`` on both: a row or
+    a column has no diagonal)."""
     if len(points) < 2:
         return []
     cu = sum(p.u for p in points) / len(points)
     cv = sum(p.v for p in points) / len(points)
+    if abs(ref.u - cu) <= tol or abs(ref.v - cv) <= tol:
+        return []
     tu, tv = 2 * cu - ref.u, 2 * cv - ref.v
     return _best([(math.hypot(p.u - tu, p.v - tv), p.id) for p in points
-                  if p.id != ref.id and (p.u - cu) * (ref.u - cu) < 0
-                  and (p.v - cv) * (ref.v - cv) < 0], margin)
+                  if p.id != ref.id and (p.u - cu) * (ref.u - cu) < -tol * abs(ref.u - cu)
+                  and (p.v - cv) * (ref.v - cv) < -tol * abs(ref.v - cv)], margin)
 
 
 def between(points: Sequence[Point], a: Point, b: Point, margin: float = MARGIN_PX) -> list[int]:

@@ -1,0 +1,61 @@
+"""Spoken forms: corrections, inverted relations, references back to a relation, sorts for the
+rest, the other one in an order, diagonally opposite."""
+
+from __future__ import annotations
+
+from tests.grounding.grounding_helpers import scene, steps
+
+CORNERS = scene((1, "big rectangular pin", 90, 80), (2, "medium gear", 560, 90),
+                (3, "small circular pin", 100, 410), (4, "big gear", 550, 400))
+PAIR = scene((1, "medium rectangular pin", 200, 250), (2, "big circular pin", 440, 240))
+COLUMN = scene((1, "medium circular pin", 320, 80), (2, "medium gear", 300, 240),
+               (3, "small rectangular pin", 340, 400))
+
+
+def test_a_correction_replaces_the_place_just_said() -> None:
+    assert steps(CORNERS, "The small circular pin is top left, sorry, I mean bottom left. "
+                          "Put it in.") == [("small circular pin", 3)]
+    assert steps(CORNERS, "The small circular pin is top left. Put it in.") is None
+
+
+def test_the_other_one_in_an_order_is_never_dropped() -> None:
+    text = ("The circular pin is the big one on the right; the other one is a medium rectangular "
+            "pin. Do the other one after the circular pin.")
+    assert steps(PAIR, text) == [("big circular pin", 2), ("medium rectangular pin", 1)]
+    text = text.replace("after", "before")
+    assert steps(PAIR, text) == [("medium rectangular pin", 1), ("big circular pin", 2)]
+
+
+def test_an_inverted_relation_with_a_refinement() -> None:
+    text = ("Next to the big rectangular pin, on its right, is the medium gear. The big "
+            "rectangular pin is top left. Medium gear, then big rectangular pin.")
+    assert steps(CORNERS, text) == [("medium gear", 2), ("big rectangular pin", 1)]
+
+
+def test_the_one_below_refers_to_the_part_placed_below() -> None:
+    text = ("Left side: big rectangular pin on top, small circular pin below it. "
+            "Start with the one below.")
+    assert steps(CORNERS, text) == [("small circular pin", 3), ("big rectangular pin", 1)]
+
+
+def test_first_then_a_sort_for_the_rest() -> None:
+    text = ("the one in the middle is the medium gear. the one on top of it is the medium "
+            "circular pin. the remaining one is the small rectangular pin. do the remaining one "
+            "first, then top to bottom.")
+    assert steps(COLUMN, text) == [("small rectangular pin", 3), ("medium circular pin", 1),
+                                   ("medium gear", 2)]
+
+
+def test_diagonally_opposite() -> None:
+    text = ("The part diagonally opposite the big gear is the big rectangular pin. The big gear "
+            "is bottom right. Install the pin, then the gear.")
+    assert steps(CORNERS, text) == [("big rectangular pin", 1), ("big gear", 4)]
+    row = scene((1, "small gear", 100, 240), (2, "big gear", 540, 235))
+    assert steps(row, "The big gear is on the right. The part opposite it is the small gear. "
+                      "Assemble the small gear.") is None  # a row has no diagonal
+
+
+def test_a_kind_said_once_for_several_parts() -> None:
+    text = ("the two gears are on the right side - medium at the back, big at the front. "
+            "big one first.")
+    assert steps(CORNERS, text) == [("big gear", 4), ("medium gear", 2)]
