@@ -15,7 +15,8 @@ import itertools
 
 from covillm.grounding import spatial
 from covillm.grounding.language import Extreme, Mention, RowMember
-from covillm.grounding.parse import Clause, Locator
+from covillm.grounding.locator import Locator
+from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact, line_of
 
 

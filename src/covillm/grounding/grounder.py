@@ -27,6 +27,7 @@ from covillm.grounding import sizes, spatial
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.ellipsis import complete_kinds, names_a_group
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
+from covillm.grounding.locator import Locator
 from covillm.grounding.order import (
     ANY_ORDER,
     BY_SIZE,
@@ -37,7 +38,7 @@ from covillm.grounding.order import (
     SIZE_STARTS,
     find_sort,
 )
-from covillm.grounding.parse import Clause, ClauseParser, Locator
+from covillm.grounding.parse import Clause, ClauseParser
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
 from covillm.grounding.reading import Reading
 from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of

@@ -92,6 +92,10 @@ class RelationKind(StrEnum):
     BELOW = "below"
     NEAR = "near"
     BETWEEN = "between"
+    ABOVE_LEFT = "aboveleft"
+    ABOVE_RIGHT = "aboveright"
+    BELOW_LEFT = "belowleft"
+    BELOW_RIGHT = "belowright"
     OPPOSITE = "opposite"
     """Diagonally opposite: nearest the anchor's reflection through the layout's centre."""
 
@@ -107,6 +111,10 @@ class RelationKind(StrEnum):
 _REL_WORDS = {RelationKind.RIGHT_OF: "right of", RelationKind.LEFT_OF: "left of",
               RelationKind.ABOVE: "above", RelationKind.BELOW: "below",
               RelationKind.NEAR: "next to", RelationKind.BETWEEN: "between",
+              RelationKind.ABOVE_LEFT: "above and left of",
+              RelationKind.ABOVE_RIGHT: "above and right of",
+              RelationKind.BELOW_LEFT: "below and left of",
+              RelationKind.BELOW_RIGHT: "below and right of",
               RelationKind.OPPOSITE: "diagonally opposite"}
 
 

@@ -13,7 +13,8 @@ from covillm.catalog import Catalog
 from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import Mention, RowMember
-from covillm.grounding.parse import Clause, Locator
+from covillm.grounding.locator import Locator
+from covillm.grounding.parse import Clause
 from covillm.grounding.questions import join_ids
 from covillm.grounding.resolve import Fact, line_of
 from covillm.grounding.segment import SENTENCE
@@ -44,8 +45,7 @@ BY_SIZE = re.compile(r"\b(?:(?:in )?order of size|by size|sorted by size|accordi
 _CIRCULAR = re.compile(r"\b(clockwise|counterclockwise|anticlockwise|counter clockwise"
                        r"|anti clockwise)\b")
 _CIRCLE_START = re.compile(r"\b(?:from|at|with) (?:the )?(top|bottom|left|right)(?: (left|right))?")
-_CORNER_DIRS = {"top": (0.0, -1.0), "bottom": (0.0, 1.0), "left": (-1.0, 0.0),
-                "right": (1.0, 0.0)}
+
 
 
 def find_sort(text: str) -> tuple[str, str] | None:
@@ -183,8 +183,8 @@ class Ordering:
             return names
         cu = sum(p.u for p in pts) / len(pts)
         cv = sum(p.v for p in pts) / len(pts)
-        du = sum(_CORNER_DIRS[w][0] for w in where.split("-"))
-        dv = sum(_CORNER_DIRS[w][1] for w in where.split("-"))
+        du = sum(spatial.DIRECTIONS[w][0] for w in where.split("-"))
+        dv = sum(spatial.DIRECTIONS[w][1] for w in where.split("-"))
         a0 = math.atan2(dv, du)
         sign = 1.0 if turn == "clockwise" else -1.0
         angle = {n: math.atan2(by_id[assign[n]].v - cv, by_id[assign[n]].u - cu) for n in names}

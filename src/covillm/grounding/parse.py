@@ -8,25 +8,19 @@ word ("assemble", "first", "then", "before", a numbered list) are the instructio
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from covillm.grounding.grammar import TRIGGERS, selector_at
 from covillm.grounding.language import (
-    ExplicitId,
-    Extreme,
     Mention,
     Ordinal,
-    Reference,
-    Region,
-    Relation,
     RelationKind,
     Remaining,
     RowMember,
-    Selector,
     Side,
     Superlative,
-    describe_all,
 )
+from covillm.grounding.locator import Locator
 from covillm.grounding.vocabulary import (
     LINKERS,
     ORDINALS,
@@ -46,71 +40,6 @@ _SIZE_ENDS = {"biggest", "smallest", "big", "small"}
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
-
-
-@dataclass
-class Locator:
-    """Every spatial constraint of one clause (see :mod:`covillm.grounding.spatial`)."""
-
-    words: list[str] = field(default_factory=list)
-    id: int | None = None
-    h: str | None = None
-    v: str | None = None
-    ordinal: tuple[int, str] | None = None
-    line: tuple[str, str | int] | None = None
-    relation: str | None = None
-    refs: list[Mention | int] = field(default_factory=list)
-    size: tuple[bool, int] | None = None
-    remaining: bool = False
-
-    @property
-    def empty(self) -> bool:
-        return (self.id is None and self.h is None and self.v is None and self.ordinal is None
-                and self.line is None and self.relation is None and self.size is None
-                and not self.remaining)
-
-    @property
-    def selectors(self) -> tuple[Selector, ...]:
-        """What the clause said, as typed selectors (:mod:`covillm.grounding.language`)."""
-        out: list[Selector] = []
-        if self.id is not None:
-            out.append(ExplicitId(self.id))
-        if self.line is not None:
-            axis, sel = self.line
-            out.append(RowMember("row" if axis == "row" else "column", sel))
-        pick = self._pick()
-        if pick is not None and not isinstance(pick, Superlative):
-            out.append(pick)
-        if self.relation is not None:
-            out.append(Relation(RelationKind(self.relation), tuple(self.refs)))
-        if isinstance(pick, Superlative):
-            out.append(pick)
-        if self.remaining and not out:
-            out.append(Remaining())
-        return tuple(out)
-
-    def _pick(self) -> Selector | None:
-        if self.ordinal is not None:
-            return Ordinal(self.ordinal[0], Side(self.ordinal[1]))
-        if self.h and self.v and not (self.h == "middle" and self.v == "middle"):
-            return Region(None if self.h == "middle" else self.h,  # type: ignore[arg-type]
-                          None if self.v == "middle" else self.v)  # type: ignore[arg-type]
-        if self.h == "middle" or self.v == "middle":
-            return Region(None, None)
-        side = self.h or self.v
-        if side:
-            return Extreme(Side(side))
-        if self.size is not None:
-            return Superlative(self.size[0], self.size[1])
-        return None
-
-    @property
-    def reference(self) -> Reference:
-        return Reference(None, self.selectors)
-
-    @property
-    def text(self) -> str:
-        return describe_all(self.selectors) or ", ".join(self.words)
 
 
 @dataclass

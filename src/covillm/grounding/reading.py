@@ -9,8 +9,9 @@ from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.language import Mention, Remaining
+from covillm.grounding.locator import Locator
 from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
-from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause, Locator
+from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import Vocabulary
@@ -85,12 +86,14 @@ class Reading(Ordering):
                 before = clauses[j - 1][0] if j > 0 else None
                 if (before is not None and clauses[j][1] == "," and before.locator.relation
                         and not before.mentions and not before.instr
-                        and c.locator.relation is not None
-                        and any(isinstance(r, Mention) and r.is_anaphor for r in c.locator.refs)):
+                        and id(before) not in listed):
                     listed.add(id(before))
                     anchor = before.locator.refs[0] if before.locator.refs else None
-                    c.locator.refs = [anchor if isinstance(r, Mention) and r.is_anaphor
-                                      and anchor is not None else r for r in c.locator.refs]
+                    if c.locator.relation is not None:  # "next to X, on its right": X's right
+                        c.locator.refs = [anchor if isinstance(r, Mention) and r.is_anaphor
+                                          and anchor is not None else r
+                                          for r in c.locator.refs]
+                    nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"
         for c, opener in clauses:
             if id(c) in listed or c.negated or _dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is

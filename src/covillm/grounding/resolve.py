@@ -27,7 +27,7 @@ from covillm.grounding.language import (
     Selector,
     Superlative,
 )
-from covillm.grounding.parse import Locator
+from covillm.grounding.locator import Locator
 from covillm.grounding.questions import join_ids
 
 
@@ -266,6 +266,6 @@ def _pick(sel: Selector, cands: list[spatial.Point], tol: float, margin: float) 
 
 def _halfplane(points: list[spatial.Point], ref: spatial.Point, direction: str,
                tol: float) -> set[int]:
-    du, dv = {"right": (1, 0), "left": (-1, 0), "above": (0, -1), "below": (0, 1)}[direction]
+    du, dv = spatial.DIRECTIONS[direction]
     return {p.id for p in points
             if p.id != ref.id and (p.u - ref.u) * du + (p.v - ref.v) * dv > tol}

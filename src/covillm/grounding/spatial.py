@@ -150,15 +150,21 @@ def lines(points: Sequence[Point], axis: Literal["row", "column"],
     return out
 
 
-_DIRS: dict[str, tuple[float, float]] = {
+_D = 0.5 ** 0.5
+DIRECTIONS: dict[str, tuple[float, float]] = {
     "right": (1.0, 0.0), "left": (-1.0, 0.0), "above": (0.0, -1.0), "below": (0.0, 1.0),
+    "top": (0.0, -1.0), "bottom": (0.0, 1.0),
+    "aboveleft": (-_D, -_D), "aboveright": (_D, -_D), "belowleft": (-_D, _D),
+    "belowright": (_D, _D),
 }
+"""Unit vectors in the overlay (``u`` right, ``v`` down) of every direction the words name:
+sides, relations and the diagonal relations ("above and to the left of")."""
 
 
 def relation(points: Sequence[Point], ref: Point, direction: str, tol: float = TOL_PX,
              margin: float = MARGIN_PX) -> list[int]:
     """The part right of / left of / above / below ``ref`` (see the module docstring)."""
-    du, dv = _DIRS[direction]
+    du, dv = DIRECTIONS[direction]
     cone: list[tuple[float, int]] = []
     half: list[tuple[float, int]] = []
     for p in points:

@@ -414,6 +414,33 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         else:
             out.append(t)
         i += 1
+    return _diagonals(out)
+
+
+_VERTICAL = {"above": "above", "below": "below"}
+_HORIZONTAL = {"leftof": "left", "rightof": "right"}
+
+
+def _diagonals(w: list[str]) -> list[str]:
+    """ "above and to the left of it" → ``aboveleft it``: two relations of crossing axes joined by
+    "and" (either order) are one diagonal relation."""
+    out: list[str] = []
+    i = 0
+    while i < len(w):
+        a, mid = w[i], w[i + 1] if i + 1 < len(w) else ""
+        j = i + 2 if mid == "and" else i + 1
+        b = w[j] if j < len(w) else ""
+        if a in _VERTICAL and b in _HORIZONTAL:
+            out.append(_VERTICAL[a] + _HORIZONTAL[b])
+            i = j + 1
+        elif a in _HORIZONTAL and b in _VERTICAL and mid == "and":
+            out.append(_VERTICAL[b] + _HORIZONTAL[a])
+            i = j + 1
+            if i < len(w) and w[i] == "of":
+                i += 1  # "left of and above it" reads "left and above of it" too
+        else:
+            out.append(a)
+            i += 1
     return out
 
 

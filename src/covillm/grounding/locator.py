@@ -1,0 +1,110 @@
+"""Every spatial constraint one clause puts on a part, and how later words refine it.
+
+A :class:`Locator` holds what the words said (an id, sides, an ordinal, a row or column, a
+relation to other parts, a size rank, "the remaining one"); :attr:`Locator.selectors` turns it
+into the typed selectors of :mod:`covillm.grounding.language` that the resolver reads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from covillm.grounding.language import (
+    ExplicitId,
+    Extreme,
+    Mention,
+    Ordinal,
+    Reference,
+    Region,
+    Relation,
+    RelationKind,
+    Remaining,
+    RowMember,
+    Selector,
+    Side,
+    Superlative,
+    describe_all,
+)
+
+
+@dataclass
+class Locator:
+    """Every spatial constraint of one clause (see :mod:`covillm.grounding.spatial`)."""
+
+    words: list[str] = field(default_factory=list)
+    id: int | None = None
+    h: str | None = None
+    v: str | None = None
+    ordinal: tuple[int, str] | None = None
+    line: tuple[str, str | int] | None = None
+    relation: str | None = None
+    refs: list[Mention | int] = field(default_factory=list)
+    size: tuple[bool, int] | None = None
+    remaining: bool = False
+
+    @property
+    def empty(self) -> bool:
+        return (self.id is None and self.h is None and self.v is None and self.ordinal is None
+                and self.line is None and self.relation is None and self.size is None
+                and not self.remaining)
+
+    @property
+    def selectors(self) -> tuple[Selector, ...]:
+        """What the clause said, as typed selectors (:mod:`covillm.grounding.language`)."""
+        out: list[Selector] = []
+        if self.id is not None:
+            out.append(ExplicitId(self.id))
+        if self.line is not None:
+            axis, sel = self.line
+            out.append(RowMember("row" if axis == "row" else "column", sel))
+        pick = self._pick()
+        if pick is not None and not isinstance(pick, Superlative):
+            out.append(pick)
+        if self.relation is not None:
+            out.append(Relation(RelationKind(self.relation), tuple(self.refs)))
+        if isinstance(pick, Superlative):
+            out.append(pick)
+        if self.remaining and not out:
+            out.append(Remaining())
+        return tuple(out)
+
+    def _pick(self) -> Selector | None:
+        if self.ordinal is not None:
+            return Ordinal(self.ordinal[0], Side(self.ordinal[1]))
+        if self.h and self.v and not (self.h == "middle" and self.v == "middle"):
+            return Region(None if self.h == "middle" else self.h,  # type: ignore[arg-type]
+                          None if self.v == "middle" else self.v)  # type: ignore[arg-type]
+        if self.h == "middle" or self.v == "middle":
+            return Region(None, None)
+        side = self.h or self.v
+        if side:
+            return Extreme(Side(side))
+        if self.size is not None:
+            return Superlative(self.size[0], self.size[1])
+        return None
+
+    @property
+    def reference(self) -> Reference:
+        return Reference(None, self.selectors)
+
+    @property
+    def text(self) -> str:
+        return describe_all(self.selectors) or ", ".join(self.words)
+
+    def refined_by(self, nearer: Locator) -> Locator:
+        """This place narrowed by words said after it ("right of it, at the top"): every
+        constraint of ``nearer`` replaces or adds to this one's (its relation too, when it has
+        one); the words are both."""
+        out = dataclasses.replace(self, words=[*self.words, *nearer.words],
+                                  refs=list(self.refs))
+        for f in dataclasses.fields(self):
+            if f.name in ("words", "refs"):
+                continue
+            value = getattr(nearer, f.name)
+            if value is not None and value is not False:
+                setattr(out, f.name, value)
+        if nearer.relation is not None:
+            out.refs = list(nearer.refs)
+        return out
+
