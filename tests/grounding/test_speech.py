@@ -59,3 +59,44 @@ def test_a_kind_said_once_for_several_parts() -> None:
     text = ("the two gears are on the right side - medium at the back, big at the front. "
             "big one first.")
     assert steps(CORNERS, text) == [("big gear", 4), ("medium gear", 2)]
+
+
+ROW = scene((1, "big circular pin", 120, 240), (2, "medium rectangular pin", 320, 230),
+            (3, "big gear", 520, 250))
+
+
+def test_the_right_end_is_a_place_not_the_verb_end() -> None:
+    text = ("The big gear is the one on the right end, and the big circular pin is the leftmost. "
+            "The other one is the medium rectangular pin. Assemble the other one.")
+    assert steps(ROW, text) == [("medium rectangular pin", 2)]
+
+
+def test_just_that() -> None:
+    assert steps(ROW, "The gear's the big one on the right. Just that, please.") == [
+        ("big gear", 3)]
+
+
+def test_a_plural_kind_with_a_sort_in_the_next_clause() -> None:
+    grid = scene((1, "big gear", 500, 120), (2, "medium gear", 320, 400),
+                 (3, "small circular pin", 100, 200))
+    assert steps(grid, "Big gear: top right. Medium gear: bottom middle. Assemble the gears, "
+                       "smallest first.") == [("medium gear", 2), ("big gear", 1)]
+
+
+def test_a_place_said_after_the_other_one_wins() -> None:
+    four = scene((1, "big gear", 380, 300), (2, "small gear", 200, 150),
+                 (3, "medium circular pin", 560, 140), (4, "small rectangular pin", 250, 420))
+    text = ("The biggest one is the big gear. The small gear is the other gear, upper left. "
+            "Put the small gear in, then the big one.")
+    assert steps(four, text) == [("small gear", 2), ("big gear", 1)]
+
+
+def test_diagonal_relations() -> None:
+    four = scene((1, "big gear", 380, 300), (2, "small gear", 200, 150),
+                 (3, "medium circular pin", 560, 140), (4, "small rectangular pin", 250, 420))
+    text = ("The big gear is the one near the centre. The small rectangular pin is the one below "
+            "and left of it. Assemble the big gear, followed by the small rectangular pin.")
+    assert steps(four, text) == [("big gear", 1), ("small rectangular pin", 4)]
+    text = text.replace("below and left of it", "above and to the right of it")
+    assert steps(four, text.replace("small rectangular pin", "medium circular pin")) == [
+        ("big gear", 1), ("medium circular pin", 3)]

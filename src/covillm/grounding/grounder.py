@@ -371,7 +371,7 @@ class Grounder(Reading, Resolving):
             if isinstance(it, Mention):
                 item_name, iss = resolve(it)
                 fits = [n for n in full if self._fits(it, n)]
-                start = c.sort
+                start = c.sort or _sort_said_after(c, clauses)
                 if (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and start
                         and all(n in assign for n in fits)):
                     for n in self._sorted(fits, assign, by_id, (start, start), issues):
@@ -466,6 +466,18 @@ class Grounder(Reading, Resolving):
                 f"{'are' if len(missing) > 1 else 'is'}."))
             return []
         return [n for n in names if n is not None]
+
+
+def _sort_said_after(c: Clause, clauses: list[tuple[Clause, str]]) -> str | None:
+    """ "Assemble the gears, smallest first": a sort said on its own right after the clause, in
+    the same sentence."""
+    at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
+    if at is None or at + 1 >= len(clauses):
+        return None
+    nxt, opener = clauses[at + 1]
+    if opener in SENTENCE or nxt.mentions or not nxt.locator.empty:
+        return None
+    return nxt.sort
 
 
 def _told_by_relation(tokens: list[str], facts: list[Fact]) -> str | None:

@@ -67,6 +67,19 @@ class Reading(Ordering):
             if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
                     and nxt.instr):
                 c.instr = True
+        for c, _ in clauses:
+            # "Just that, please.": an instruction for the part just named
+            words = [t for t in c.tokens if t not in ("please", "one", "part")]
+            if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}
+                    and set(words) & {"that", "this", "it"}):
+                c.instr = True
+        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+            # "the small gear is the other gear, top left": the place said beats "the other"
+            if (nopener == "," and c.mentions and c.locator.selectors == (Remaining(),)
+                    and not nxt.mentions and not nxt.locator.empty and not nxt.instr
+                    and not nxt.locator.remaining and id(nxt) not in listed):
+                c.locator = c.locator.refined_by(nxt.locator)
+                listed.add(id(nxt))
         for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
             # "the small round pin, top right": a name, then its place in a clause of its own
             if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
@@ -260,6 +273,8 @@ def _merge_mentions(a: Mention, b: Mention) -> Mention | None:
         return None
     return out
 
+
+_JUST_THAT = frozenset({"just", "only", "that", "this", "it"})
 
 CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correction", "wait",
                          "oops", "instead", "scratch"})

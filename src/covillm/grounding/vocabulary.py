@@ -378,6 +378,10 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append("finally")
             i += 1 if t in ("finally", "lastly") else 3
             continue
+        if t in ("end", "ends", "edge", "side") and out and out[-1] in (
+                "left", "right", "top", "bottom"):
+            i += 1  # "the one on the right end": a place, not the verb "end"
+            continue
         if t in ("start", "starting", "begin", "beginning") and at(i + 1) == "with":
             out.append("first")  # "start with the one below": that one first
             i += 2
