@@ -100,3 +100,23 @@ def test_diagonal_relations() -> None:
     text = text.replace("below and left of it", "above and to the right of it")
     assert steps(four, text.replace("small rectangular pin", "medium circular pin")) == [
         ("big gear", 1), ("medium circular pin", 3)]
+
+
+def test_a_kind_sorted_inside_an_order_is_no_listing() -> None:
+    three = scene((1, "medium gear", 320, 100), (2, "small rectangular pin", 150, 380),
+                  (3, "medium circular pin", 500, 390))
+    text = ("medium gear top, small rectangular pin bottom left, medium circular pin bottom "
+            "right. all three, the pins first from left to right, then the gear")
+    assert steps(three, text) == [("small rectangular pin", 2), ("medium circular pin", 3),
+                                  ("medium gear", 1)]
+
+
+def test_a_row_goes_on_in_the_and_clause_only() -> None:
+    grid = scene((1, "big rectangular pin", 150, 120), (2, "small circular pin", 330, 110),
+                 (3, "medium gear", 160, 360), (4, "small gear", 480, 370))
+    text = ("the top row has the big rectangular pin on the left and the small round pin on the "
+            "right. assemble the small round pin.")
+    assert steps(grid, text) == [("small circular pin", 2)]
+    text = ("the top row has the big rectangular pin on the left, the small gear is on the right."
+            " assemble the small gear.")
+    assert steps(grid, text) == [("small gear", 4)]

@@ -109,8 +109,8 @@ class Ordering:
                         f"You listed the parts {m[1]} as {join_ids(numbers)}, but I see them "
                         f"as {join_ids(truth)}. Which is right?"))
                 continue
-            if len(names) < 2:
-                continue
+            if len(names) < 2 or any(mm.size is None for mm in names):
+                continue  # "all three, the pins first from left to right": a sort, no listing
             used.update(id(c) for c in sent)
             pts = points
             line = next((c.locator for c in sent if c.locator.line is not None

@@ -237,6 +237,8 @@ class ClauseParser:
         if got is None:
             return False
         sels, n = got
+        if any(isinstance(sel, Ordinal) for sel in sels) and self.at(n) in ("to", "towards"):
+            return False  # "the pins first from left to right": a sort, not "1st from left"
         loc = self.loc
         for sel in sels:
             if isinstance(sel, Ordinal):
@@ -336,7 +338,9 @@ class ClauseParser:
         loc = self.loc
         if nxt == "from" and (nxt2 in DIRS or (nxt2 == "the" and nxt3 in DIRS)):
             side = nxt2 if nxt2 in DIRS else nxt3
-            if side != "middle":
+            after = j + (2 if nxt2 in DIRS else 3)
+            sweep = after < len(self.t) and self.t[after] in ("to", "towards")
+            if side != "middle" and not sweep:  # "first from left to right" is a sort
                 loc.ordinal = (k if k > 0 else 1, side if k > 0 else Side(side).opposite.value)
                 loc.words.append(f"{t} from the {side}")
                 self.i = j + (2 if nxt2 in DIRS else 3)

@@ -58,6 +58,7 @@ class Reading(Ordering):
         pending_first: Clause | None = None
         last_mention: Mention | None = None
         scope: Locator | None = None
+        carry: tuple[str, str | int] | None = None  # the row an "and" clause may go on in
         seen: list[Mention] = []
         listing_facts, listing_issues, listed = self._listing(clauses, points, k)
         facts.extend(listing_facts)
@@ -180,6 +181,11 @@ class Reading(Ordering):
                 for loc in [c.locator, *(a for _, a in c.asides)]:
                     if not loc.empty and loc.line is None:
                         loc.line = scope.line
+            elif (carry is not None and opener == "and" and c.locator.line is None
+                  and _along(c.locator, carry)):
+                c.locator.line = carry  # "the big pin on the left and the small pin on the right"
+            carry = (c.locator.line if not instr and located and c.locator.relation is None
+                     and _along(c.locator, c.locator) else None)
             for m, loc in c.asides:
                 facts.append(Fact(m, loc, k))
             if located and len(targets) == 1:
@@ -293,6 +299,19 @@ def _dismissal(tokens: list[str]) -> bool:
     return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
         t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
                                                 for t in tokens)
+
+
+def _along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
+    """Whether ``loc`` is only a side along ``line`` ("on the right" along a row): the one place
+    an "and" clause may take its line from the clause before it."""
+    axis = (line.line if isinstance(line, Locator) else line) or ("", "")
+    only = (loc.id is None and loc.ordinal is None and loc.relation is None and loc.size is None
+            and not loc.remaining)
+    if axis[0] == "row":
+        return only and loc.h in ("left", "right") and loc.v is None
+    if axis[0] == "column":
+        return only and loc.v in ("top", "bottom") and loc.h is None
+    return False
 
 
 def _group_line(c: Clause) -> tuple[str, str] | None:
