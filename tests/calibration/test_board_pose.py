@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from covillm.board import slot_pose_base
 from covillm.calibration.board_pose import (
     T_plate_marker,
     plate_from_marker,
@@ -15,7 +16,6 @@ from covillm.calibration.errors import CalibrationError
 from covillm.calibration.handeye import pose_error
 from covillm.config import CellConfig
 from covillm.geometry.transforms import T_from_xyz_rpy, invert, make_T, rotation_from_rpy
-from covillm.twin.scene import slot_pose_base
 from tests.calibration.synth_views import view_from
 
 

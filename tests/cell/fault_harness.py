@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from covillm.board import slot_pose_base
 from covillm.camera.base import CameraError
 from covillm.camera.software import SoftwareDepthCamera
 from covillm.cell import loop as loop_module
@@ -48,7 +49,6 @@ from covillm.perception.errors import PerceptionError
 from covillm.planning.plan import Plan, PlanStep
 from covillm.planning.planner import Planner, PlanningError, PlanOutcome, RulesPlanner
 from covillm.robot.base import Robot, RobotError
-from covillm.twin.scene import slot_pose_base
 
 PARTS = ["small gear", "small rectangular pin"]
 SEED = 11

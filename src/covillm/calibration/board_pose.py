@@ -26,6 +26,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from covillm.board import (
+    BoardError,
+    find_slot,
+    load_cell_layout,
+    slot_pose_base,
+    slot_pose_in_plate,
+)
 from covillm.calibration.charuco import BOARD_MARKER, BoardView
 from covillm.calibration.errors import CalibrationError, TooFewPosesError
 from covillm.catalog import load_catalog
@@ -103,14 +110,13 @@ def configured_plate(config: CellConfig) -> NDArray[np.float64] | None:
 
 
 def slot_pose(slot_name: str, config: CellConfig) -> NDArray[np.float64]:
-    """``T_base_slot`` from the measured plate pose (the twin's layout when unmeasured)."""
-    from covillm.twin.scene import load_cell_layout, slot_pose_base, slot_pose_in_plate
-
+    """``T_base_slot`` from the measured plate pose (the nominal layout of ``data/cell.toml``
+    when unmeasured)."""
     T = configured_plate(config)
-    if T is None:
-        return slot_pose_base(slot_name, config)
     try:
-        slot = next(s for s in load_catalog().slots if s.name == slot_name)
-    except StopIteration:
-        raise CalibrationError(f"unknown slot {slot_name!r}") from None
+        if T is None:
+            return slot_pose_base(slot_name, config)
+        slot = find_slot(slot_name, load_catalog())
+    except BoardError as exc:
+        raise CalibrationError(str(exc)) from exc
     return T @ slot_pose_in_plate(slot, load_cell_layout())

@@ -166,8 +166,8 @@ class BoardRun:
 
 def expected_plate(config: CellConfig) -> NDArray[np.float64]:
     """The configured plate pose, else the layout's (where to look for the marker)."""
+    from covillm.board import T_base_plate
     from covillm.calibration.board_pose import configured_plate
-    from covillm.twin.scene import T_base_plate
 
     T = configured_plate(config)
     return T_base_plate(config) if T is None else T

@@ -15,14 +15,14 @@ def real_factory(config: CellConfig) -> CellFactory:
     """Each run connects the arm and opens the camera of ``config``; closing releases the arm."""
 
     def make(n: int) -> CellHandle:
+        from covillm.calibration.board_pose import slot_pose
         from covillm.camera.realsense import RealSenseCamera
         from covillm.robot.factory import make_robot
-        from covillm.twin.scene import slot_pose_base
 
         robot = make_robot(config)
         camera = RealSenseCamera(config.camera)
         robot.connect()
-        cell = Cell(camera=camera, robot=robot, slot_pose=lambda s: slot_pose_base(s, config),
+        cell = Cell(camera=camera, robot=robot, slot_pose=lambda s: slot_pose(s, config),
                     verify=None, name="cell")
         return CellHandle(cell=cell, robot=robot, close=robot.disconnect,
                           info={"config": "real cell"})

@@ -32,20 +32,23 @@ the lens, +x right, +y down). Geom groups: 0 cell and parts, 2 robot, 3 collisio
 from __future__ import annotations
 
 import itertools
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
-from importlib import resources
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import BaseModel, ConfigDict, ValidationError
 
-from covillm.catalog import Catalog, Part, Slot, load_catalog
+from covillm.board import (
+    BoardError,
+    CellLayout,
+    T_base_plate,
+    load_cell_layout,
+    slot_pose_base,
+)
+from covillm.catalog import Catalog, Part, load_catalog
 from covillm.config import CellConfig
-from covillm.errors import ConfigError, CovillmError
+from covillm.errors import CovillmError
 from covillm.geometry.transforms import make_T, rotation_from_rpy
 from covillm.twin import xarm6
 from covillm.twin.grasp import add_grasp_welds, body_name
@@ -60,91 +63,6 @@ HOME_Q = (0.0, -0.601, -0.503, 0.0, 1.104, 0.0)  # flange at (0.3, 0, 0.35) m, p
 
 class TwinError(CovillmError):
     """The twin could not build or run a scene as asked."""
-
-
-class _Layout(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class TableLayout(_Layout):
-    size: tuple[float, float, float]
-    center: tuple[float, float]
-
-
-class BoardLayout(_Layout):
-    origin_xy: tuple[float, float]
-    yaw: float
-    riser: float
-    gear_plate: tuple[float, float, float]
-    gear_plate_center: tuple[float, float]
-    gear_plate_yaw: float
-    shaft_diameter: float
-    shaft_height: float
-    round_hole_facets: int
-
-
-class StagingLayout(_Layout):
-    center: tuple[float, float]
-    size: tuple[float, float]
-    spacing: float
-
-
-class FitLayout(_Layout):
-    round: dict[str, float]
-    rect: dict[str, tuple[float, float]]
-    chamfer: float
-    gear_module: float
-    gear_rim_inset: float
-    pin_density: float
-    gear_density: float
-
-
-class CellLayout(_Layout):
-    table: TableLayout
-    board: BoardLayout
-    staging: StagingLayout
-    fit: FitLayout
-
-
-@lru_cache(maxsize=1)
-def load_cell_layout() -> CellLayout:
-    """The twin layout shipped in ``data/cell.toml``."""
-    ref = resources.files("covillm") / "data" / "cell.toml"
-    try:
-        return CellLayout.model_validate(tomllib.loads(ref.read_text()))
-    except (tomllib.TOMLDecodeError, ValidationError) as exc:
-        raise ConfigError(f"data/cell.toml is invalid: {exc}") from exc
-
-
-def board_top_z(config: CellConfig, layout: CellLayout, catalog: Catalog) -> float:
-    return config.robot.surface_z + layout.board.riser + catalog.board.size[2]
-
-
-def T_base_plate(config: CellConfig, layout: CellLayout | None = None,
-                 catalog: Catalog | None = None) -> NDArray[np.float64]:
-    """Pose of the task-board plate frame (corner, top face) in the base frame."""
-    layout = layout or load_cell_layout()
-    catalog = catalog or load_catalog()
-    b = layout.board
-    return make_T(rotation_from_rpy(0.0, 0.0, b.yaw),
-                  [b.origin_xy[0], b.origin_xy[1], board_top_z(config, layout, catalog)])
-
-
-def slot_pose_in_plate(slot: Slot, layout: CellLayout) -> NDArray[np.float64]:
-    """``T_plate_slot``: holes open on the plate top; shafts seat on the gear plate's top."""
-    z = layout.board.gear_plate[2] if slot.kind == "shaft" else 0.0
-    return make_T(None, [slot.position[0], slot.position[1], z])
-
-
-def slot_pose_base(slot_name: str, config: CellConfig) -> NDArray[np.float64]:
-    """``T_base_slot`` from the data files alone (the same on hardware and in the twin)."""
-    catalog = load_catalog()
-    layout = load_cell_layout()
-    try:
-        slot = next(s for s in catalog.slots if s.name == slot_name)
-    except StopIteration:
-        raise TwinError(f"unknown slot {slot_name!r}") from None
-    return T_base_plate(config, layout, catalog) @ slot_pose_in_plate(slot, layout)
 
 
 def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -361,7 +279,10 @@ class TwinScene:
 
     def slot_pose(self, slot_name: str) -> NDArray[np.float64]:
         """``T_base_slot`` (top of the slot opening; a shaft's seat on the gear plate)."""
-        return slot_pose_base(slot_name, self.config)
+        try:
+            return slot_pose_base(slot_name, self.config)
+        except BoardError as exc:
+            raise TwinError(str(exc)) from exc
 
     @property
     def T_base_plate(self) -> NDArray[np.float64]:
