@@ -20,10 +20,9 @@ import numpy as np
 import pyrealsense2 as rs
 
 from covillm.camera.base import Camera, CameraError, ColourFrame
-from covillm.camera.software import intrinsics_from_rs
+from covillm.camera.software import T_depth_colour_of, intrinsics_from_rs
 from covillm.config import CameraSettings
 from covillm.geometry.intrinsics import Intrinsics
-from covillm.geometry.transforms import invert, make_T
 
 
 def connected_serials() -> list[str]:
@@ -83,9 +82,7 @@ class RealSenseCamera(Camera):
             if s.colour:
                 colour = profile.get_stream(rs.stream.color).as_video_stream_profile()
                 self._colour_intrinsics = intrinsics_from_rs(colour.get_intrinsics(), scale)
-                ext = stream.get_extrinsics_to(colour)
-                R = np.asarray(ext.rotation, dtype=float).reshape(3, 3).T
-                self._T_depth_colour = invert(make_T(R, ext.translation))
+                self._T_depth_colour = T_depth_colour_of(stream, colour)
         except RuntimeError as exc:
             pipeline.stop()
             raise CameraError(f"cannot read the depth stream's intrinsics: {exc}") from exc

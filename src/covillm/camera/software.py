@@ -11,6 +11,11 @@ Two read-only sensor options make the frames complete:
   transform needs it: ``disparity = fx · B · 32 / Z`` (1/32-pixel units). Without it the transform
   passes frames through unchanged.
 
+:meth:`SoftwareDepthDevice.add_colour` adds an RGB8 colour sensor beside depth, with the
+depth→colour extrinsics registered the way a D435 reports them, so ``rs.align`` and the recorder
+treat it as a real colour stream. librealsense's extrinsics ``E = (R, t)`` from stream a to b map
+a point ``p_b = R p_a + t`` (``R`` stored column-major): depth→colour is ``T_colour_depth``.
+
 :class:`SoftwareDepthDevice` builds the device; :class:`SoftwareDepthCamera` is the
 :class:`~covillm.camera.base.Camera` on top of it, fed by any frame source (a callable or an
 iterable of ``uint16`` HxW arrays). The twin's simulated D435 and the image backend use it.
@@ -28,6 +33,7 @@ from numpy.typing import NDArray
 
 from covillm.camera.base import Camera, CameraError
 from covillm.geometry.intrinsics import Intrinsics
+from covillm.geometry.transforms import invert, make_T
 
 D435_BASELINE_M = 0.050
 """Distance between the D435's two infrared imagers (m)."""
@@ -71,6 +77,38 @@ def intrinsics_from_rs(intr: rs.intrinsics, depth_scale: float) -> Intrinsics:
         depth_scale=f32(depth_scale),
         coeffs=coeffs,
     )
+
+
+def rs_extrinsics(T_b_a: NDArray[np.float64]) -> rs.extrinsics:
+    """librealsense extrinsics from stream a to stream b, given ``T_b_a`` (a's frame in b):
+    ``p_b = R p_a + t``, with ``R`` written column-major as librealsense stores it."""
+    T = np.asarray(T_b_a, dtype=float)
+    out = rs.extrinsics()
+    out.rotation = [float(v) for v in T[:3, :3].flatten(order="F")]
+    out.translation = [float(v) for v in T[:3, 3]]
+    return out
+
+
+def T_depth_colour_of(depth: rs.stream_profile, colour: rs.stream_profile) -> NDArray[np.float64]:
+    """``T_depth_colour``, the colour optical frame in the depth frame, from the device's
+    depth→colour extrinsics (which are ``T_colour_depth``)."""
+    ext = depth.get_extrinsics_to(colour)
+    R = np.asarray(ext.rotation, dtype=float).reshape(3, 3).T
+    return invert(make_T(R, ext.translation))
+
+
+def check_colour_image(image: Any, intrinsics: Intrinsics, what: str = "colour frame") -> NDArray:
+    """Return ``image`` if it is an ``HxWx3`` ``uint8`` RGB image of the intrinsics' size."""
+    if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.ndim != 3 \
+            or image.shape[2] != 3:
+        shape = getattr(image, "shape", type(image).__name__)
+        raise CameraError(f"{what} must be an HxWx3 uint8 RGB image, got {shape}")
+    if image.shape[:2] != (intrinsics.height, intrinsics.width):
+        raise CameraError(
+            f"{what} is {image.shape[1]}x{image.shape[0]} but the colour intrinsics say "
+            f"{intrinsics.width}x{intrinsics.height}"
+        )
+    return image
 
 
 def check_depth_image(depth: Any, intrinsics: Intrinsics, what: str = "depth frame") -> NDArray:
@@ -123,6 +161,33 @@ class SoftwareDepthDevice:
         self.profile = self.sensor.add_video_stream(stream, True).as_video_stream_profile()
         self.sensor.add_read_only_option(rs.option.depth_units, float(intrinsics.depth_scale))
         self.sensor.add_read_only_option(rs.option.stereo_baseline, float(baseline_m * 1000.0))
+        self.colour_intrinsics: Intrinsics | None = None
+        self.colour_sensor: rs.software_sensor | None = None
+        self.colour_profile: rs.video_stream_profile | None = None
+
+    def add_colour(self, intrinsics: Intrinsics, T_depth_colour: NDArray[np.float64]) -> None:
+        """Add an RGB8 colour sensor (``intrinsics``, at the depth's fps) whose optical frame is
+        ``T_depth_colour`` in the depth frame. Call before the device is wrapped or started."""
+        if self.colour_sensor is not None:
+            raise CameraError("the software device already has a colour stream")
+        T = np.asarray(T_depth_colour, dtype=float)
+        if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+            raise CameraError("T_depth_colour must be a 4x4 rigid transform")
+        sensor = self.device.add_sensor("RGB Camera")
+        stream = rs.video_stream()
+        stream.type = rs.stream.color
+        stream.index = 0
+        stream.uid = 1
+        stream.width = intrinsics.width
+        stream.height = intrinsics.height
+        stream.fps = self.fps
+        stream.bpp = 3
+        stream.fmt = rs.format.rgb8
+        stream.intrinsics = rs_intrinsics(intrinsics)
+        profile = sensor.add_video_stream(stream, True).as_video_stream_profile()
+        self.profile.register_extrinsics_to(profile, rs_extrinsics(invert(T)))
+        self.colour_intrinsics = intrinsics
+        self.colour_sensor, self.colour_profile = sensor, profile
 
     def push(self, depth: NDArray[np.uint16], frame_number: int, timestamp_ms: float) -> None:
         """Inject one validated ``uint16`` HxW image as the next depth frame."""
@@ -135,6 +200,22 @@ class SoftwareDepthDevice:
         frame.frame_number = int(frame_number)
         frame.profile = self.profile
         self.sensor.on_video_frame(frame)
+
+    def push_colour(self, image: NDArray[np.uint8], frame_number: int,
+                    timestamp_ms: float) -> None:
+        """Inject one validated RGB ``uint8`` HxWx3 image as the next colour frame (give it the
+        depth frame's timestamp so the two are matched into one frame set)."""
+        if self.colour_sensor is None or self.colour_intrinsics is None:
+            raise CameraError("the software device has no colour stream (call add_colour)")
+        frame = rs.software_video_frame()
+        frame.pixels = np.ascontiguousarray(image)
+        frame.bpp = 3
+        frame.stride = 3 * self.colour_intrinsics.width
+        frame.timestamp = float(timestamp_ms)
+        frame.domain = rs.timestamp_domain.hardware_clock
+        frame.frame_number = int(frame_number)
+        frame.profile = self.colour_profile
+        self.colour_sensor.on_video_frame(frame)
 
 
 class SoftwareDepthCamera(Camera):
