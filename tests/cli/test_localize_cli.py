@@ -216,3 +216,32 @@ def test_recording_gives_the_image_result(
                             "--burst", "5"], monkeypatch, capsys)
     assert code_c == 2
     assert "only 4 of 5 burst frames arrived" in err_c and err_c.count("\n") == 1
+
+
+def test_recording_with_colour_draws_the_overlay_on_it(
+    inputs: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A .db3 with a colour stream: the overlay is the aligned colour (dimmed), not the height
+    map; the same recording without colour keeps the height-map overlay."""
+    pytest.importorskip("covillm.perception.localize")
+    from covillm.camera.recording import RecordingWriter
+
+    image = cv2.imread(str(inputs["png"]), cv2.IMREAD_UNCHANGED)
+    rgb = np.zeros((480, 640, 3), np.uint8)
+    rgb[..., 0], rgb[..., 1], rgb[..., 2] = 200, 40, 90  # one colour no turbo map shows
+    overlays = {}
+    for name, colour in (("rgb", rgb), ("depth", None)):
+        db3 = tmp_path / f"{name}.db3"
+        with RecordingWriter(db3, INTR, colour_intrinsics=None if colour is None else INTR,
+                             T_depth_colour=np.eye(4)) as writer:
+            for _ in range(4):
+                writer.write(image, colour=colour)
+        code, _, err = run(["localize", "--recording", str(db3), "--out", str(tmp_path / name),
+                            "--burst", "4"], monkeypatch, capsys)
+        assert code == 0, err
+        overlays[name] = cv2.imread(str(tmp_path / name / "overlay.png"))
+    dimmed = (np.array([90, 40, 200]) * 0.55).astype(np.uint8)  # BGR, outside the parts
+    lower = overlays["rgb"][500:]
+    assert np.mean(np.all(lower == dimmed, axis=2)) > 0.8
+    assert np.mean(np.all(overlays["depth"][500:] == dimmed, axis=2)) == 0.0

@@ -154,8 +154,10 @@ def localize(
     with camera:
         check_roi(cell.localization, camera.intrinsics)
         frame = capture(camera, FilterChain.from_settings(cell.filters), n, T_base_flange)
+        # the overlay is drawn on the colour aligned to depth where the source has colour
+        colour = camera.read_colour(aligned=True) if cell.camera.colour else None
     result = run_localization(frame, cell.localization, cell.extrinsic.T_flange_camera)
-    json_path, png_path = save_localization(result, out)
+    json_path, png_path = save_localization(result, out, None if colour is None else colour.image)
     _print_table(read_detections(json_path), json_path, png_path)
 
 
