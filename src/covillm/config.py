@@ -8,6 +8,7 @@ range when a value is wrong.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from datetime import datetime
 from pathlib import Path
@@ -210,11 +211,23 @@ class RobotSettings(_Section):
     approach_height: float = Field(
         0.08, ge=0.01, le=0.3, description="pre-grasp/place clearance (m)"
     )
+    joint_ranges: tuple[tuple[float, float], ...] | None = Field(
+        None, description="reduced joint ranges (rad): one [min, max] per joint J1…J6, set on "
+        "the controller's reduced mode; None = the arm's own ranges"
+    )
 
     @model_validator(mode="after")
     def _box(self) -> RobotSettings:
         if any(lo >= hi for lo, hi in zip(self.workspace_min, self.workspace_max, strict=True)):
             raise ValueError("workspace_min must be below workspace_max on every axis")
+        if self.joint_ranges is not None:
+            if len(self.joint_ranges) != 6:
+                raise ValueError(f"joint_ranges needs 6 [min, max] pairs (J1…J6), got "
+                                 f"{len(self.joint_ranges)}")
+            for k, (lo, hi) in enumerate(self.joint_ranges, 1):
+                if not -2 * math.pi <= lo < hi <= 2 * math.pi:
+                    raise ValueError(f"joint_ranges J{k}: need -2π ≤ min < max ≤ 2π rad, got "
+                                     f"[{lo}, {hi}]")
         return self
 
 

@@ -6,12 +6,15 @@ returns the codes and read-backs a test gives it. It does not simulate a control
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import pytest
 
+from covillm.config import CellConfig
 from covillm.geometry.transforms import make_T
+from covillm.robot.base import RobotError
 from covillm.robot.xarm import XArmConfig, XArmRobot, driver
 from covillm.robot.xarm.codes import XArmControllerError, XArmLimitError
 from covillm.robot.xarm.limits import ControllerLimits, XArmLimitsMismatchError
@@ -45,8 +48,8 @@ class RecordingXArm:
     def disconnect(self) -> None:
         self.connected = False
 
-    def get_reduced_states(self) -> tuple[int, list[Any]]:
-        self.calls.append(("get_reduced_states", (), {}))
+    def get_reduced_states(self, is_radian: bool | None = None) -> tuple[int, list[Any]]:
+        self.calls.append(("get_reduced_states", (), {"is_radian": is_radian}))
         return 0, self.reduced_states
 
     def get_err_warn_code(self) -> tuple[int, list[int]]:
@@ -177,3 +180,61 @@ def test_verify_limits_reads_back(factory: Factory) -> None:
     api.err_warn = [0, 11]
     with pytest.raises(XArmControllerError, match="W11"):
         robot.verify_limits()
+
+
+JOINTS_RAD = ((-3.0, 3.0), (-2.0, 2.0), (-3.5, 0.1), (-3.0, 3.0), (-1.6, 3.0), (-6.0, 6.0))
+JOINTS_DEG = [round(math.degrees(v), 2) for pair in JOINTS_RAD for v in pair]
+"""What the SDK reads back for JOINTS_RAD (degrees, rounded to 0.01°), J1 min, J1 max, …"""
+
+
+def _states(joints: list[float]) -> list[Any]:
+    return [1, [700, 100, 450, -450, 650, 0], 100, 180.0, [*joints, 0.0, 0.0], 1, 0]
+
+
+def test_configured_joint_ranges_are_set_in_degrees_and_read_back(factory: Factory) -> None:
+    factory.states = _states(JOINTS_DEG)
+    robot, api = _connected(factory, XArmConfig(joint_ranges=JOINTS_RAD))
+    (call,) = [c for c in api.calls if c[0] == "set_reduced_joint_range"]
+    assert call[2] == {"is_radian": False}
+    assert call[1][0] == pytest.approx([math.degrees(v) for p in JOINTS_RAD for v in p])
+    assert call[1][0][:2] == pytest.approx([-171.887, 171.887], abs=1e-3)  # ±3 rad
+    names = api.names()
+    assert names.index("set_reduced_joint_range") < names.index("set_reduced_mode")
+    assert [c[2] for c in api.calls if c[0] == "get_reduced_states"] == [{"is_radian": False}]
+    assert robot.motion_enabled
+    assert "joint ranges as configured" in robot.verify_limits()
+
+
+def test_no_joint_ranges_configured_none_set(factory: Factory) -> None:
+    robot, api = _connected(factory)
+    assert "set_reduced_joint_range" not in api.names()
+    assert "joint ranges" not in robot.verify_limits()
+
+
+@pytest.mark.parametrize(("joints", "words"), [
+    # the SDK clipped J3 to an arm's own -219°: the controller's range is not the config's
+    ([*JOINTS_DEG[:4], -219.0, JOINTS_DEG[5], *JOINTS_DEG[6:]], r"J3 range \[-219, 5.73\]°"),
+    ([*JOINTS_DEG[:-1], JOINTS_DEG[-1] - 0.05], "J6 range"),
+    ([], "reports no joint ranges"),
+])
+def test_joint_range_mismatch_refuses_to_move(factory: Factory, joints: list[float],
+                                              words: str) -> None:
+    factory.states = _states(joints) if joints else GOOD
+    robot = XArmRobot(XArmConfig(joint_ranges=JOINTS_RAD))
+    with pytest.raises(XArmLimitsMismatchError, match=words):
+        robot.connect()
+    api = factory.made[-1]
+    assert not robot.motion_enabled and not api.connected
+    assert "set_position" not in api.names()
+
+
+def test_joint_ranges_come_from_the_cell_config() -> None:
+    cfg = CellConfig.model_validate({"robot": {"joint_ranges": [list(p) for p in JOINTS_RAD]}})
+    assert XArmConfig.from_settings(cfg.robot).joint_ranges == JOINTS_RAD
+    with pytest.raises(ValueError, match="6 \\[min, max\\] pairs"):
+        CellConfig.model_validate({"robot": {"joint_ranges": [[-1.0, 1.0]] * 5}})
+    with pytest.raises(ValueError, match="J2: need"):
+        CellConfig.model_validate({"robot": {"joint_ranges": [[-1.0, 1.0], [1.0, -1.0]]
+                                             + [[-1.0, 1.0]] * 4}})
+    with pytest.raises(RobotError, match="min must be below"):
+        XArmConfig(joint_ranges=((0.0, 0.0),) * 6)

@@ -21,6 +21,8 @@ class XArmConfig:
 
     ``workspace_min``/``workspace_max`` bound the flange position in the base frame (m);
     ``min_surface_clearance`` is how far above ``surface_z`` the flange must stay.
+    ``joint_ranges`` (rad, one ``(min, max)`` per joint J1…J6) are set as the controller's
+    reduced joint ranges; ``None`` leaves the arm's own.
     Gripper speed is m/s (the G2 takes 15–225 mm/s), force 1–100 (the G2's own scale).
     """
 
@@ -39,6 +41,7 @@ class XArmConfig:
     flange_tcp: bool = True
     controller_limits: bool = True
     collision_sensitivity: int = 3
+    joint_ranges: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.speed_max <= 0 or self.accel_max <= 0:
@@ -51,6 +54,12 @@ class XArmConfig:
             raise RobotError(f"collision_sensitivity {self.collision_sensitivity} outside 0–5")
         if not 1 <= self.gripper_force <= 100:
             raise RobotError(f"gripper_force {self.gripper_force} outside 1–100")
+        if self.joint_ranges is not None:
+            if len(self.joint_ranges) != 6:
+                raise RobotError(f"joint_ranges needs 6 (min, max) pairs for the xArm 6, got "
+                                 f"{len(self.joint_ranges)}")
+            if any(not lo < hi for lo, hi in self.joint_ranges):
+                raise RobotError("joint_ranges: each joint's min must be below its max")
 
     @classmethod
     def from_settings(cls, settings: RobotSettings) -> XArmConfig:
@@ -62,4 +71,5 @@ class XArmConfig:
             workspace_min=settings.workspace_min,
             workspace_max=settings.workspace_max,
             surface_z=settings.surface_z,
+            joint_ranges=settings.joint_ranges,
         )
