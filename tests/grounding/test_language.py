@@ -22,7 +22,8 @@ from covillm.grounding.language import (
     Superlative,
     describe,
 )
-from covillm.grounding.vocabulary import tokenize, vocabulary_for
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import vocabulary_for
 from tests.grounding.grounding_helpers import run, scene, steps
 
 VOCAB = vocabulary_for(load_catalog())

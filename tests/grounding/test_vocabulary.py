@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from covillm.grounding.vocabulary import osa_distance, tokenize, vocabulary_for
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import osa_distance, vocabulary_for
 from tests.grounding.grounding_helpers import CATALOG
 
 V = vocabulary_for(CATALOG)

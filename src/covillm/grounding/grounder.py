@@ -43,7 +43,8 @@ from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pendin
 from covillm.grounding.reading import Reading
 from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
 from covillm.grounding.segment import SENTENCE, counting_scope, list_markers, split
-from covillm.grounding.vocabulary import tokenize, vocabulary_for
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
 _SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",

@@ -2,7 +2,7 @@
 
 A *name* is a noun of the catalog (``gear``, ``pin``; ``one`` after a size or shape word) with the
 size and shape words right before it, read from the vocabulary's canonical tokens (synonyms and
-typo repair included, :func:`covillm.grounding.vocabulary.tokenize`). It denotes every catalog
+typo repair included, :func:`covillm.grounding.tokens.tokenize`). It denotes every catalog
 part whose size, shape and noun agree with the words it has::
 
     denotes(size?, shape?, noun) = {p ∈ catalog : noun(p) = noun ∧ (size = ∅ ∨ size(p) = size)
@@ -20,7 +20,8 @@ from functools import lru_cache
 
 from covillm.catalog import Catalog
 from covillm.grounding.clauses import Spans, clauses
-from covillm.grounding.vocabulary import Vocabulary, tokenize, vocabulary_for
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import Vocabulary, vocabulary_for
 
 
 def _denotes(catalog: Catalog, size: str | None, shape: str | None, noun: str | None

@@ -3,7 +3,7 @@
 The localization list gives each detection the phrases that single it out
 (:func:`covillm.grounding.spatial.singled_out`). A planner that writes "this clause is about
 detection 3, because it is the ``2nd from top``" can be held to its quote: after the vocabulary's
-normalization (:func:`covillm.grounding.vocabulary.tokenize`: "second" and "2nd", "upper" and
+normalization (:func:`covillm.grounding.tokens.tokenize`: "second" and "2nd", "upper" and
 "top", "to the right of" → ``rightof``, "#3" and "part 3" → ``id3``), the phrase's words must be
 in the clause:
 
@@ -40,7 +40,8 @@ from covillm.catalog import Catalog
 from covillm.grounding.clauses import Spans, clauses
 from covillm.grounding.naming import names_in
 from covillm.grounding.spatial import ordinal
-from covillm.grounding.vocabulary import ORDINALS, plain, tokenize, vocabulary_for
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import ORDINALS, plain, vocabulary_for
 
 _RANKED = re.compile(r"(\d+)(?:st|nd|rd|th) from (left|right|top|bottom)")
 _EXTREME = {"leftmost": "left", "rightmost": "right", "top-most": "top", "bottom-most": "bottom"}

@@ -1,0 +1,302 @@
+"""Operator words → canonical tokens: the tokenizer and its phrase rewriting.
+
+:func:`tokenize` lowers the text, maps catalog phrases, splits tokens, repairs typos and maps
+synonyms with the word tables of :mod:`covillm.grounding.vocabulary`; the phrase pass then
+rewrites multi-word phrases into the single tokens the clause parser reads: relations ("to the
+right of" → ``rightof``, "above and to the left of" → ``aboveleft``, "diagonally opposite" →
+``opposite``), depth words (front/back/near/far, see :mod:`covillm.grounding.language`), ordering
+words ("followed by" → ``then``, "start with" → ``first``) and ids ("part 3" → ``id3``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+
+from covillm.grounding.language import (
+    DEPTH_RELATIONS,
+    DEPTH_SIDES,
+    FAR_WORDS,
+    NEAR_WORDS,
+    OPERATOR_WORDS,
+    Side,
+)
+from covillm.grounding.vocabulary import (
+    ARRANGEMENT,
+    DESTINATIONS,
+    DIR_WORDS,
+    HYPHEN_WORDS,
+    ID_PREFIXES,
+    INTENSIFIERS,
+    NOUN_WORDS,
+    NUMBER_WORDS,
+    SHAPE_WORDS,
+    SIZE_WORDS,
+    SUPERLATIVES,
+    TOKEN,
+    Vocabulary,
+    phrase_re,
+    plural,
+)
+
+
+def tokenize(text: str, vocab: Vocabulary) -> list[str]:
+    """Canonical tokens of one message (see module docstring)."""
+    s = text.lower()
+    for a, b in (("\u2019", "'"), ("\u2013", "-"), ("\u2014", "-"), ("\u2192", "->")):
+        s = s.replace(a, b)
+    if vocab.phrase_synonyms:
+        names = dict(vocab.phrase_synonyms)
+        s = phrase_re(vocab.phrase_synonyms).sub(lambda m: f" {names[m.group(0)]} ", s)
+    for pat, rep in HYPHEN_WORDS:
+        s = re.sub(pat, rep, s)
+    s = ARRANGEMENT.sub(" ", s)
+    s = re.sub(r"(\d)\.(?!\d)", r"\1 .", s)
+    s = re.sub(r"\b(no|nr|num)\.", r"\1", s)
+    s = re.sub(r"\s-+\s", " , ", s)  # a spaced dash parts clauses: "medium gear - middle"
+    s = s.replace("->", " \u21d2 ").replace("=>", " \u21d2 ").replace("-", " ")
+    raw = TOKEN.findall(s)
+    words: list[str] = []
+    for w in raw:
+        if w == "\u21d2":
+            words.append("->")
+            continue
+        if w.startswith("#"):
+            words.append("id" + w[1:].strip())
+            continue
+        if w.endswith("'s"):
+            words.extend([w[:-2], "is"])
+            continue
+        w = plural(w)
+        w = vocab.repair(w)
+        w = plural(w)
+        words.append(w)
+    return _phrases(words, vocab)
+
+
+def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
+    out: list[str] = []
+    i = 0
+    n = len(w)
+
+    def at(k: int) -> str:
+        return w[k] if 0 <= k < n else ""
+
+    while i < n:
+        t = w[i]
+        # depth: the operator stands at the bottom edge (covillm.grounding.language)
+        depth = _depth(w, i)
+        if depth is not None:
+            out.append(depth[0])
+            i += depth[1]
+            continue
+        # "right next to", "just above", "directly below": intensifiers of a relation
+        if t in ("right", "just", "directly", "immediately", "straight") and at(i + 1) in (
+            "next", "above", "below", "under", "beneath", "underneath", "beside", "over", "by",
+            "near", "adjacent",
+        ):
+            i += 1
+            continue
+        # the board's destinations are not parts: "the big shaft", "its hole"
+        if t in SIZE_WORDS and at(i + 1) in DESTINATIONS:
+            i += 1
+            continue
+        # relations
+        if t in ("to", "on") and at(i + 1) == "the" and at(i + 2) in ("right", "left") and (
+            at(i + 3) == "of" or (at(i + 3) == "side" and at(i + 4) == "of")
+        ):
+            out.append(at(i + 2) + "of")
+            i += 4 if at(i + 3) == "of" else 5
+            continue
+        if t in ("on", "to") and at(i + 1) == "its" and at(i + 2) in ("right", "left"):
+            out.extend([at(i + 2) + "of", "it"])  # "on its right": right of the part just named
+            i += 4 if at(i + 3) == "side" else 3
+            continue
+        if t in ("right", "left") and at(i + 1) == "of":
+            out.append(t + "of")
+            i += 2
+            continue
+        if t == "on" and at(i + 1) == "top" and at(i + 2) == "of":
+            out.append("above")
+            i += 3
+            continue
+        if (t == "opposite" or (t == "diagonally" and at(i + 1) == "opposite")
+                or (t == "across" and at(i + 1) == "from")):
+            out.append("opposite")  # "diagonally opposite the gear", "across from it"
+            i += 2 if t != "opposite" else 1
+            if at(i) in ("to", "of", "from"):
+                i += 1
+            continue
+        if t in ("above", "over"):
+            out.append("above")
+            i += 1
+            continue
+        if t in ("below", "under", "beneath", "underneath"):
+            out.append("below")
+            i += 1
+            continue
+        if t in ("next", "close", "closest", "nearest", "near", "adjacent") and at(i + 1) == "to":
+            out.append("near")
+            i += 2
+            continue
+        if t in ("beside", "besides", "alongside", "nearest", "closest", "near", "by") and not (
+            t == "by" and out and out[-1] in ("followed", "then")
+        ):
+            if t == "by" and out and out[-1] not in ("one", "part", "pin", "gear", "is", "the"):
+                out.append(t)
+                i += 1
+                continue
+            out.append("near")
+            i += 1
+            continue
+        # ordering language
+        if t == "followed" and at(i + 1) == "by":
+            out.append("then")
+            i += 2
+            continue
+        if t == "after" and at(i + 1) in ("that", "this", "which", "those", "these"):
+            out.append("then")
+            i += 2
+            continue
+        if t in ("afterwards", "afterward", "subsequently", "thereafter"):
+            out.append("then")
+            i += 1
+            continue
+        if t == "next" and at(i + 1) != "to":
+            out.append("then")
+            i += 1
+            continue
+        if t in ("finally", "lastly") or (t in ("at", "in") and at(i + 1) == "the"
+                                           and at(i + 2) == "end"):
+            out.append("finally")
+            i += 1 if t in ("finally", "lastly") else 3
+            continue
+        if t in ("end", "ends", "edge", "side") and out and out[-1] in (
+                "left", "right", "top", "bottom"):
+            i += 1  # "the one on the right end": a place, not the verb "end"
+            continue
+        if t in ("start", "starting", "begin", "beginning") and at(i + 1) == "with":
+            out.append("first")  # "start with the one below": that one first
+            i += 2
+            continue
+        if t in ("firstly", "initially"):
+            out.append("first")
+            i += 1
+            continue
+        # ids: "part 3", "number three", "#3"
+        if t in ID_PREFIXES and (at(i + 1).isdigit() or at(i + 1) in NUMBER_WORDS):
+            nxt = at(i + 1)
+            out.append(f"id{nxt if nxt.isdigit() else NUMBER_WORDS[nxt]}")
+            i += 2
+            continue
+        if t in ID_PREFIXES and at(i + 1) in ("no", "number", "#") and at(i + 2).isdigit():
+            out.append(f"id{at(i + 2)}")
+            i += 3
+            continue
+        # words
+        if t in SUPERLATIVES:
+            out.append(SUPERLATIVES[t])
+        elif t == "middle" and _noun_follows(w, i + 1):
+            out.append("medium")
+        elif t in DIR_WORDS:
+            out.append(DIR_WORDS[t])
+        elif t in SIZE_WORDS:
+            out.append(SIZE_WORDS[t])
+        elif t in SHAPE_WORDS:
+            out.append(SHAPE_WORDS[t])
+        elif t in NOUN_WORDS:
+            out.append(NOUN_WORDS[t])
+        elif t in INTENSIFIERS:
+            pass
+        else:
+            out.append(t)
+        i += 1
+    return _diagonals(out)
+
+
+_VERTICAL = {"above": "above", "below": "below"}
+_HORIZONTAL = {"leftof": "left", "rightof": "right"}
+
+
+def _diagonals(w: list[str]) -> list[str]:
+    """ "above and to the left of it" → ``aboveleft it``: two relations of crossing axes joined by
+    "and" (either order) are one diagonal relation."""
+    out: list[str] = []
+    i = 0
+    while i < len(w):
+        a, mid = w[i], w[i + 1] if i + 1 < len(w) else ""
+        j = i + 2 if mid == "and" else i + 1
+        b = w[j] if j < len(w) else ""
+        if a in _VERTICAL and b in _HORIZONTAL:
+            out.append(_VERTICAL[a] + _HORIZONTAL[b])
+            i = j + 1
+        elif a in _HORIZONTAL and b in _VERTICAL and mid == "and":
+            out.append(_VERTICAL[b] + _HORIZONTAL[a])
+            i = j + 1
+            if i < len(w) and w[i] == "of":
+                i += 1  # "left of and above it" reads "left and above of it" too
+        else:
+            out.append(a)
+            i += 1
+    return out
+
+
+def _depth(w: list[str], i: int) -> tuple[str, int] | None:
+    """A depth phrase at ``w[i]`` as ``(canonical token, words read)``, else ``None``:
+    "in front of" → ``below``, "behind" → ``above``, "front"/"back"/"rear" → a side, "far"
+    (not before a side: "far left" stays left) and "closest to me" / "the near side" → a side."""
+    t = w[i]
+    nxt = w[i + 1] if i + 1 < len(w) else ""
+    after = w[i + 2] if i + 2 < len(w) else ""
+    if t == "in" and nxt == "front" and after == "of":
+        return DEPTH_RELATIONS["in front of"], 3
+    if t == "behind":
+        return DEPTH_RELATIONS["behind"], 1
+    if t in DEPTH_SIDES:
+        return DEPTH_SIDES[t].value, 1
+    if t in FAR_WORDS:
+        j = i + 1
+        while j < len(w) and w[j] in ("to", "the", "on", "towards", "toward", "at", "over"):
+            j += 1
+        if j < len(w) and (w[j] in DIR_WORDS or w[j] == "corner"):
+            if j == i + 1 and w[j] in ("left", "right") and _says_near_side(w):
+                return Side.TOP.value, 1  # "far left" against "near left": the back left
+            return None  # "furthest to the right": an intensifier of the side
+        if nxt == "from":
+            if after in OPERATOR_WORDS:
+                return Side.TOP.value, 3
+            if after == "the" and i + 3 < len(w) and w[i + 3] in OPERATOR_WORDS:
+                return Side.TOP.value, 4
+            return None
+        return Side.TOP.value, 2 if nxt in ("away", "end", "side", "edge") else 1
+    if t in NEAR_WORDS:
+        if nxt in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 2
+        if nxt == "to" and after in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 3
+        if nxt == "to" and after == "the" and i + 3 < len(w) and w[i + 3] in OPERATOR_WORDS:
+            return Side.BOTTOM.value, 4
+        if t == "near" and nxt in ("side", "end", "edge"):
+            return Side.BOTTOM.value, 2
+        if nxt in _NEAR_FOLLOWERS and after != "to":
+            return Side.BOTTOM.value, 1  # "the near one", "near left", "Near: ...", "the close one"
+    return None
+
+
+_NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":", ",", ".", "",
+                             "corner", "lefthand", "righthand", "leftmost", "rightmost"})
+
+
+def _says_near_side(w: list[str]) -> bool:
+    """Whether the words use "near" for the operator's side next to a side ("near left")."""
+    return any(a in NEAR_WORDS and b in ("left", "right") for a, b in itertools.pairwise(w))
+
+
+def _noun_follows(w: list[str], k: int) -> bool:
+    """A part noun right after ``k`` (one shape word allowed): "middle gear", "middle round pin"."""
+    for j in range(k, min(k + 2, len(w))):
+        if w[j] in NOUN_WORDS:
+            return True
+        if w[j] not in SHAPE_WORDS:
+            return False
+    return False
