@@ -13,9 +13,9 @@ Normalization, in order:
    into grammar words);
 4. synonyms: large→big, little/tiny→small, middle-sized→medium, round→circular,
    rectangle/square→rectangular, peg→pin, cog→gear, centre/center→middle, upper→top, leftmost→left…;
-5. phrases (:mod:`covillm.grounding.tokens`): "to the right of"→``rightof``, "next to"/"beside"/"closest to"→``near``, "part 3" /
-   "#3" / "number 3"→``id3``, "then"/"after that"/"followed by"→``then``,
-   "middle gear"→"medium gear".
+5. phrases (:mod:`covillm.grounding.tokens`): "to the right of"→``rightof``, "next to"/"beside"/
+   "closest to"→``near``, "part 3" / "#3" / "number 3"→``id3``, "then"/"after that"/
+   "followed by"→``then``, "middle gear"→"medium gear".
 
 Components are ``[size] [shape] noun`` with the catalog's sizes, shapes and nouns.
 """

@@ -1,0 +1,168 @@
+"""The instructed parts: the ordered items of an instruction → component names.
+
+A mention names its part; a locator the part placed there; "the other one" the part no other item
+takes; a row or column its parts in the direction said for it; "the one below" the part a fact
+placed by that relation. Used by :class:`~covillm.grounding.grounder.Grounder`.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from covillm.grounding import spatial
+from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
+from covillm.grounding.locator import Locator
+from covillm.grounding.parse import Clause
+from covillm.grounding.questions import ids_phrase
+from covillm.grounding.reading import Reading
+from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
+from covillm.grounding.segment import SENTENCE
+
+
+class Instructing(Reading, Resolving):
+    """The instruction step of :class:`~covillm.grounding.grounder.Grounder`."""
+
+    def _instructed(self, seq: list[tuple[Clause, Mention | Locator]],
+                    clauses: list[tuple[Clause, str]], points: list[spatial.Point],
+                    by_id: dict[int, spatial.Point], assign: dict[str, int], full: list[str],
+                    names_in_items: list[str], resolve: Resolver, issues: list[Issue],
+                    facts: list[Fact], by_place: dict[int, str]
+                    ) -> tuple[list[str], list[str]]:
+        """The components the ordered items name, and those named twice.
+
+        A mention names its part ("the pins", ambiguous, with a sort in its clause: every pin,
+        sorted); a locator names the part placed there; "the other one"
+        (:class:`~.language.Remaining`) the one detection no other item takes; a row or column
+        (:class:`~.language.RowMember`) its parts in the direction said for it.
+        """
+        instructed: list[str] = []
+        repeated: list[str] = []
+        owner = {d: c for c, d in assign.items()}
+
+        def add(name: str) -> None:
+            if instructed and instructed[-1] == name:
+                return  # "assemble it... assemble the big round pin": said again, one step
+            (repeated if name in instructed else instructed).append(name)
+
+        for c, it in seq:
+            if isinstance(it, Mention):
+                item_name, iss = resolve(it)
+                fits = [n for n in full if self._fits(it, n)]
+                start = c.sort or _sort_said_after(c, clauses)
+                if (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and start
+                        and all(n in assign for n in fits)):
+                    for n in self._sorted(fits, assign, by_id, (start, start), issues):
+                        add(n)
+                elif iss and id(it) in by_place:
+                    add(by_place[id(it)])  # "do the peg on the left first"
+                elif iss:
+                    issues.append(iss)
+                elif item_name:
+                    add(item_name)
+                continue
+            sels = it.selectors
+            if sels == (Remaining(),):
+                # "the remaining one is X ... do the remaining one first": the same part
+                called = {f.component for f in facts if f.component and f.ids
+                          and len(f.ids) == 1 and f.locator.selectors == (Remaining(),)}
+                if len(called) == 1:
+                    add(called.pop())
+                    continue
+                taken = {assign[n] for n in [*instructed, *names_in_items] if n in assign}
+                left = [p.id for p in points if p.id not in taken]
+                name = owner.get(left[0]) if len(left) == 1 else None
+                if name is None:
+                    issues.append(Issue(
+                        IssueCode.AMBIGUOUS_REFERENCE,
+                        f"Which part is '{' '.join(c.tokens)}'? Please name it."))
+                else:
+                    add(name)
+                continue
+            told = _told_by_relation(c.tokens, facts)
+            if told is not None:
+                add(told)  # "... small circular pin below it. Start with the one below."
+                continue
+            if len(sels) == 1 and isinstance(sels[0], RowMember):
+                for n in self._line_order(c, sels[0], clauses, points, owner, issues):
+                    add(n)
+                continue
+            ids, _problem = self._locate(Fact(Mention(), it, 0, component="?"), points,
+                                         by_id, assign, resolve)
+            det = ids[0] if ids and len(ids) == 1 else None
+            name = owner.get(det) if det is not None else None
+            if name is None:
+                issues.append(Issue(
+                    IssueCode.UNNAMED_LOCATION,
+                    f"Which part is '{it.text}'? Tell me what it is "
+                    f"(for example 'part {det or 1} is the small gear')."))
+            else:
+                add(name)
+        return instructed, repeated
+
+    def _line_order(self, c: Clause, sel: RowMember, clauses: list[tuple[Clause, str]],
+                    points: list[spatial.Point], owner: dict[int, str], issues: list[Issue]
+                    ) -> list[str]:
+        """ "the bottom row first, right to left": the row's parts from the side said for it (in
+        its clause or the clause right after), every one of them named."""
+        group = line_of(points, sel)
+        if group is None:
+            issues.append(Issue(IssueCode.NO_MATCH, f"I see no {describe(sel)[4:]}."))
+            return []
+        start = c.sort
+        at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
+        for j in range(at + 1 if at is not None else len(clauses), len(clauses)):
+            nxt, opener = clauses[j]
+            if start is not None or (opener in SENTENCE and j > (at or 0) + 1):
+                break
+            if nxt.sort and not nxt.mentions and nxt.locator.empty and (
+                    j == (at or 0) + 1 or any(t in ("each", "both", "all", "every")
+                                              for t in nxt.tokens)):
+                start = nxt.sort  # "..., right to left" or "..., each from left to right"
+        axis = "u" if sel.axis == "row" else "v"
+        if len(group) > 1 and (start is None or Side(start).axis != axis):
+            issues.append(Issue(
+                IssueCode.AMBIGUOUS_ORDER,
+                f"In which order should I assemble {describe(sel)}?"))
+            return []
+        if start is not None and len(group) > 1:
+            sign = 1.0 if start in ("left", "top") else -1.0
+            group = sorted(group, key=lambda p: sign * getattr(p, axis))
+            vals = sorted(getattr(p, axis) for p in group)
+            if any(b - a <= self.tol for a, b in itertools.pairwise(vals)):
+                issues.append(Issue(
+                    IssueCode.AMBIGUOUS_ORDER,
+                    f"Two parts in {describe(sel)} are level. In which order should I "
+                    "assemble them?"))
+                return []
+        names = [owner.get(p.id) for p in group]
+        if any(n is None for n in names):
+            missing = [p.id for p in group if p.id not in owner]
+            issues.append(Issue(
+                IssueCode.UNNAMED_LOCATION,
+                f"Which parts are in {describe(sel)}? Tell me what {ids_phrase(missing)} "
+                f"{'are' if len(missing) > 1 else 'is'}."))
+            return []
+        return [n for n in names if n is not None]
+
+
+def _sort_said_after(c: Clause, clauses: list[tuple[Clause, str]]) -> str | None:
+    """ "Assemble the gears, smallest first": a sort said on its own right after the clause, in
+    the same sentence."""
+    at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
+    if at is None or at + 1 >= len(clauses):
+        return None
+    nxt, opener = clauses[at + 1]
+    if opener in SENTENCE or nxt.mentions or not nxt.locator.empty:
+        return None
+    return nxt.sort
+
+
+def _told_by_relation(tokens: list[str], facts: list[Fact]) -> str | None:
+    """ "the one below" with no anchor: the one part a fact placed by that relation
+    ("the small circular pin below it"), if exactly one was."""
+    if not tokens or tokens[-1] not in ("above", "below", "leftof", "rightof"):
+        return None
+    called = {f.component for f in facts if f.component and f.locator.relation == tokens[-1]
+              and f.ids and len(f.ids) == 1}
+    return called.pop() if len(called) == 1 else None
