@@ -37,24 +37,24 @@ from collections.abc import Mapping
 from functools import lru_cache
 
 from covillm.catalog import Catalog
+from covillm.grounding import places
 from covillm.grounding.clauses import Spans, clauses
+from covillm.grounding.language import (
+    ExplicitId,
+    Extreme,
+    Ordinal,
+    Region,
+    Relation,
+    RowMember,
+    Side,
+    Superlative,
+)
 from covillm.grounding.naming import names_in
-from covillm.grounding.spatial import ordinal
 from covillm.grounding.tokens import tokenize
 from covillm.grounding.vocabulary import ORDINALS, plain, vocabulary_for
 
-_RANKED = re.compile(r"(\d+)(?:st|nd|rd|th) from (left|right|top|bottom)")
-_EXTREME = {"leftmost": "left", "rightmost": "right", "top-most": "top", "bottom-most": "bottom"}
-_CORNER = re.compile(r"(top|bottom)-(left|right) corner")
-_ROW = re.compile(r"(left|right) in (top|middle|bottom) row")
-_SIZE = {"largest": "biggest", "smallest": "smallest"}
-_RELATION = re.compile(r"(right of|left of|above|below|next to) #(\d+)")
-_BETWEEN = re.compile(r"between #(\d+) and #(\d+)")
-_REL_TOKEN = {"right of": "rightof", "left of": "leftof", "above": "above", "below": "below",
-              "next to": "near"}
+_SIDES = frozenset(s.value for s in Side)
 _LISTING = re.compile(r"from ([a-z]+) to ([a-z]+)\s*:\s*([^.;:\n]+)", re.IGNORECASE)
-_OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
-_MOST = {side: word for word, side in _EXTREME.items()}  # "left" → "leftmost"
 
 
 def listed_rank(said: str, words: str, catalog: Catalog | None = None
@@ -81,7 +81,7 @@ def _listings(words: str, catalog: Catalog | None) -> tuple[tuple[str, Spans], .
     out = []
     for m in _LISTING.finditer(words):
         side, other = (repair(w.lower()) for w in m.group(1, 2))
-        if _OPPOSITE.get(side) != other:
+        if side not in _SIDES or Side(side).opposite.value != other:
             continue
         spans, begin = [], m.start(3)
         for cut in [*_ITEM_BREAK.finditer(words, m.start(3), m.end(3)), None]:
@@ -96,12 +96,13 @@ def _listings(words: str, catalog: Catalog | None) -> tuple[tuple[str, Spans], .
 
 def rank_phrases(side: str, k: int, n: int) -> set[str]:
     """The localization phrases of the ``k``-th of ``n`` parts counted from ``side``."""
-    other, j = _OPPOSITE[side], n + 1 - k
-    out = {f"{ordinal(k)} from {side}", f"{ordinal(j)} from {other}"}
+    near = Side(side)
+    far, j = near.opposite, n + 1 - k
+    out = {places.text((Ordinal(k, near),)), places.text((Ordinal(j, far),))}
     if k == 1:
-        out.add(_MOST[side])
+        out.add(places.text((Extreme(near),)))
     if j == 1:
-        out.add(_MOST[other])
+        out.add(places.text((Extreme(far),)))
     return out
 
 
@@ -136,11 +137,40 @@ def placed_clauses(words: str, catalog: Catalog) -> Spans:
 
 def anchors(where: str) -> tuple[int, ...]:
     """The detections a relative phrase is relative to ("between #1 and #3" → (1, 3))."""
-    m = _RELATION.fullmatch(where)
-    if m:
-        return (int(m.group(2)),)
-    m = _BETWEEN.fullmatch(where)
-    return (int(m.group(1)), int(m.group(2))) if m else ()
+    return places.anchors(places.parse(where))
+
+
+def _says(place: places.Place | None, toks: list[str], ords: set[int]) -> bool:
+    """Whether the clause's tokens ``toks`` (ordinals ``ords``) say ``place`` (table above)."""
+    if place is not None and isinstance(place[0], ExplicitId):
+        return f"id{place[0].id}" in toks
+    if ("row" in toks and not _is_row_end(place)) or (
+            "corner" in toks and not _is_corner(place)):
+        return False  # "in the top row on the right" is a row's end, not the rightmost
+    match place:
+        case (Extreme(side=side),):
+            return side.value in toks and not ords - {1}
+        case (Superlative(largest=largest),):
+            return ("biggest" if largest else "smallest") in toks
+        case (Region(horizontal=None, vertical=None),):
+            return "middle" in toks
+        case (Ordinal(k=k, side=side),):
+            return k in ords and side.value in toks
+        case (Region(horizontal=str(h), vertical=str(v)),):
+            return h in toks and v in toks
+        case (RowMember(line=str(row)), Extreme(side=side)):
+            return side.value in toks and row in toks
+        case (Relation(kind=kind),):
+            return kind.value in toks
+    return True
+
+
+def _is_row_end(place: places.Place | None) -> bool:
+    return bool(place) and isinstance(place[0], RowMember)  # type: ignore[index]
+
+
+def _is_corner(place: places.Place | None) -> bool:
+    return bool(place) and isinstance(place[0], Region) and place[0].horizontal is not None  # type: ignore[index]
 
 
 def may_place(said: str, where: str, catalog: Catalog,
@@ -162,32 +192,12 @@ def may_place(said: str, where: str, catalog: Catalog,
     if not any(_of_place(t) for t in toks):
         return True  # the clause says nothing of a place ("From left to right: A, B, C")
     ords = {ORDINALS[t] for t in toks if t in ORDINALS}
-    if where.startswith("id "):
-        return f"id{where[3:]}" in toks
-    if ("row" in toks and not _ROW.fullmatch(where)) or (
-            "corner" in toks and not _CORNER.fullmatch(where)):
-        return False  # "in the top row on the right" is a row's end, not the rightmost
-    if where in _EXTREME:
-        return _EXTREME[where] in toks and not ords - {1}
-    if where in _SIZE:
-        return _SIZE[where] in toks
-    if where == "middle":
-        return "middle" in toks
-    for pattern in (_RANKED, _CORNER, _ROW):
-        m = pattern.fullmatch(where)
-        if m:
-            a, b = m.group(1), m.group(2)
-            if pattern is _RANKED:
-                return int(a) in ords and b in toks
-            return a in toks and b in toks
-    m = _RELATION.fullmatch(where)
-    if m and _REL_TOKEN[m.group(1)] not in toks:
-        return False
-    if not m and _BETWEEN.fullmatch(where) and "between" not in toks:
+    place = places.parse(where)
+    if not _says(place, toks, ords):
         return False
     names = names_in(toks, vocab, catalog)
     known = bound or {}
-    around = anchors(where)
+    around = places.anchors(place)
     for r in around:
         part = known.get(r)
         if part is not None and f"id{r}" not in toks and not any(part in n for n in names):

@@ -29,9 +29,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from covillm.grounding import places
+from covillm.grounding.language import (
+    Extreme,
+    Ordinal,
+    Region,
+    Relation,
+    RelationKind,
+    RowMember,
+    Side,
+    Superlative,
+    ordinal_word,
+)
 from covillm.perception.detections import DetectionsFile
-
-Side = str  # "left" | "right" | "top" | "bottom"
 
 TOL_PX = 15.0
 MARGIN_PX = 20.0
@@ -63,9 +73,8 @@ class DetectionFacts:
                 f"{ordinal(self.rank_from_top)} from the top, {ordinal(self.size_rank)} largest")
 
 
-def ordinal(k: int) -> str:
-    """``1st``, ``2nd``, ``3rd``, ``4th``, ... as the prompts and questions write ranks."""
-    return {1: "1st", 2: "2nd", 3: "3rd"}.get(k, f"{k}th")
+ordinal = ordinal_word
+"""``1st``, ``2nd``, … (one function: :func:`covillm.grounding.language.ordinal_word`)."""
 
 
 def points_of(detections: DetectionsFile) -> list[Point]:
@@ -99,16 +108,16 @@ def facts(detections: DetectionsFile) -> list[DetectionFacts]:
                            size[p.id]) for p in pts]
 
 
-def _coord(p: Point, side: Side) -> float:
+def _coord(p: Point, side: str) -> float:
     """A coordinate that grows towards ``side``."""
     return {"left": -p.u, "right": p.u, "top": -p.v, "bottom": p.v}[side]
 
 
-def extreme(points: Sequence[Point], side: Side, tol: float = TOL_PX) -> list[int]:
+def extreme(points: Sequence[Point], side: str, tol: float = TOL_PX) -> list[int]:
     return ranked(points, side, 1, tol)
 
 
-def ranked(points: Sequence[Point], side: Side, k: int, tol: float = TOL_PX) -> list[int]:
+def ranked(points: Sequence[Point], side: str, k: int, tol: float = TOL_PX) -> list[int]:
     """The k-th part counted from ``side`` (k = 1 is the extreme); ties within ``tol`` → all."""
     if k < 1 or k > len(points):
         return []
@@ -245,12 +254,42 @@ def singled_out(points: Sequence[Point], tol: float = TOL_PX,
     out: dict[int, list[str]] = {p.id: [] for p in points}
     n = len(points)
 
-    def add(ids: list[int], phrase: str) -> None:
+    def add(ids: list[int], place: places.Place) -> None:
         if len(ids) == 1:
-            out[ids[0]].append(phrase)
+            out[ids[0]].append(places.text(place))
 
     if n < 2:
         return out
+    for side in Side:
+        add(extreme(points, side.value, tol), (Extreme(side),))
+    for side in Side:
+        for k in range(2, n):
+            add(ranked(points, side.value, k, tol), (Ordinal(k, side),))
+    if n >= 3:
+        for v in ("top", "bottom"):
+            for h in ("left", "right"):
+                add(anchored(points, h, v, margin), (Region(h, v),))
+        add(anchored(points, None, None, margin), (Region(None, None),))
+    rows = lines(points, "row")
+    if len(rows) >= 2:
+        names = ["top"] + ["middle"] * (len(rows) - 2) + ["bottom"]
+        for rname, row in zip(names, rows, strict=True):
+            if len(row) >= 2:
+                for h in (Side.LEFT, Side.RIGHT):
+                    add(extreme(row, h.value, tol), (RowMember("row", rname), Extreme(h)))
+    add(by_size(points, True), (Superlative(True),))
+    add(by_size(points, False), (Superlative(False),))
+    for ref in points:
+        for kind in places.LISTED_RELATIONS:
+            if kind is RelationKind.NEAR:
+                ids = nearest(points, ref, margin)
+            else:
+                ids = relation(points, ref, kind.removesuffix("of"), tol, margin)
+            add(ids, (Relation(kind, (ref.id,)),))
+    for i, a in enumerate(points):
+        for b in points[i + 1:]:
+            add(between(points, a, b, margin), (Relation(RelationKind.BETWEEN, (a.id, b.id)),))
+    return out
     for side, word in (("left", "leftmost"), ("right", "rightmost"), ("top", "top-most"),
                        ("bottom", "bottom-most")):
         add(extreme(points, side, tol), word)
