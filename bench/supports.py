@@ -13,21 +13,17 @@ within 15 mm in the base frame, to the part's top-face centre (one detection per
 - touching: pairs separated (both parts of the pair found, each by its own detection), with and
   without the shape split (``shape_split=false``), and splits (an unmatched detection within
   a part's footprint radius + 5 mm of its centre);
-- ``--memory``: one named scan per product of Table 1 (seeds 1000 + k, the loop's
-  "remember" step, no motion), then on every seed of the touching-free default layout (the
-  standard staging, seeds as given) the memory's top-1 suggestion for each part; then for each
-  part, with that part forgotten, whether anything suggested its name (it must not); and the
-  operator's words on the first run of each product against a repeat that only confirms.
+- ``--memory``: the memory of components on the same seeds (``bench/memory.py``: top-1
+  suggestions on fresh nine-part layouts after one named run per product, parts never named,
+  and the operator's words on a repeat product).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import random
 import sys
 import time
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -36,23 +32,16 @@ from rich.progress import track
 from rich.table import Table
 
 ROOT = Path(__file__).resolve().parents[1]
-for _p in (ROOT / "src", ROOT):
+for _p in (ROOT / "src", ROOT, ROOT / "bench"):
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
 from covillm.catalog import load_catalog  # noqa: E402
-from covillm.cell.simulated_operator import (  # noqa: E402
-    confirming_words,
-    match_truth,
-    operator_request,
-)
+from covillm.cell.simulated_operator import match_truth  # noqa: E402
 from covillm.config import CellConfig  # noqa: E402
-from covillm.memory.signature import Signature, signatures  # noqa: E402
-from covillm.memory.store import ComponentMemory  # noqa: E402
 from covillm.perception.capture import capture  # noqa: E402
 from covillm.perception.denoise import FilterChain  # noqa: E402
 from covillm.perception.localize import Localization, localize  # noqa: E402
-from covillm.products import load_products  # noqa: E402
 from covillm.robot.skills import go_to_scan_pose  # noqa: E402
 from covillm.twin.cell import TwinCell  # noqa: E402
 from covillm.twin.supports import SceneKind, support_scene  # noqa: E402
@@ -136,88 +125,6 @@ def touching_seed(seed: int, config: CellConfig) -> dict[str, object]:
     return result
 
 
-def named_scan(seed: int, parts: list[str], config: CellConfig
-               ) -> tuple[dict[int, Signature], dict[int, str], Localization]:
-    with TwinCell(config, parts, seed) as cell:
-        loc = scan(cell, config)
-        truth = truth_of(cell)
-    labels = match_truth(loc.to_file(), truth, MATCH_M)
-    return signatures(loc, config.localization.top_band_m), labels, loc
-
-
-def memory_bench(seeds: list[int], config: CellConfig, tmp: Path) -> dict[str, object]:
-    products = load_products()
-    catalog = load_catalog()
-    path = tmp / "memory.sqlite"
-    path.unlink(missing_ok=True)
-    memory = ComponentMemory(path)
-    for k, prod in enumerate(track(products, description="named runs")):
-        sigs, labels, _ = named_scan(1000 + k, list(prod.parts), config)
-        truth_names = {v: i for i, v in labels.items()}
-        for name in prod.parts:  # what a successful run remembers: each part the plan named
-            memory.remember(name, sigs[truth_names[name]], f"bench-{prod.label}")
-    entries = memory.entries()
-    names = catalog.names()
-    correct = total = 0
-    confusions: Counter[tuple[str, str]] = Counter()
-    none = 0
-    unnamed_suggested = unnamed_total = 0
-    per_part: Counter[str] = Counter()
-    for seed in track(seeds, description="fresh layouts"):
-        sigs, labels, _ = named_scan(seed, names, config)
-        sugg = memory.suggest(sigs)
-        for det_id, name in labels.items():
-            total += 1
-            got = sugg.get(det_id)
-            if got is None:
-                none += 1
-            elif got[0] == name:
-                correct += 1
-                per_part[name] += 1
-            else:
-                confusions[(name, got[0])] += 1
-        for name in names:  # leave one out: the part was never named
-            rest = [e for e in entries if e.name != name]
-            det = next((i for i, n in labels.items() if n == name), None)
-            if det is None:
-                continue
-            unnamed_total += 1
-            scores = memory.scores(sigs[det], rest)
-            if any(c >= memory.min_confidence for c in scores.values()):
-                unnamed_suggested += 1
-    return {
-        "named_runs": len(products), "entries": len(entries), "parts_scored": total,
-        "top1_correct": correct, "no_suggestion": none,
-        "confusions": [{"truth": a, "suggested": b, "n": n} for (a, b), n in confusions.items()],
-        "per_part_correct": dict(per_part),
-        "never_named_checks": unnamed_total, "never_named_suggested": unnamed_suggested,
-    }
-
-
-def words_bench(config: CellConfig) -> list[dict[str, object]]:
-    """Words of a first run's generated request against a repeat's confirmation, per product,
-    on one layout each (seed 2000 + k), after a named scan of that same product."""
-    out = []
-    for k, prod in enumerate(load_products()):
-        parts = list(prod.parts)
-        with TwinCell(config, parts, 2000 + k) as cell:
-            loc = scan(cell, config)
-            truth = truth_of(cell)
-        data = loc.to_file()
-        req = operator_request(data, truth, parts, random.Random(k))
-        first = sum(len(m.split()) for m in req.messages)
-        labels = match_truth(data, truth, MATCH_M)
-        from covillm.perception.detections import Suggestion
-
-        confirmed = data.model_copy(update={"detections": [
-            d.model_copy(update={"suggestion": Suggestion(name=labels[d.id], confidence=0.9)})
-            if d.id in labels else d for d in data.detections]})
-        said = confirming_words(confirmed, truth, parts)
-        out.append({"product": prod.label, "first_words": first,
-                    "repeat_words": len(said.split()) if said else None, "repeat": said})
-    return out
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=20)
@@ -267,17 +174,15 @@ def main() -> None:
             if misses:
                 console.print(f"  {kind} misses: {misses}")
         console.print(table)
-    if args.memory:
+    if args.memory:  # bench/memory.py: the memory of components, on the same seeds
+        from memory import memory_bench, print_results, words_bench
+
         tmp = ROOT / "runs" / "bench-memory"
         tmp.mkdir(parents=True, exist_ok=True)
         mem = memory_bench(seeds, config, tmp)
-        results["memory"] = mem
-        console.print(mem)
-        words = words_bench(config)
-        results["words"] = words
-        for w in words:
-            console.print(f"  {w['product']}: first {w['first_words']} words, "
-                          f"repeat {w['repeat_words']}: {w['repeat']}")
+        words = words_bench(args.first_seed, config, tmp)
+        results["memory"], results["words"] = mem, words
+        print_results(console, mem, words)
     console.print(f"total {time.perf_counter() - t0:.0f} s")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -7,6 +7,7 @@ import math
 import pytest
 
 from covillm.config import LocalizationSettings
+from covillm.memory.match import CORNER_RADIAL
 from covillm.memory.signature import signatures
 from covillm.memory.store import confidence
 from covillm.perception.localize import localize
@@ -32,6 +33,17 @@ def test_a_disc_in_metres() -> None:
     assert sig.circularity > 0.85
     assert sig.aspect == pytest.approx(1.0, abs=0.1)
     assert len(sig.hu) == 7
+    assert sig.pixel_m == pytest.approx(metres_per_px, rel=0.02)
+    assert sig.pixels_across == pytest.approx(math.sqrt(math.pi) * 20, rel=0.1)
+    assert sig.radial < CORNER_RADIAL  # a disc has no corners
+
+
+def test_a_block_has_corners() -> None:
+    c = Canvas(seed=4)
+    c.block((280, 220, 300, 236), 0.05)
+    loc = localize(c.frame(), LocalizationSettings())
+    assert len(loc.detections) == 1
+    assert signatures(loc)[1].radial >= CORNER_RADIAL
 
 
 def test_the_same_part_matches_another_size_does_not() -> None:

@@ -121,9 +121,11 @@ def demo(
         if code:
             raise typer.Exit(code)
     if repeat > 1:
+        saved = [words[0] - n for n in words[1:]]
         console.print(
             "operator words per run: " + ", ".join(str(n) for n in words)
-            + f" (saved on the repeats: {words[0] - min(words[1:])} words or more)"
+            + "; words saved on each repeat against the first run: "
+            + ", ".join(f"{n} ({100 * n / max(words[0], 1):.0f} %)" for n in saved)
         )
 
 

@@ -10,7 +10,13 @@ For a detection with outline ``M_obj`` and heights ``h`` above the surface or su
     circ   = 4π·A_o / P²   (A_o, P: area and perimeter of T's outer outline; 1 for a disc)
     aspect = L / W
     hu     = −sign(η)·log10|η| of the 7 Hu moments of T (rotation, scale invariant)
+    radial = std(r) / √(|T|/π), r: distances of the outer outline's pixels from T's centroid
+             (+½ px); about 0.05 for a disc, 0.15 or more for a rectangle (corners)
+    pixel  = s                                        (m per pixel: what a one-pixel error costs)
     height = h_top                                    (m above the support or the table)
+
+``radial`` and ``pixel`` are NaN in signatures stored before they were measured; the matcher
+(:mod:`.match`) then leaves ``radial`` out and assumes :data:`NOMINAL_PIXEL_M`.
 """
 
 from __future__ import annotations
@@ -24,6 +30,9 @@ import numpy as np
 from covillm.perception.localize import DetectionResult, Localization
 
 _BAND_MIN_M = 0.003
+NOMINAL_PIXEL_M = 0.0009
+"""Metres per pixel at a standing pin's top from the scan pose (D435, 640 px wide), for old
+signatures that did not record it."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +46,8 @@ class Signature:
     circularity: float
     aspect: float
     hu: tuple[float, ...]
+    radial: float = math.nan
+    pixel_m: float = math.nan
 
     def to_dict(self) -> dict[str, object]:
         out = asdict(self)
@@ -55,7 +66,15 @@ class Signature:
             circularity=float(data["circularity"]),  # type: ignore[arg-type]
             aspect=float(data["aspect"]),  # type: ignore[arg-type]
             hu=tuple(float(v) for v in hu),
+            radial=float(data.get("radial", math.nan)),  # type: ignore[arg-type]
+            pixel_m=float(data.get("pixel_m", math.nan)),  # type: ignore[arg-type]
         )
+
+    @property
+    def pixels_across(self) -> float:
+        """``√area / s``: how many pixels the top face spans (its measurement's resolution)."""
+        s = self.pixel_m if math.isfinite(self.pixel_m) and self.pixel_m > 0 else NOMINAL_PIXEL_M
+        return math.sqrt(max(self.area_m2, 0.0)) / s
 
 
 def signature(det: DetectionResult, loc: Localization, top_band_m: float = 0.002) -> Signature:
@@ -78,6 +97,10 @@ def signature(det: DetectionResult, loc: Localization, top_band_m: float = 0.002
     length, width = max(a, b) + 1.0, min(a, b) + 1.0  # pixel centres to pixel edges
     perimeter = cv2.arcLength(outer, True) + math.pi  # the same half-pixel all around
     area_outer = cv2.contourArea(outer) + perimeter / 2
+    ys, xs = np.nonzero(top)
+    ring = outer.reshape(-1, 2)
+    r = np.hypot(ring[:, 0] - xs.mean(), ring[:, 1] - ys.mean()) + 0.5
+    radial = float(r.std() / math.sqrt(len(xs) / math.pi))
     hu = cv2.HuMoments(cv2.moments(top, binaryImage=True)).ravel()
     hu_log = tuple(float(-math.copysign(1.0, v) * math.log10(abs(v))) if v else 0.0 for v in hu)
     return Signature(
@@ -88,6 +111,8 @@ def signature(det: DetectionResult, loc: Localization, top_band_m: float = 0.002
         circularity=float(min(1.0, 4 * math.pi * area_outer / perimeter**2)),
         aspect=float(length / width),
         hu=hu_log,
+        radial=radial,
+        pixel_m=s,
     )
 
 

@@ -1,46 +1,31 @@
 """The memory store: named signatures in SQLite (``runs/memory.sqlite``, beside the runs index).
 
-Matching a new signature ``s`` against a remembered one ``r`` uses per-feature differences scaled
-by tolerances ``σ`` (:data:`TOLERANCES`): lengths and the area as log ratios, the height in
-metres, circularity, aspect ratio and the first Hu moment as plain differences,
-
-    z_k = Δ_k / σ_k,      confidence = exp(−½ · max_k z_k²)
-
-so one feature far off is enough to rule a name out (a small round pin and a small square pin
-agree in size and height, not in circularity). A name's confidence is its best remembered
-entry's. Suggestions are unique per scan: names go to detections highest confidence first, each
-name and detection at most once, and only at ``min_confidence`` or above.
+A new signature is scored against every remembered name with the calibrated match model of
+:mod:`covillm.memory.match` (per-feature spread learned from the name's remembered views, a
+pixel-quantization term that grows as the part covers fewer pixels, a χ² acceptance and an
+open-set "never named" alternative). Suggestions are unique per scan: names go to detections
+highest confidence first, each name and detection at most once, and only at
+``min_confidence`` or above.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import sqlite3
 import time
+from collections import Counter
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from covillm.memory import match
 from covillm.memory.errors import ComponentMemoryError
 from covillm.memory.signature import Signature
 
 MEMORY_NAME = "memory.sqlite"
 MIN_CONFIDENCE = 0.5
-"""Below this no name is suggested."""
-
-TOLERANCES: dict[str, float] = {
-    "length": 0.10,  # log ratio
-    "width": 0.10,  # log ratio
-    "area": 0.20,  # log ratio
-    "height": 0.005,  # m
-    "circularity": 0.07,
-    "aspect": 0.25,
-    "hu0": 0.06,
-}
-"""The ``σ`` of each feature, set before any measurement from the D435's edge noise (about one
-pixel, 1 mm at 0.4 m, on a part 8–62 mm across) and never tuned on the reported seeds."""
+"""Below this no name is suggested (a lone name reaches it at the χ² acceptance edge)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS components (
@@ -64,26 +49,9 @@ class Entry:
     signature: Signature
 
 
-def _z(a: Signature, b: Signature) -> dict[str, float]:
-    def log_ratio(x: float, y: float) -> float:
-        return math.log(max(x, 1e-9) / max(y, 1e-9))
-
-    t = TOLERANCES
-    return {
-        "length": log_ratio(a.length_m, b.length_m) / t["length"],
-        "width": log_ratio(a.width_m, b.width_m) / t["width"],
-        "area": log_ratio(a.area_m2, b.area_m2) / t["area"],
-        "height": (a.height_m - b.height_m) / t["height"],
-        "circularity": (a.circularity - b.circularity) / t["circularity"],
-        "aspect": (a.aspect - b.aspect) / t["aspect"],
-        "hu0": (a.hu[0] - b.hu[0]) / t["hu0"],
-    }
-
-
 def confidence(a: Signature, b: Signature) -> float:
-    """``exp(−½ · max_k z_k²)`` (see module docs)."""
-    worst = max(v * v for v in _z(a, b).values())
-    return math.exp(-0.5 * worst)
+    """The confidence that ``a`` is the part seen once as ``b`` (a memory of that one view)."""
+    return match.confidences(a, match.models([("b", b)]))["b"]
 
 
 class ComponentMemory:
@@ -175,26 +143,25 @@ class ComponentMemory:
 
     # -- suggesting ------------------------------------------------------------------------
     def scores(self, sig: Signature, entries: Iterable[Entry] | None = None) -> dict[str, float]:
-        """Name → confidence that ``sig`` is that part (best entry per name)."""
-        out: dict[str, float] = {}
-        for e in self.entries() if entries is None else entries:
-            c = confidence(sig, e.signature)
-            if c > out.get(e.name, -1.0):
-                out[e.name] = c
-        return out
+        """Name → confidence that ``sig`` is that part (:func:`.match.confidences`)."""
+        es = self.entries() if entries is None else list(entries)
+        return match.confidences(sig, match.models((e.name, e.signature) for e in es))
 
-    def suggest(self, sigs: dict[int, Signature]) -> dict[int, tuple[str, float]]:
+    def suggest(self, sigs: dict[int, Signature], entries: Iterable[Entry] | None = None
+                ) -> dict[int, tuple[str, float]]:
         """Detection id → (name, confidence), unique both ways, at ``min_confidence`` or more."""
-        entries = self.entries()
-        if not entries:
+        es = self.entries() if entries is None else list(entries)
+        if not es:
             return {}
+        names = match.models((e.name, e.signature) for e in es)
         cands = []
         for det_id, sig in sigs.items():
-            for name, c in self.scores(sig, entries).items():
+            for name, c in match.confidences(sig, names).items():
                 if c >= self.min_confidence:
                     cands.append((c, det_id, name))
+        claims = Counter(name for _, _, name in cands)
         out: dict[int, tuple[str, float]] = {}
-        used: set[str] = set()
+        used = {name for name, n in claims.items() if n > 1}  # two look alike: neither
         for c, det_id, name in sorted(cands, key=lambda t: (-t[0], t[1], t[2])):
             if det_id in out or name in used:
                 continue
