@@ -40,6 +40,22 @@ def test_demo_assembles_case1_and_replay_agrees(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+def test_demo_repeat_names_then_only_confirms(tmp_path: Path) -> None:
+    p = _run(["demo", "--case", "1", "--product", "1", "--repeat", "2", "--runs", "runs"],
+             tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    first, second = sorted((tmp_path / "runs").glob("2*"))
+    assert all(d.get("suggestion") is None
+               for d in json.loads((first / "detections.json").read_text())["detections"])
+    names = {d["suggestion"]["name"]
+             for d in json.loads((second / "detections.json").read_text())["detections"]
+             if d.get("suggestion")}
+    assert names == {"small gear", "small rectangular pin"}  # every part named on run 1
+    assert "Yes, as suggested" in p.stdout
+    assert "words saved on each repeat" in p.stdout
+
+
+@pytest.mark.slow
 def test_bench_smoke_checks_assembly_from_physics(tmp_path: Path) -> None:
     p = _run(
         [
