@@ -34,7 +34,7 @@ def list_(runs: Annotated[Path, _RUNS] = Path("runs")) -> None:
     entries = _open(runs).entries()
     table = Table(title=f"{len(entries)} remembered signatures · {runs / 'memory.sqlite'}")
     for col in ("id", "name", "when", "run", "top L×W (mm)", "area (mm²)", "height (mm)",
-                "circularity"):
+                "circularity", "px across"):
         table.add_column(col)
     for e in entries:
         s = e.signature
@@ -42,6 +42,7 @@ def list_(runs: Annotated[Path, _RUNS] = Path("runs")) -> None:
             str(e.id), e.name, time.strftime("%Y-%m-%d %H:%M", time.localtime(e.created)),
             e.run_id or "—", f"{s.length_m * 1000:.1f}×{s.width_m * 1000:.1f}",
             f"{s.area_m2 * 1e6:.0f}", f"{s.height_m * 1000:.1f}", f"{s.circularity:.2f}",
+            f"{s.pixels_across:.0f}",
         )
     Console().print(table)
 
