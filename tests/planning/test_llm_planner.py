@@ -130,3 +130,13 @@ def test_factory(monkeypatch: pytest.MonkeyPatch, tmp_path: Any) -> None:
                          CATALOG)
     with pytest.raises(PlanningError, match="retries"):
         LLMPlanner(Scripted([GOOD]), CATALOG, retries=-1)
+
+
+def test_a_served_model_sees_the_parsers_reading_a_tuned_one_does_not() -> None:
+    served = Scripted([GOOD])
+    LLMPlanner(served, CATALOG, retries=0).plan(scene(), WORDS)
+    assert "What the rules parser read for sure" in served.seen[0][1]["content"]
+    tuned = Scripted([GOOD])
+    tuned.reads_cues = False
+    LLMPlanner(tuned, CATALOG, retries=0).plan(scene(), WORDS)
+    assert "rules parser" not in tuned.seen[0][1]["content"]

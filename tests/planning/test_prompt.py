@@ -130,3 +130,35 @@ def test_reply_schema_matches_planner_reply_model() -> None:
     assert asks.status == "clarify" and asks.steps == []
     with pytest.raises(ValidationError):
         PlannerReply.model_validate_json('{"status": "ok", "steps": []}')
+
+
+def test_the_prompt_carries_the_parsers_confident_reading() -> None:
+    from covillm.grounding import ground
+    from covillm.planning.prompt import READING_HEAD, reading_text, words_in
+
+    words = "the big gear is the rightmost part, assemble it"
+    cues = ground(scene(), [words], CATALOG).cues
+    text = reading_text(cues)
+    assert text.splitlines() == [READING_HEAD, "- id 1 is the big gear",
+                                 "- assemble in any order: big gear"]
+    user = build_messages(scene(), [words], CATALOG, cues=cues)[1]["content"]
+    assert user.endswith(text)
+    assert words_in(user) == f"Operator: {words}"  # quotes are checked against the words only
+    assert build_messages(scene(), [words], CATALOG)[1]["content"] == user.split(
+        "\n\n" + READING_HEAD)[0]  # without cues: the fine-tuning dataset's prompt
+
+
+def test_questions_and_words_not_understood_are_named_and_no_order_is_claimed() -> None:
+    from covillm.grounding import ground
+    from covillm.planning.prompt import reading_text
+
+    words = ("the big gear is the rightmost part, the big circular pin and the small circular "
+             "pin are on the left, assemble the big gear")
+    lines = reading_text(ground(scene(), [words], CATALOG).cues).splitlines()
+    assert "- id 1 is the big gear" in lines
+    assert any(x.startswith("- not understood: I did not understand 'the big circular pin")
+               for x in lines)
+    assert not any(x.startswith("- assemble") for x in lines)
+    small = reading_text(ground(scene(), ["the small gear is the rightmost part, assemble it"],
+                               CATALOG).cues).splitlines()
+    assert any(x.startswith("- it would ask: You said part 1 is the small gear") for x in small)

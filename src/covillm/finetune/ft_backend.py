@@ -471,6 +471,8 @@ def _load(adapter: str | None) -> tuple[Any, Any, dict[str, PrefixCache]]:
 class TransformersBackend(LLMBackend):
     """Greedy, grammar-constrained decoding with transformers; base model or base + LoRA."""
 
+    reads_cues = False  # the tuned model is trained on the dataset's prompts (no parser reading)
+
     def __init__(
         self,
         adapter: str | Path | None = None,

@@ -87,7 +87,8 @@ class LLMPlanner(Planner):
             )
         ids = [d.id for d in detections.detections]
         schema = reply_schema(ids, self.catalog)
-        chat = build_messages(detections, msgs, self.catalog)
+        chat = build_messages(detections, msgs, self.catalog,
+                              cues=cues if self.backend.reads_cues else None)
         findings: list[Finding] = []
         outcome = PlanOutcome(result=Clarify(question=""), planner=self.name, attempts=0, cues=cues)
         result: Plan | Clarify | None = None

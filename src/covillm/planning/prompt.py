@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from covillm.catalog import Catalog, Part
+from covillm.grounding.cues import Cues
 from covillm.grounding.spatial import DetectionFacts, facts, ordinal, points_of, singled_out
 from covillm.perception.detections import Detection, DetectionsFile, suggestion_text
 
@@ -130,11 +131,36 @@ def operator_text(messages: Sequence[str]) -> str:
 _BETWEEN = "\n\n"  # between the localization list and the operator's words
 
 
+READING_HEAD = "What the rules parser read for sure (keep it; decide the rest yourself):"
+
+
+def reading_text(cues: Cues) -> str:
+    """The rules parser's confident reading of the words (:class:`~covillm.grounding.cues.Cues`),
+    as facts for the model: which id is which part, what to assemble and in which order (only
+    when it read everything), the questions it would ask and the words it did not understand.
+    Empty when it read nothing."""
+    lines = [f"- id {det} is the {comp}"
+             for comp, det in sorted(cues.assignments.items(), key=lambda x: x[1])]
+    if cues.instructed and not cues.issues:
+        what = "in this order" if cues.ordered else "in any order"
+        lines.append(f"- assemble {what}: {', '.join(cues.instructed)}")
+    lines += [f"- it would ask: {i.message}" for i in cues.blocking]
+    lines += [f"- not understood: {i.message}" for i in cues.unsure]
+    return "\n".join([READING_HEAD, *lines]) if lines else ""
+
+
 def build_messages(
-    detections: DetectionsFile, messages: Sequence[str], catalog: Catalog
+    detections: DetectionsFile, messages: Sequence[str], catalog: Catalog,
+    cues: Cues | None = None,
 ) -> list[dict[str, str]]:
-    """The chat request: ``[system, user]`` (a fine-tuning example appends the assistant reply)."""
+    """The chat request: ``[system, user]`` (a fine-tuning example appends the assistant reply).
+
+    With ``cues``, the user message ends with the rules parser's confident reading
+    (:func:`reading_text`)."""
     user = localization_text(detections) + _BETWEEN + operator_text(messages)
+    reading = reading_text(cues) if cues is not None else ""
+    if reading:
+        user += _BETWEEN + reading
     return [
         {"role": "system", "content": system_prompt(catalog)},
         {"role": "user", "content": user},
@@ -191,7 +217,8 @@ def words_in(user: str) -> str:
     """The operator's words in a request as :func:`build_messages` writes it (what follows the
     localization list), which a reply's ``said`` quotes."""
     head, sep, rest = user.partition(_BETWEEN)
-    return rest if sep else head
+    words = rest if sep else head
+    return words.split(_BETWEEN + READING_HEAD)[0]
 
 
 _LINE = re.compile(r"- id (\d+): pixel \([^)]*\), [^;]*?mm tall(?:; (.*))?$")

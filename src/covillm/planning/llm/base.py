@@ -75,6 +75,10 @@ class LLMBackend(ABC):
     """One chat model behind a schema-constrained completion call."""
 
     name: str = "llm"
+    reads_cues: bool = True
+    """Whether the prompt carries the rules parser's confident reading
+    (:func:`~covillm.planning.prompt.reading_text`); a model fine-tuned on prompts without it
+    sets this to ``False`` and sees the prompts it was trained on."""
 
     @abstractmethod
     def complete(

@@ -48,6 +48,7 @@ class GgufFtBackend(LLMBackend):
     """Base GGUF + GGUF LoRA adapter in this process; greedy decoding under the reply GBNF."""
 
     name = "local-ft-gguf"
+    reads_cues = False  # trained on the dataset's prompts, which carry no parser reading
 
     def __init__(
         self,
