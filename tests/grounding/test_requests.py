@@ -23,7 +23,8 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_f.jsonl", 29),
                                                 ("requests_g.jsonl", 28),
                                                 ("requests_h.jsonl", 23),
-                                                ("requests_i.jsonl", 35)])
+                                                ("requests_i.jsonl", 35),
+                                                ("requests_j.jsonl", 32)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20
