@@ -120,3 +120,50 @@ def test_a_row_goes_on_in_the_and_clause_only() -> None:
     text = ("the top row has the big rectangular pin on the left, the small gear is on the right."
             " assemble the small gear.")
     assert steps(grid, text) == [("small gear", 4)]
+
+
+DIAGONAL = scene((1, "small gear", 100, 100), (2, "medium circular pin", 250, 200),
+                 (3, "big gear", 400, 300), (4, "small rectangular pin", 550, 400))
+TWO_ROWS = scene((1, "medium rectangular pin", 110, 110), (2, "big circular pin", 320, 100),
+                 (3, "medium gear", 530, 120), (4, "small circular pin", 200, 380),
+                 (5, "big rectangular pin", 450, 370))
+
+
+def test_the_opposite_corner_is_opposite_the_part_just_named() -> None:
+    text = ("The small gear sits in the top left corner. The small rectangular pin is in the "
+            "opposite corner. Start with the pin, then the gear.")
+    assert steps(DIAGONAL, text) == [("small rectangular pin", 4), ("small gear", 1)]
+
+
+def test_a_row_heading_holds_for_its_sentence() -> None:
+    text = ("Bottom row: small circular pin on the left, big rectangular pin on the right. "
+            "Assemble the big rectangular pin.")
+    assert steps(TWO_ROWS, text) == [("big rectangular pin", 5)]
+
+
+def test_then_before_a_description_is_no_instruction() -> None:
+    text = ("Bottom row: small circular pin on the left, big rectangular pin on the right. Then "
+            "top row: the medium gear is on the right. Assemble the medium gear, then the two "
+            "pins in the bottom row from left to right.")
+    assert steps(TWO_ROWS, text) == [("medium gear", 3), ("small circular pin", 4),
+                                     ("big rectangular pin", 5)]
+
+
+def test_just_the_small_one() -> None:
+    text = ("The part below and to the left of the big circular pin is the small circular pin. "
+            "The big circular pin is top centre. Just the small one.")
+    assert steps(TWO_ROWS, text) == [("small circular pin", 4)]  # not part 1: barely below
+
+
+def test_a_listing_headed_by_its_start() -> None:
+    tri = scene((1, "big gear", 320, 90), (2, "small gear", 150, 380),
+                (3, "medium circular pin", 500, 390))
+    text = "From the left: small gear, big gear, medium circular pin. Do them all, in that order."
+    assert steps(tri, text) == [("small gear", 2), ("big gear", 1), ("medium circular pin", 3)]
+    text = ("the two at the bottom: gear on the left, pin on the right. the gear is small, the "
+            "pin is a medium round one. pin then gear.")
+    assert steps(tri, text) == [("medium circular pin", 3), ("small gear", 2)]
+
+
+def test_an_instruction_with_nothing_named_is_a_question() -> None:
+    assert steps(ROW, "Assemble both parts.") is None

@@ -34,10 +34,13 @@ def continued(items: list[tuple[Clause, Mention | Locator]], facts: list[Fact],
         if len(ends) != 1 or len(sels) != len(ends) + len(rows) or len(rows) > 1:
             continue
         walk: list[Mention] = []
+        named = {it.text}
         for _, nxt in items[i + 1:]:
-            if not isinstance(nxt, Mention) or id(nxt) in mine or nxt.noun is None:
-                break
+            if (not isinstance(nxt, Mention) or id(nxt) in mine or nxt.noun is None
+                    or nxt.size is None or nxt.text in named):
+                break  # a walk names new parts in full ("then the medium gear" again is none)
             walk.append(nxt)
+            named.add(nxt.text)
         side = ends[0].side
         along = "u" if side.value in ("left", "right") else "v"
         if not walk or (rows and (rows[0].axis == "row") != (along == "u")):

@@ -333,6 +333,13 @@ class Grounder(Instructing):
                 f"You asked for {len(instructed)} parts but I see only "
                 f"{len(detections.detections)}. Which ones should I assemble?"))
 
+        if not instructed and not any(i.blocking for i in issues):
+            # "Assemble both parts." with none named: never an empty plan
+            named_text = ", ".join(f"the {n}" for n in assign) or "no part"
+            issues.append(Issue(
+                IssueCode.NO_INSTRUCTION,
+                f"Which parts should I assemble, and in which order? So far you named "
+                f"{named_text}."))
         issues = dedupe(issues)
         cues = Cues(assignments=dict(assign), instructed=tuple(instructed), ordered=ordered,
                     all_parts=all_parts, issues=tuple(issues))

@@ -38,6 +38,9 @@ _SORT_UPDOWN = re.compile(
     r"\b(?:from )?(?:the )?(bottom(?= up)|top(?= down)) (?:up|upwards|down|downwards)\b")
 
 
+_FROM_SIDE = re.compile(r"(?:^|[.;!?] )(?:starting )?from the (left|right|top|bottom) :")
+"""A listing's heading that names only its start: "From the left: A, B, C"."""
+
 SIZE_STARTS = ("biggest", "smallest", "big", "small")
 _SIZE_FIRST = re.compile(r"\b(biggest|smallest)(?: one| part)? first\b")
 BY_SIZE = re.compile(r"\b(?:(?:in )?order of size|by size|sorted by size|according to size)\b")
@@ -62,6 +65,7 @@ def find_sort(text: str) -> tuple[str, str] | None:
     found = [(m.start(), m.group(2), m.group(0)) for m in _SORT.finditer(text)]
     found += [(m.start(), m.group(1), m.group(0)) for m in _SORT_UPDOWN.finditer(text)]
     found += [(m.start(), m.group(1), m.group(0)) for m in _SIZE_FIRST.finditer(text)]
+    found += [(m.start(), m.group(1), m.group(0)) for m in _FROM_SIDE.finditer(text)]
     if not found:
         return None
     _, side, words = max(found)

@@ -270,6 +270,8 @@ class ClauseParser:
         if not loc.refs and t in ("above", "below"):
             loc.relation = None  # "the pin below": at the bottom
             loc.v = "top" if t == "above" else "bottom"
+        elif not loc.refs and t == RelationKind.OPPOSITE:
+            loc.refs = [Mention(noun="it")]  # "in the opposite corner": of the part just named
         elif not loc.refs and t == "near" and self.at() in DIRS:
             loc.relation = None  # "nearest the top-left corner": the corner itself
         elif len(loc.refs) != (2 if t == "between" else 1):

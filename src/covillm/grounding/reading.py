@@ -14,7 +14,7 @@ from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST
 from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import Vocabulary
+from covillm.grounding.vocabulary import VERBS, Vocabulary
 
 
 class Reading(Ordering):
@@ -59,6 +59,7 @@ class Reading(Ordering):
         last_mention: Mention | None = None
         scope: Locator | None = None
         carry: tuple[str, str | int] | None = None  # the row an "and" clause may go on in
+        heading = False  # "Bottom row: A on the left, B on the right": the row for the sentence
         seen: list[Mention] = []
         listing_facts, listing_issues, listed = self._listing(clauses, points, k)
         facts.extend(listing_facts)
@@ -69,11 +70,18 @@ class Reading(Ordering):
                     and nxt.instr):
                 c.instr = True
         for c, _ in clauses:
+            if (c.instr and c.tokens[0] == "then" and c.linker and not c.locator.empty
+                    and c.mentions and c.position is None and not set(c.tokens) & VERBS
+                    and not {"before", "after"} & set(c.tokens)):
+                c.instr = False  # "Then top row: the medium gear is on the right": a description
             # "Just that, please.": an instruction for the part just named
             words = [t for t in c.tokens if t not in ("please", "one", "part")]
             if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}
                     and set(words) & {"that", "this", "it"}):
                 c.instr = True
+            elif (c.tokens[0] in ("just", "only") and c.mentions and c.locator.empty
+                  and not c.linker):
+                c.instr = True  # "Just the small one."
         for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
             # "the small gear is the other gear, top left": the place said beats "the other"
             if (nopener == "," and c.mentions and c.locator.selectors == (Remaining(),)
@@ -181,15 +189,20 @@ class Reading(Ordering):
                 for loc in [c.locator, *(a for _, a in c.asides)]:
                     if not loc.empty and loc.line is None:
                         loc.line = scope.line
-            elif (carry is not None and opener == "and" and c.locator.line is None
+            elif (carry is not None and (opener == "and" or heading) and c.locator.line is None
                   and _along(c.locator, carry)):
                 c.locator.line = carry  # "the big pin on the left and the small pin on the right"
-            carry = (c.locator.line if not instr and located and c.locator.relation is None
-                     and _along(c.locator, c.locator) else None)
+            if opener in SENTENCE:
+                heading = c.locator.line is not None and ":" in c.tokens[:4]
+            if not heading or opener in SENTENCE:
+                carry = (c.locator.line if not instr and located and c.locator.relation is None
+                         and _along(c.locator, c.locator) else None)
             for m, loc in c.asides:
                 facts.append(Fact(m, loc, k))
-            if located and len(targets) == 1:
-                facts.append(Fact(targets[0], c.locator, k))
+            group_item = (instr and only_line and len(targets) == 1 and targets[0].size is None
+                          and any(t in QUANTIFIERS for t in c.tokens))
+            if located and len(targets) == 1 and not group_item:
+                facts.append(Fact(targets[0], c.locator, k))  # not "then the two pins in the row"
             elif located and len(targets) > 1:
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
@@ -201,6 +214,12 @@ class Reading(Ordering):
                 facts[-1].locator = c.locator  # "top left, sorry, I mean bottom left"
             elif located and not c.mentions and not instr:
                 bare.append((k, c.locator))
+            elif (len(targets) == 1 and c.linker and not located and not instr
+                  and (earlier := _completed(targets[0], facts, k)) is not None):
+                # "gear on the left, pin on the right. the gear is small, ...": more words for a
+                # part placed before by its kind only
+                earlier.mention.size = targets[0].size
+                earlier.mention.shape = targets[0].shape or earlier.mention.shape
             elif targets and not located and not instr and not c.asides:
                 # a name with neither a place nor an instruction: never drop it silently
                 unparsed.append(" ".join(c.tokens))
@@ -259,6 +278,16 @@ class Reading(Ordering):
             ):
                 unparsed.append(" ".join(c.tokens))
 
+
+
+def _completed(m: Mention, facts: list[Fact], k: int) -> Fact | None:
+    """The one fact of message ``k`` that placed a part by its kind alone (no size) which the
+    fuller name ``m`` fits ("the gear" → "the small gear")."""
+    if m.size is None or m.noun not in NOUNS:
+        return None
+    fits = [f for f in facts if f.msg == k and f.mention.size is None and f.mention.noun == m.noun
+            and f.mention.shape in (None, m.shape) and not f.mention.unknown]
+    return fits[0] if len(fits) == 1 else None
 
 
 def _first_index(tokens: list[str], words: set[str]) -> int:

@@ -183,6 +183,9 @@ def relation(points: Sequence[Point], ref: Point, direction: str, tol: float = T
         across = abs((p.u - ref.u) * dv - (p.v - ref.v) * du)
         if along <= tol:
             continue
+        if du and dv and ((p.u - ref.u) * du <= tol * abs(du)
+                          or (p.v - ref.v) * dv <= tol * abs(dv)):
+            continue  # a diagonal ("below and to the left of") needs both: below and left
         score = along + 2.0 * across
         half.append((score, p.id))
         if across <= along:
