@@ -18,13 +18,14 @@ def _load(name: str) -> list[dict[str, object]]:
 
 @pytest.mark.parametrize(("name", "minimum"), [("requests.jsonl", 46), ("requests_b.jsonl", 23),
                                                 ("requests_c.jsonl", 22),
-                                                ("requests_d.jsonl", 18),
+                                                ("requests_d.jsonl", 19),
                                                 ("requests_e.jsonl", 29),
                                                 ("requests_f.jsonl", 29),
                                                 ("requests_g.jsonl", 28),
                                                 ("requests_h.jsonl", 30),
                                                 ("requests_i.jsonl", 35),
-                                                ("requests_j.jsonl", 37)])
+                                                ("requests_j.jsonl", 37),
+                                                ("requests_k.jsonl", 36)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

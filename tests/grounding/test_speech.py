@@ -167,3 +167,52 @@ def test_a_listing_headed_by_its_start() -> None:
 
 def test_an_instruction_with_nothing_named_is_a_question() -> None:
     assert steps(ROW, "Assemble both parts.") is None
+
+
+ROW4 = scene((1, "medium gear", 90, 250), (2, "small rectangular pin", 230, 240),
+             (3, "big circular pin", 420, 260), (4, "small gear", 560, 245))
+CROSS = scene((1, "big gear", 150, 130), (2, "small circular pin", 480, 90),
+              (3, "medium rectangular pin", 320, 250), (4, "medium circular pin", 130, 400),
+              (5, "big rectangular pin", 500, 410))
+
+
+def test_after_in_a_later_clause_orders() -> None:
+    v = scene((1, "big rectangular pin", 100, 300), (2, "small gear", 320, 120),
+              (3, "big circular pin", 540, 310))
+    text = ("Please assemble the small gear, the one highest up, after the big circular pin, the "
+            "one on the far right.")
+    assert steps(v, text) == [("big circular pin", 3), ("small gear", 2)]
+    assert steps(v, "After the big circular pin on the far right, assemble the small gear at "
+                    "the top.") == [("big circular pin", 3), ("small gear", 2)]
+
+
+def test_a_group_by_kind_with_one_of_it_first() -> None:
+    text = ("From left to right we have the medium gear, the small rectangular pin, the big "
+            "circular pin and the small gear. Assemble the two gears, the small one first.")
+    assert steps(ROW4, text) == [("small gear", 4), ("medium gear", 1)]
+
+
+def test_next_to_it_on_the_left_is_left_of_it() -> None:
+    text = ("The big round pin is the third from the left. Install it, then the small square pin "
+            "right next to it on the left.")
+    assert steps(ROW4, text) == [("big circular pin", 3), ("small rectangular pin", 2)]
+
+
+def test_an_instructed_place_then_its_name() -> None:
+    text = ("Start with the biggest part, it is the big gear. After that the smallest part, the "
+            "small circular pin.")
+    assert steps(CROSS, text) == [("big gear", 1), ("small circular pin", 2)]
+
+
+def test_the_rest_sorted() -> None:
+    text = ("The big gear is top left, the small circular pin top right, the medium rectangular "
+            "pin in the centre. Assemble the centre one first, then the other two left to right.")
+    assert steps(CROSS, text) == [("medium rectangular pin", 3), ("big gear", 1),
+                                  ("small circular pin", 2)]
+
+
+def test_a_place_refined_in_the_next_clause() -> None:
+    v = scene((1, "big rectangular pin", 100, 300), (2, "small gear", 320, 120),
+              (3, "big circular pin", 540, 310))
+    assert steps(v, "The small gear is at the top, in the middle. Assemble it.") == [
+        ("small gear", 2)]

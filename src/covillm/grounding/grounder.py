@@ -250,7 +250,13 @@ class Grounder(Instructing):
             # "assemble both, gear first": the items only order some of the named parts
             named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
             rest = [n for n in named if n not in instructed]
-            if rest:
+            rest_sort = find_sort(" ".join(" ".join(c.tokens) for c, _ in order_clauses
+                                           if c.sort and ORDER_REST.search(" ".join(c.tokens))))
+            if rest and rest_sort is not None:
+                # "the centre one first, then the other two left to right"
+                instructed = instructed + self._sorted(rest, assign, by_id, rest_sort, issues)
+                ordered = True
+            elif rest:
                 lasts = [n for (c, it), n in zip(seq, instructed, strict=False)
                          if c.position == "last"]
                 head = [n for n in instructed if n not in lasts]

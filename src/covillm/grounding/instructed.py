@@ -11,6 +11,7 @@ import itertools
 
 from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.locator import Locator
 from covillm.grounding.parse import Clause
@@ -54,6 +55,13 @@ class Instructing(Reading, Resolving):
                         and all(n in assign for n in fits)):
                     for n in self._sorted(fits, assign, by_id, (start, start), issues):
                         add(n)
+                elif (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and fits
+                      and all(n in assign for n in fits)
+                      and any(t in QUANTIFIERS for t in c.tokens)):
+                    # "assemble the two gears, the small one first": every gear named, each once
+                    for n in sorted(fits, key=lambda n: self._mention_rank(n, facts)):
+                        if n not in instructed:
+                            instructed.append(n)
                 elif iss and id(it) in by_place:
                     add(by_place[id(it)])  # "do the peg on the left first"
                 elif iss:

@@ -102,6 +102,8 @@ class Locator:
             if f.name in ("words", "refs"):
                 continue
             value = getattr(nearer, f.name)
+            if f.name in ("h", "v") and value == "middle" and getattr(self, f.name):
+                continue  # "at the top, in the middle": the middle of the top, not the centre
             if value is not None and value is not False:
                 setattr(out, f.name, value)
         if nearer.relation is not None:

@@ -27,7 +27,8 @@ IN_ORDER = re.compile(
     r"|in order|in the order (i|you|they|it|as|given|listed|named|mentioned|described|said)"
     r"|same order|order (given|listed|named|described|mentioned|above))\b"
 )
-ORDER_REST = re.compile(r"\b(rest|others|everything else|all else)\b")
+ORDER_REST = re.compile(r"\b(rest|others|everything else|all else"
+                        r"|(?:the )?other (?:two|three|four|five|ones))\b")
 """The parts not yet ordered: "the gear first, then the rest"."""
 ANY_ORDER = re.compile(r"\b(any|whatever|whichever|no particular) order\b")
 _SORT = re.compile(

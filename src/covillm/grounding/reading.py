@@ -65,11 +65,23 @@ class Reading(Ordering):
         facts.extend(listing_facts)
         issues.extend(listing_issues)
         for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+            # "assemble the top part in the picture, the small gear", "first the biggest part,
+            # it is the big gear": an instructed place, then the name of the part there
+            if (nopener == "," and c.instr and not c.mentions and not c.locator.empty
+                    and len(nxt.mentions) == 1 and nxt.locator.empty and not nxt.instr
+                    and not nxt.asides and (not nxt.linker or nxt.tokens[0] in ("it", "that"))
+                    and id(c) not in listed and id(nxt) not in listed):
+                c.mentions = list(nxt.mentions)
+                listed.add(id(nxt))
+        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
             # "gear then pin": a bare name right before a "then" clause is instructed too
             if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
                     and nxt.instr):
                 c.instr = True
         for c, _ in clauses:
+            loc = c.locator
+            if loc.relation == "near" and loc.h in ("left", "right") and loc.v is None:
+                loc.relation, loc.h = f"{loc.h}of", None  # "next to it on the left": left of it
             if (c.instr and c.tokens[0] == "then" and c.linker and not c.locator.empty
                     and c.mentions and c.position is None and not set(c.tokens) & VERBS
                     and not {"before", "after"} & set(c.tokens)):
@@ -116,7 +128,12 @@ class Reading(Ordering):
                                           and anchor is not None else r
                                           for r in c.locator.refs]
                     nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"
+        prev_start: int | None = None  # where the last instruction clause's items begin
+        prev_locator: Locator | None = None  # the place the clause before said
+        prev_sentence = sentence_no = 0
         for c, opener in clauses:
+            if opener in SENTENCE:
+                sentence_no += 1
             if id(c) in listed or c.negated or _dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is
             if opener in SENTENCE:
@@ -212,6 +229,10 @@ class Reading(Ordering):
             elif (located and not c.mentions and not instr and _corrects(c.tokens)
                   and facts and facts[-1].msg == k):
                 facts[-1].locator = c.locator  # "top left, sorry, I mean bottom left"
+            elif (located and not c.mentions and not instr and opener == "," and facts
+                  and facts[-1].msg == k and facts[-1].locator is prev_locator
+                  and c.locator.relation is None and c.locator.id is None):
+                facts[-1].locator = facts[-1].locator.refined_by(c.locator)  # "top, in the middle"
             elif located and not c.mentions and not instr:
                 bare.append((k, c.locator))
             elif (len(targets) == 1 and c.linker and not located and not instr
@@ -239,8 +260,9 @@ class Reading(Ordering):
                 elif targets:
                     for m in targets:
                         items.append((c, m))
-                elif located and not c.mentions:
-                    items.append((c, c.locator))
+                elif located and not c.mentions and not (
+                        c.locator.remaining and ORDER_REST.search(" ".join(c.tokens))):
+                    items.append((c, c.locator))  # not "then the other two": the rest
                 elif (not c.mentions and not located and not c.numbers and not items
                       and last_mention is not None and not IN_ORDER.search(" ".join(c.tokens))
                       and any(t in ("it", "that", "this") for t in c.tokens)):
@@ -248,6 +270,14 @@ class Reading(Ordering):
                 elif c.numbers and not c.mentions:
                     for n in c.numbers:  # "assemble 3, 1, 4"
                         items.append((c, Locator(words=[f"part {n}"], id=n)))
+                if (c.tokens[0] == "after" and opener not in SENTENCE and len(items) > n_items
+                        and prev_start is not None and prev_start < n_items
+                        and prev_sentence == sentence_no):
+                    # "assemble the small gear, ..., after the big circular pin": this clause's
+                    # parts come before the item said just before it
+                    items[prev_start:] = [*items[n_items:], *items[prev_start:n_items]]
+                if len(items) > n_items:
+                    prev_start, prev_sentence = n_items, sentence_no
                 if len(items) == n_items and any(t in GENERIC for t in c.tokens) and not (
                         ORDER_REST.search(" ".join(c.tokens))):
                     unparsed.append(" ".join(c.tokens))  # "... and the other one"
@@ -257,6 +287,7 @@ class Reading(Ordering):
                     if last.position is None:
                         last.position = pending_first.position
                     pending_first = None
+            prev_locator = c.locator
             if c.last is not None:
                 last_mention = c.last
             for said in [*c.locator.refs, *c.mentions]:
