@@ -8,7 +8,7 @@ import pytest
 
 from covillm.config import LocalizationSettings
 from covillm.perception.localize import localize
-from covillm.perception.separate import basins
+from covillm.perception.separate import basins, top_layer
 from tests.perception.scenes_flat import Canvas
 
 
@@ -64,3 +64,17 @@ def test_gear_with_a_bore_in_the_depth_is_one_detection() -> None:
     c.disc((300, 240), 24, 0.02, hole_px=5)
     loc = localize(c.frame(), LocalizationSettings())
     assert len(loc.detections) == 1
+
+
+def test_two_tall_pins_with_their_sides_in_view_are_two_parts() -> None:
+    """Two standing pins (50 mm) side by side, seen at an angle: their sides, 42 mm high next
+    to the tops, fill the neck between them; the top layer keeps the tops only."""
+    h = np.zeros((60, 80), np.float32)
+    cv2.circle(h, (30, 30), 7, 0.042, -1, lineType=cv2.LINE_8)  # sides, offset from the tops
+    cv2.circle(h, (46, 30), 9, 0.042, -1, lineType=cv2.LINE_8)
+    cv2.rectangle(h, (30, 24), (46, 36), 0.042, -1)
+    cv2.circle(h, (30, 34), 7, 0.050, -1, lineType=cv2.LINE_8)  # the tops
+    cv2.circle(h, (46, 34), 9, 0.050, -1, lineType=cv2.LINE_8)
+    filled = (h > 0).astype(np.uint8)
+    lab = basins(top_layer(filled, h), 0.8, 30.0, filled > 0)
+    assert lab.max() == 2

@@ -59,6 +59,21 @@ def test_tray_walls_are_no_parts() -> None:
     assert all(d.support == 1 for d in loc.detections)
 
 
+def test_a_tall_pin_overhanging_the_edge_is_a_part_not_a_rim() -> None:
+    """A standing pin near a platform's edge: in the image its top reaches past the outline,
+    so it lies in the rim band; it meets the outline along ~10 px, not along a side."""
+    c = Canvas(seed=4)
+    c.block((150, 120, 330, 300), 0.04)
+    c.disc((154, 210), 6, 0.050)  # top overhangs the platform's left edge
+    c.disc((260, 200), 10, 0.020)
+    loc = localize(c.frame(), LocalizationSettings())
+    assert [s.kind for s in loc.supports] == ["platform"]
+    assert len(loc.detections) == 2, [d.pixel for d in loc.detections]
+    pin = min(loc.detections, key=lambda d: d.pixel[0])
+    assert pin.pixel == pytest.approx((153.5, 210.0), abs=2.0)
+    assert pin.height_m == pytest.approx(0.050, abs=0.004)
+
+
 def test_small_regions_are_never_supports() -> None:
     c = Canvas(seed=3)
     c.block((300, 200, 370, 270), 0.02)  # ~70 x 70 mm: a big part, not a support

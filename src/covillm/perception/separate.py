@@ -4,7 +4,7 @@ Two parts of one height that touch (two pins side by side, a gear against a gear
 step between them (:func:`~covillm.perception.mask.split_at_steps` keeps them whole), but their
 union has a *neck*, clearest in their top faces (a standing pin's side, seen at an angle,
 widens it). For each region ``R`` of the mask (its outer contour filled, so that a gear's bore
-or any other hole is no boundary), its top layer ``T = {p ∈ R : h(p) ≥ h_top − max(¼·h_top,
+or any other hole is no boundary), its top layer ``T = {p ∈ R : h(p) ≥ h_top − max(0.1·h_top,
 4 mm)}`` (each piece's holes filled) is taken, and
 
     d(p)     = Euclidean distance from p ∈ T to the nearest pixel outside T
@@ -41,6 +41,9 @@ from covillm.perception.mask import outer_contours
 
 _R_MIN_PX = 1.5
 _TOP_BAND_M = 0.004
+_TOP_FRACTION = 0.1
+"""The top layer is ``h ≥ h_top − max(_TOP_FRACTION·h_top, _TOP_BAND_M)``: the top faces,
+not the sides of standing pins seen at an angle (which join two tops along a wide neck)."""
 _SOLIDITY_MIN = 0.9
 _DEFECT_MIN_PX = 1.0
 _LEVELS = 4
@@ -186,13 +189,13 @@ def _all_convex(lab: NDArray[np.int32]) -> bool:
 def top_layer(
     filled: NDArray[np.uint8], heights: NDArray[np.floating]
 ) -> NDArray[np.uint8]:
-    """The region's top layer, ``h ≥ h_top − max(¼·h_top, 4 mm)`` (``h_top``: its 95th
+    """The region's top layer, ``h ≥ h_top − max(0.1·h_top, 4 mm)`` (``h_top``: its 95th
     percentile height), each piece's holes filled (0/1)."""
     inside = (filled > 0) & np.isfinite(heights)
     if not inside.any():
         return filled
     h_top = float(np.percentile(heights[inside], 95))
-    top = (inside & (heights >= h_top - max(0.25 * h_top, _TOP_BAND_M))).astype(np.uint8)
+    top = (inside & (heights >= h_top - max(_TOP_FRACTION * h_top, _TOP_BAND_M))).astype(np.uint8)
     pieces = cv2.findContours(top, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
     out = np.zeros_like(top)
     cv2.drawContours(out, pieces, -1, 1, cv2.FILLED)

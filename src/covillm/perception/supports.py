@@ -21,7 +21,11 @@ mask ``M_b`` (:func:`find_supports`):
    that reaches ``F``'s outline and has most of its pixels within ``_RIM_M`` of that outline is a
    rim (a tray's walls, a platform's side faces seen at an angle): its pixels within ``_RIM_M``
    of the outline are removed and the mask opened again, so a part standing next to a wall
-   keeps its core while the support is never a detection.
+   keeps its core while the support is never a detection. A piece standing on the support
+   (most pixels above its plane) that meets the outline along less than ``_RIM_CONTACT_M``
+   (the long side of the minimum-area rectangle of the outline pixels it covers) is no rim but
+   a part at the edge: a tall pin's top overhangs the outline in the image. Walls and side
+   faces run along the outline (≥ 0.15 m on the twin's dev seeds; edge pins ≤ 0.015 m).
 
 The supports go to ``detections.json`` as the optional ``supports`` list, and each part's height
 is measured from the support under it.
@@ -50,6 +54,9 @@ _RIM_M = 0.015
 """Width of the band along a support's outline in which wall and side pieces lie (m)."""
 _RIM_SHARE = 0.5
 """A piece with more than this share of its pixels in the band is a rim."""
+_RIM_CONTACT_M = 0.03
+"""A piece standing on the support that meets its outline along less than this is a part seen
+at the edge (a tall pin's top overhangs the outline in the image), not a wall (m)."""
 _SEED = 0
 
 
@@ -240,6 +247,16 @@ def find_supports(
     return SupportResult(supports, out, outer_contours(out), support_of)
 
 
+def _contact_px(touch: NDArray[np.bool_]) -> float:
+    """Length of a piece's contact with the outline: the long side of the minimum-area
+    rectangle around the outline pixels it covers (px)."""
+    ys, xs = np.nonzero(touch)
+    if len(xs) < 2:
+        return float(len(xs))
+    rect = cv2.minAreaRect(np.column_stack((xs, ys)).astype(np.float32))
+    return float(max(rect[1]))
+
+
 def _clear_rims(
     out: NDArray[np.uint8],
     foot: NDArray[np.uint8],
@@ -265,6 +282,7 @@ def _clear_rims(
     edge[1:-1, 1:-1] = foot
     dist = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1]
     band, near = dist <= 1.5, dist <= rim_px
+    contact_px = rim_px * _RIM_CONTACT_M / _RIM_M
     n, labels, stats, _ = cv2.connectedComponentsWithStats(new, connectivity=8)
     walls = False
     cut = False
@@ -273,10 +291,14 @@ def _clear_rims(
         if not np.any(piece & band):
             continue
         area = stats[k, cv2.CC_STAT_AREA]
-        if np.count_nonzero(piece & near) > _RIM_SHARE * area:
-            new[piece & near] = 0  # the rim goes; a part standing next to it keeps its core
-            cut = True
-            walls = walls or np.count_nonzero(piece & on) > 0.5 * area
+        if np.count_nonzero(piece & near) <= _RIM_SHARE * area:
+            continue
+        standing = np.count_nonzero(piece & on) > 0.5 * area
+        if standing and _contact_px(piece & band) < contact_px:
+            continue  # a part at the edge: walls and side faces run along the outline
+        new[piece & near] = 0  # the rim goes; a part standing next to it keeps its core
+        cut = True
+        walls = walls or standing
     if cut and k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     region = out[y : y + h, x : x + w]
