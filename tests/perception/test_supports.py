@@ -105,3 +105,30 @@ def test_no_support_leaves_the_file_unchanged(tmp_path) -> None:
     json_path, _ = save_localization(localize(c.frame(), LocalizationSettings()), tmp_path)
     data = json.loads(json_path.read_text())
     assert "supports" not in data and all("support_id" not in d for d in data["detections"])
+
+
+def test_outlines_after_a_support_match_a_full_recount() -> None:
+    """Only the footprint's box is searched again for contours; the result is the same set
+    as finding every outer contour of the new mask."""
+    import cv2
+
+    from covillm.perception.mask import outer_contours
+    from covillm.perception.supports import _outlines_after
+
+    mask = np.zeros((120, 160), np.uint8)
+    cv2.rectangle(mask, (40, 30), (120, 90), 255, -1)  # the support's region
+    cv2.circle(mask, (15, 15), 6, 255, -1)  # other regions, inside and outside its box
+    cv2.circle(mask, (140, 100), 8, 255, -1)
+    before = outer_contours(mask)
+    foot = np.zeros((61, 81), np.uint8)
+    foot[:, :] = 1
+    out = mask.copy()
+    out[30:91, 40:121] = 0
+    cv2.circle(out, (60, 50), 7, 255, -1)  # the parts left on it
+    cv2.circle(out, (100, 70), 5, 255, -1)
+    got = _outlines_after(out, before, [(foot, 40, 30)])
+
+    def key(cs):
+        return sorted(tuple(map(tuple, c.reshape(-1, 2)[:3])) + (len(c),) for c in cs)
+
+    assert key(got) == key(outer_contours(out))

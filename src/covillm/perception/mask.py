@@ -117,7 +117,7 @@ def kernel_px(size_px: float, focal_px: float, settings: LocalizationSettings) -
 
 
 @lru_cache(maxsize=8)
-def _ellipse(k: int) -> NDArray[np.uint8]:
+def ellipse(k: int) -> NDArray[np.uint8]:
     """The k x k elliptical structuring element (cached, read-only)."""
     kernel = np.asarray(cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)), dtype=np.uint8)
     kernel.flags.writeable = False
@@ -145,7 +145,7 @@ def binary_mask(
         mask = np.asarray(inside.view(np.uint8) * np.uint8(255), dtype=np.uint8)
     if settings.morph_open_px > 0:
         k = kernel_px(settings.morph_open_px, focal_px, settings)
-        mask = np.asarray(cv2.morphologyEx(mask, cv2.MORPH_OPEN, _ellipse(k)), dtype=np.uint8)
+        mask = np.asarray(cv2.morphologyEx(mask, cv2.MORPH_OPEN, ellipse(k)), dtype=np.uint8)
     return mask
 
 

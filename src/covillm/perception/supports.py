@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import cv2
 import numpy as np
@@ -43,13 +43,15 @@ from numpy.typing import NDArray
 
 from covillm.config import LocalizationSettings
 from covillm.geometry.intrinsics import Intrinsics
-from covillm.perception.mask import kernel_px, metres, outer_contours
-from covillm.perception.surface import Surface, ray_axes
+from covillm.perception.mask import ellipse, kernel_px, metres, outer_contours
+from covillm.perception.surface import Plane, Surface, fit_plane, ray_axes
 
-_SAMPLE = 1_500
+_SAMPLE = 600
 """About this many footprint pixels are used to fit a support's plane."""
 _ITERATIONS = 120
-"""RANSAC triples per candidate."""
+"""RANSAC triples per candidate (the table fit's fixed draws, :func:`surface.fit_plane`)."""
+_RING_STEP = 4
+"""Every 4th outline point gives a candidate's depth (its median)."""
 _RIM_M = 0.015
 """Width of the band along a support's outline in which wall and side pieces lie (m)."""
 _RIM_SHARE = 0.5
@@ -57,7 +59,6 @@ _RIM_SHARE = 0.5
 _RIM_CONTACT_M = 0.03
 """A piece standing on the support that meets its outline along less than this is a part seen
 at the edge (a tall pin's top overhangs the outline in the image), not a wall (m)."""
-_SEED = 0
 
 
 @dataclass(frozen=True)
@@ -108,38 +109,6 @@ def _table_normal(surface: Surface) -> NDArray[np.float64]:
     return np.array([0.0, 0.0, -1.0])
 
 
-def _fit_plane(
-    pts: NDArray[np.float64], tol: float, rng: np.random.Generator
-) -> tuple[NDArray[np.float64], float, NDArray[np.bool_]] | None:
-    """RANSAC plane of ``pts`` (N, 3), refined by least squares on its inliers (twice)."""
-    if len(pts) < 3:
-        return None
-    tri = pts[rng.integers(0, len(pts), size=(_ITERATIONS, 3))]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    norm = np.linalg.norm(n, axis=1)
-    ok = norm > 1e-12
-    if not ok.any():
-        return None
-    n = n[ok] / norm[ok, None]
-    c = -np.einsum("ij,ij->i", n, tri[ok, 0])
-    sub = pts[:: max(1, len(pts) // 400)]
-    score = (np.abs(n @ sub.T + c[:, None]) < tol).sum(axis=1)
-    best = int(np.argmax(score))
-    normal, offset = n[best], float(c[best])
-    inl = np.abs(pts @ normal + offset) < tol
-    for _ in range(2):
-        if inl.sum() < 3:
-            return None
-        q = pts[inl]
-        centre = q.mean(axis=0)
-        normal = np.linalg.eigh((q - centre).T @ (q - centre))[1][:, 0]
-        offset = -float(normal @ centre)
-        inl = np.abs(pts @ normal + offset) < tol
-    if offset < 0:
-        normal, offset = -normal, -offset
-    return normal, offset, inl
-
-
 def find_supports(
     mask: NDArray[np.uint8],
     outlines: Sequence[NDArray[np.int32]],
@@ -163,27 +132,24 @@ def find_supports(
         area_px = float(cv2.contourArea(c))
         if area_px * (settings.d_max / fx) * (settings.d_max / fy) < settings.support_min_area_m2:
             continue  # cannot be large enough even at the farthest depth
-        ring = c.reshape(-1, 2)
+        ring = c.reshape(-1, 2)[::_RING_STEP]
         d = depth[ring[:, 1], ring[:, 0]]
         d = d[valid[ring[:, 1], ring[:, 0]]]
         if d.size == 0:
             continue
-        z = float(np.median(d)) * depth_scale
+        z = _median(d) * depth_scale
         if area_px * (z / fx) * (z / fy) >= settings.support_min_area_m2:
             candidates.append((c, z))
     if not candidates:
         return none
 
     xn_axis, yn_axis = ray_axes(intrinsics)
-    shape = (mask.shape[0], mask.shape[1])
-    xn_full = np.broadcast_to(xn_axis, shape)
-    yn_full = np.broadcast_to(yn_axis, shape)
     table_n = _table_normal(surface)
-    rng = np.random.default_rng(_SEED)
     tol = settings.support_inlier_m
     out = mask.copy()
-    support_of = np.zeros(shape, dtype=np.uint8)
+    support_of = np.zeros((mask.shape[0], mask.shape[1]), dtype=np.uint8)
     supports: list[Support] = []
+    feet: list[tuple[NDArray[np.uint8], int, int]] = []
     focal = float(np.sqrt(fx * fy))
     k_open = kernel_px(settings.morph_open_px, focal, settings) if settings.morph_open_px else 0
     for c, z_outline in candidates:
@@ -194,45 +160,49 @@ def find_supports(
         n_in = int(np.count_nonzero(inside))
         if n_in < 3:
             continue
-        D = metres(depth[y : y + h, x : x + w], depth_scale)
-        xn, yn = xn_full[y : y + h, x : x + w], yn_full[y : y + h, x : x + w]
+        # the plane from the footprint's valid pixels on a grid of every step-th row and column
         step = max(1, int(np.sqrt(n_in / _SAMPLE)))
-        grid = np.zeros_like(inside)
-        grid[::step, ::step] = True
-        sel = inside & grid
-        z_sel = np.asarray(D[sel], dtype=np.float64)
+        grid = np.s_[y : y + h : step, x : x + w : step]
+        sub = inside[::step, ::step]
+        z_sel = metres(depth[grid][sub], depth_scale)
+        xg, yg = _axes(xn_axis, yn_axis, grid)
         pts = np.column_stack(
-            (xn[sel] * z_sel, yn[sel] * z_sel, z_sel)
+            (np.broadcast_to(xg, sub.shape)[sub] * z_sel,
+             np.broadcast_to(yg, sub.shape)[sub] * z_sel, z_sel)
         ).astype(np.float64)
-        fit = _fit_plane(pts, tol, rng)
+        fit = fit_plane(pts, tol, _ITERATIONS)
         if fit is None:
             continue
-        normal, offset, inl = fit
+        normal, offset = fit
         tilt = float(np.arccos(min(1.0, abs(float(normal @ table_n)))))
         if tilt > settings.support_max_tilt:
             continue
+        inl = np.abs(pts @ normal + offset) < tol
         # each sample pixel stands for step² pixels of about (z/f)² m² each
         area_m2 = float(np.sum(z_sel[inl] ** 2)) * step * step / (fx * fy)
         if area_m2 < settings.support_min_area_m2:
             continue
-        h_s = (normal[0] * xn + normal[1] * yn + normal[2]) * D + offset
+        flat = height_m[grid][sub][inl]  # the table height of its top's sample points
+        top = _median(flat) if flat.size else float("nan")
+        plane = Plane((float(normal[0]), float(normal[1]), float(normal[2])), offset, 0.0)
+        box = np.s_[y : y + h, x : x + w]
+        h_s = plane.height_m(depth[box], *_axes(xn_axis, yn_axis, box), depth_scale)
         h_s = h_s.astype(height_m.dtype, copy=False)
-        box_h = height_m[y : y + h, x : x + w]
+        box_h = height_m[box]
         on = inside & (h_s >= -tol)
-        flat = box_h[inside][np.abs(h_s[inside]) < tol]
-        top = float(np.median(flat)) if flat.size else float("nan")
         box_h[on] = h_s[on]
         sid = len(supports) + 1
-        support_of[y : y + h, x : x + w][on] = sid
+        support_of[box][on] = sid
         rim_px = max(2, round(_RIM_M * focal / z_outline))
         kind = _clear_rims(out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open)
-        m = cv2.moments(foot, binaryImage=True)
-        pixel = (m["m10"] / max(m["m00"], 1.0) + x, m["m01"] / max(m["m00"], 1.0) + y)
+        m = cv2.moments(c)  # of the outline polygon (Green's theorem), not of its pixels
+        pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] else (x + w / 2, y + h / 2)
+        feet.append((foot, x, y))
         supports.append(
             Support(
                 id=sid,
                 kind=kind,
-                normal=(float(normal[0]), float(normal[1]), float(normal[2])),
+                normal=plane.normal,
                 offset=float(offset),
                 height_m=top,
                 tilt_rad=tilt,
@@ -244,7 +214,46 @@ def find_supports(
         )
     if not supports:
         return none
-    return SupportResult(supports, out, outer_contours(out), support_of)
+    return SupportResult(supports, out, _outlines_after(out, outlines, feet), support_of)
+
+
+def _median(values: NDArray[Any]) -> float:
+    """The upper median (one partition, no mean of the middle two)."""
+    k = len(values) // 2
+    return float(np.partition(values, k)[k])
+
+
+def _axes(
+    xn: NDArray[np.float32], yn: NDArray[np.float32], box: tuple[slice, slice]
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """``x_n``, ``y_n`` of :func:`ray_axes` on the pixels ``box`` (rows, columns): a row and a
+    column when they are separable, else the grids' crops."""
+    rows, cols = box
+    if xn.shape[0] == 1 and yn.shape[1] == 1:
+        return xn[:, cols], yn[rows, :]
+    return xn[rows, cols], yn[rows, cols]
+
+
+def _outlines_after(
+    out: NDArray[np.uint8],
+    outlines: Sequence[NDArray[np.int32]],
+    feet: list[tuple[NDArray[np.uint8], int, int]],
+) -> Sequence[NDArray[np.int32]]:
+    """The outer contours of ``out``, which changed only inside the footprints ``feet``: the
+    old outlines outside them, and the new ones found in each footprint's box alone. (Two
+    supports: all found again, as their boxes may overlap.)"""
+    if len(feet) != 1:
+        return outer_contours(out)
+    foot, x, y = feet[0]
+    h, w = foot.shape
+    kept = []
+    for c in outlines:
+        u, v = int(c[0, 0, 0]) - x, int(c[0, 0, 1]) - y
+        if not (0 <= u < w and 0 <= v < h and foot[v, u]):
+            kept.append(c)  # another region: a footprint holds all of a region or none of it
+    inner = np.where(foot.view(np.bool_), out[y : y + h, x : x + w], 0).astype(np.uint8)
+    found = cv2.findContours(inner, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=(x, y))[0]
+    return [*kept, *cast(Sequence[NDArray[np.int32]], found)]
 
 
 def _contact_px(touch: NDArray[np.bool_]) -> float:
@@ -275,7 +284,7 @@ def _clear_rims(
     inside = foot.view(np.bool_)
     new = np.zeros((h, w), dtype=np.uint8)
     new[inside & valid[y : y + h, x : x + w] & (box_h > settings.h_m)] = 255
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (max(k_open, 1),) * 2)
+    kernel = ellipse(max(k_open, 1))
     if k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     edge = np.zeros((h + 2, w + 2), dtype=np.uint8)

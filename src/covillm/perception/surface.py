@@ -481,6 +481,22 @@ def _ransac(
     return n, c, score
 
 
+def fit_plane(
+    pts: NDArray[np.float64], tol: float, iterations: int
+) -> tuple[NDArray[np.float64], float] | None:
+    """One plane ``n·P + c = 0`` (``c ≥ 0``) through ``pts`` (N, 3): the best of ``iterations``
+    RANSAC triples (the fixed draws of :func:`_draws`, scored at once on a regular subset), refined
+    by least squares on its inliers (:func:`_refine`); None when every triple is degenerate. The
+    table's own fit, for any other flat region (a support's top)."""
+    if len(pts) < 3:
+        return None
+    n, c, score = _ransac(pts, pts, tol, _draws(1, iterations)[0])
+    if len(n) == 0:
+        return None
+    best = int(np.argmax(score))
+    return _refine(pts, n[best], float(c[best]), tol)
+
+
 @lru_cache(maxsize=8)
 def _sample_grid(
     intrinsics: Intrinsics, step: int
@@ -526,10 +542,19 @@ def _wall(
     """The best further plane through the unexplained sample points ``rest``: holding at least
     ``plane_min_support`` of the ``n_valid`` sample points, tilted ``plane_min_angle`` from
     every accepted plane, and with the table's inliers (``table``) in front of it. The
-    candidates are the ``_WALL_CANDIDATES`` best RANSAC planes (draws ``u``), best first."""
+    candidates are the ``_WALL_CANDIDATES`` best RANSAC planes (draws ``u``) among those already
+    tilted ``plane_min_angle`` from every accepted plane, best first (a large flat platform's
+    top would otherwise fill the list, each refined and then rejected)."""
     tol = settings.plane_inlier_m
     n_cand, c_cand, score = _ransac(rest, rest, tol, u)
+    # A candidate as flat as an accepted plane (a platform's top, a box lying flat) is never a
+    # wall: those are dropped before any is counted or refined, all at once.
+    cos_min = np.cos(settings.plane_min_angle)
+    tilted = np.all(np.abs(n_cand @ np.array(normals).T) <= cos_min, axis=1)
+    score = np.where(tilted, score, -1)
     for k in np.argsort(-score, kind="stable")[:_WALL_CANDIDATES]:
+        if score[k] < 0:
+            break
         n, c = n_cand[k], c_cand[k]
         share = np.count_nonzero(np.abs(rest @ n + c) < tol) / n_valid
         if share < settings.plane_min_support:
