@@ -129,6 +129,6 @@ def test_outlines_after_a_support_match_a_full_recount() -> None:
     got = _outlines_after(out, before, [(foot, 40, 30)])
 
     def key(cs):
-        return sorted(tuple(map(tuple, c.reshape(-1, 2)[:3])) + (len(c),) for c in cs)
+        return sorted((*map(tuple, c.reshape(-1, 2)[:3]), len(c)) for c in cs)
 
     assert key(got) == key(outer_contours(out))
