@@ -15,6 +15,9 @@ the medians and their ratio (target: whole ≤ 1.6 × chain), then the median an
 time of each stage of the whole (``localize(..., timings=)``). The process is pinned to
 one CPU with OpenCV, OpenMP and BLAS limited to one thread. ``--profile N`` then profiles ``N``
 calls of ``localize`` with cProfile and lists where its time goes, by perception module.
+``--clock cpu`` times chain and whole by the process's CPU time (``time.process_time``) instead
+of the wall clock: on a machine shared with other jobs the wall clock also counts the time the
+process waits for the core, which lands on chain and whole at random.
 """
 
 from __future__ import annotations
@@ -86,11 +89,15 @@ def pin_one_core() -> int:
     return core
 
 
+CLOCK = time.perf_counter
+"""The clock chain and whole are timed by (``--clock``)."""
+
+
 def _chain(raw: rs.frame, chain: FilterChain) -> float:
     """Seconds of the bare filter chain on one frame."""
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     chain.process(raw)
-    return time.perf_counter() - t0
+    return CLOCK() - t0
 
 
 def _whole(
@@ -102,13 +109,14 @@ def _whole(
 ) -> tuple[float, DepthFrame, dict[str, float], Localization]:
     """Seconds of the whole localization of one frame: its own chain, the copy to a
     ``DepthFrame`` and ``localize`` with Eye2Hand; the frame, the stage times, the result."""
-    t0 = time.perf_counter()
+    t0 = CLOCK()
+    p0 = time.perf_counter()
     filtered = chain.process(raw)
     t_filtered = time.perf_counter()
     frame = to_depth_frame(filtered, cam, T[0])
-    timings = {"chain": t_filtered - t0, "copy": time.perf_counter() - t_filtered}
+    timings = {"chain": t_filtered - p0, "copy": time.perf_counter() - t_filtered}
     result = localize(frame, settings, T[1], timings=timings)
-    return time.perf_counter() - t0, frame, timings, result
+    return CLOCK() - t0, frame, timings, result
 
 
 def run(
@@ -178,7 +186,13 @@ def main() -> None:
         help="add a 40 mm platform with two parts on it (the support detection's full path)",
     )
     parser.add_argument("--no-supports", action="store_true", help="supports = false")
+    parser.add_argument(
+        "--clock", choices=["wall", "cpu"], default="wall",
+        help="time chain and whole by the wall clock or by the process's CPU time",
+    )
     args = parser.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     settings = LocalizationSettings(surface=args.surface, supports=not args.no_supports)
     core = pin_one_core()
     t_chain, t_whole, last, stages = run(args.frames, settings, platform=args.platform)
@@ -187,7 +201,7 @@ def main() -> None:
     ratio = whole_ms / chain_ms
     print(
         f"{args.frames} frames 640x480, surface={args.surface}, supports={settings.supports}, "
-        f"platform={args.platform}, one core (cpu {core}), "
+        f"platform={args.platform}, clock={args.clock}, one core (cpu {core}), "
         f"cv2 threads {cv2.getNumThreads()}"
     )
     print(f"filter chain          median {chain_ms:7.2f} ms   p90 "

@@ -194,7 +194,9 @@ def find_supports(
         sid = len(supports) + 1
         support_of[box][on] = sid
         rim_px = max(2, round(_RIM_M * focal / z_outline))
-        kind = _clear_rims(out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open)
+        kind = _clear_rims(
+            out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open, c
+        )
         m = cv2.moments(c)  # of the outline polygon (Green's theorem), not of its pixels
         pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] else (x + w / 2, y + h / 2)
         feet.append((foot, x, y))
@@ -276,10 +278,13 @@ def _clear_rims(
     settings: LocalizationSettings,
     rim_px: int,
     k_open: int,
+    outline: NDArray[np.int32],
 ) -> Literal["platform", "tray"]:
     """Recompute ``out`` inside the footprint ``foot`` from the new heights ``box_h`` and drop
     the rim pieces (those reaching the outline with most pixels within ``rim_px`` of it);
-    ``"tray"`` when a rim piece stood on the support (``on``: walls), not beside it."""
+    ``"tray"`` when a rim piece stood on the support (``on``: walls), not beside it. When no
+    pixel of the new mask lies on the ``outline`` drawn 3 px wide (a superset of the band
+    ``d ≤ 1.5``), there is no rim and the distance transform and the labelling are skipped."""
     x, y, w, h = box
     inside = foot.view(np.bool_)
     new = np.zeros((h, w), dtype=np.uint8)
@@ -287,6 +292,12 @@ def _clear_rims(
     kernel = ellipse(max(k_open, 1))
     if k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
+    region = out[y : y + h, x : x + w]
+    ring = np.zeros((h, w), dtype=np.uint8)
+    cv2.drawContours(ring, [outline.reshape(-1, 1, 2)], -1, 255, 3, offset=(-x, -y))
+    if not cv2.countNonZero(cv2.bitwise_and(new, ring)):
+        region[inside] = new[inside]
+        return "platform"
     edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
     edge[1:-1, 1:-1] = foot
     dist = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1]
@@ -310,6 +321,5 @@ def _clear_rims(
         walls = walls or standing
     if cut and k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
-    region = out[y : y + h, x : x + w]
     region[inside] = new[inside]
     return "tray" if walls else "platform"
