@@ -178,16 +178,21 @@ def find_supports(
         if tilt > settings.support_max_tilt:
             continue
         inl = np.abs(pts @ normal + offset) < tol
-        # each sample pixel stands for step² pixels of about (z/f)² m² each
-        area_m2 = float(np.sum(z_sel[inl] ** 2)) * step * step / (fx * fy)
-        if area_m2 < settings.support_min_area_m2:
+        if not inl.any():
             continue
         flat = height_m[grid][sub][inl]  # the table height of its top's sample points
-        top = _median(flat) if flat.size else float("nan")
+        top = _median(flat)
         plane = Plane((float(normal[0]), float(normal[1]), float(normal[2])), offset, 0.0)
         box = np.s_[y : y + h, x : x + w]
         h_s = plane.height_m(depth[box], *_axes(xn_axis, yn_axis, box), depth_scale)
         h_s = h_s.astype(height_m.dtype, copy=False)
+        # its flat top: every inlier pixel of the footprint, each of about (z/f)² m² (the mean
+        # z² of the sample's inliers); counted on all pixels, not on the sample grid, whose
+        # phase alone moves the count by several per cent
+        n_top = int(np.count_nonzero(inside & (np.abs(h_s) < tol)))
+        area_m2 = n_top * float(np.mean(z_sel[inl] ** 2)) / (fx * fy)
+        if area_m2 < settings.support_min_area_m2:
+            continue
         box_h = height_m[box]
         on = inside & (h_s >= -tol)
         box_h[on] = h_s[on]
