@@ -12,7 +12,9 @@ within 15 mm in the base frame, to the part's top-face centre (one detection per
   part), of them the detections on a support's footprint, and whether the support was found;
 - touching: pairs separated (both parts of the pair found, each by its own detection), with and
   without the shape split (``shape_split=false``), and splits (an unmatched detection within
-  a part's footprint radius + 5 mm of its centre);
+  a part's footprint radius + 5 mm of its centre); pairs are counted as staged, and again among
+  those that still touch once the twin has settled (:func:`still_touching`: a settling gear can
+  push a tall pin over, and a lying 8 mm pin is no higher than ``h_m``);
 - ``--memory``: one named scan per product of Table 1 (seeds 1000 + k, the loop's
   "remember" step, no motion), then on every seed of the touching-free default layout (the
   standard staging, seeds as given) the memory's top-1 suggestion for each part; then for each
@@ -116,12 +118,15 @@ def touching_seed(seed: int, config: CellConfig) -> dict[str, object]:
     off.localization.shape_split = False
     with TwinCell(config, scene.parts, seed, scene=scene.build(seed, config)) as cell:
         truth = truth_of(cell)
+        still = [still_touching(cell, a, b) for a, b in scene.touching]
+        result["still_touching"] = sum(still)
         for name, cfg in (("shape", config), ("no_shape", off)):
             loc = scan(cell, cfg)
             data = loc.to_file()
             labels = match_truth(data, truth, MATCH_M)
             found = set(labels.values())
-            sep = sum(a in found and b in found for a, b in scene.touching)
+            both = [a in found and b in found for a, b in scene.touching]
+            sep = sum(both)
             splits = 0
             for d in data.detections:
                 if d.id in labels or d.base_m is None:
@@ -132,8 +137,25 @@ def touching_seed(seed: int, config: CellConfig) -> dict[str, object]:
                         splits += 1
                         break
             result[name] = {"separated": sep, "found": len(found), "splits": splits,
+                            "separated_still_touching": sum(
+                                x and t for x, t in zip(both, still, strict=True)),
                             "false": sum(d.id not in labels for d in data.detections)}
     return result
+
+
+def still_touching(cell: TwinCell, a: str, b: str) -> bool:
+    """Whether a staged pair still touches once the twin has settled: both parts upright (their
+    axis within 15° of the vertical) and their centres no farther apart than their outer radii
+    and 2 mm (a gear may push a pin over, or the two drift apart, while they settle)."""
+    catalog = load_catalog()
+    centres = []
+    for name in (a, b):
+        T = cell.scene.part_pose(name)
+        if T[2, 2] < np.cos(np.radians(15.0)):
+            return False
+        centres.append(T[:2, 3])
+    reach = sum(max(catalog.get(n).footprint) / 2 for n in (a, b))
+    return bool(np.hypot(*(centres[0] - centres[1])) <= reach + 0.002)
 
 
 def named_scan(seed: int, parts: list[str], config: CellConfig
@@ -239,9 +261,10 @@ def main() -> None:
         results[kind] = rows
         table = Table(title=f"{kind}: {len(rows)} seeds")
         if kind == "touching":
-            for col in ("split", "pairs separated", "seeds all separated", "found", "splits",
-                        "false"):
+            for col in ("split", "pairs separated", "seeds all separated",
+                        "of pairs still touching", "found", "splits", "false"):
                 table.add_column(col)
+            still = sum(int(row["still_touching"]) for row in rows)  # type: ignore[call-overload]
             for name in ("shape", "no_shape"):
                 r = [row[name] for row in rows]  # type: ignore[index]
                 pairs = sum(int(row["pairs"]) for row in rows)  # type: ignore[arg-type]
@@ -250,6 +273,7 @@ def main() -> None:
                     "shape + steps" if name == "shape" else "steps only",
                     f"{sum(x['separated'] for x in r)}/{pairs}",
                     f"{whole}/{len(rows)}",
+                    f"{sum(x['separated_still_touching'] for x in r)}/{still}",
                     f"{sum(x['found'] for x in r)}/{9 * len(rows)}",
                     str(sum(x["splits"] for x in r)), str(sum(x["false"] for x in r)))
         else:
