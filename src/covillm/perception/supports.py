@@ -48,8 +48,9 @@ from covillm.perception.surface import Plane, Surface, fit_plane, ray_axes
 
 _SAMPLE = 600
 """About this many footprint pixels are used to fit a support's plane."""
-_ITERATIONS = 120
+_ITERATIONS = 60
 """RANSAC triples per candidate (the table fit's fixed draws, :func:`surface.fit_plane`)."""
+_SQUARE = np.ones((3, 3), np.uint8)
 _RING_STEP = 4
 """Every 4th outline point gives a candidate's depth (its median)."""
 _RIM_M = 0.015
@@ -199,9 +200,7 @@ def find_supports(
         sid = len(supports) + 1
         support_of[box][on] = sid
         rim_px = max(2, round(_RIM_M * focal / z_outline))
-        kind = _clear_rims(
-            out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open, c
-        )
+        kind = _clear_rims(out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open)
         m = cv2.moments(c)  # of the outline polygon (Green's theorem), not of its pixels
         pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] else (x + w / 2, y + h / 2)
         feet.append((foot, x, y))
@@ -283,13 +282,12 @@ def _clear_rims(
     settings: LocalizationSettings,
     rim_px: int,
     k_open: int,
-    outline: NDArray[np.int32],
 ) -> Literal["platform", "tray"]:
     """Recompute ``out`` inside the footprint ``foot`` from the new heights ``box_h`` and drop
     the rim pieces (those reaching the outline with most pixels within ``rim_px`` of it);
     ``"tray"`` when a rim piece stood on the support (``on``: walls), not beside it. When no
-    pixel of the new mask lies on the ``outline`` drawn 3 px wide (a superset of the band
-    ``d ≤ 1.5``), there is no rim and the distance transform and the labelling are skipped."""
+    pixel of the new mask lies in the band along the outline, there is no rim and the distance
+    transform and the labelling are skipped."""
     x, y, w, h = box
     inside = foot.view(np.bool_)
     new = np.zeros((h, w), dtype=np.uint8)
@@ -298,15 +296,15 @@ def _clear_rims(
     if k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     region = out[y : y + h, x : x + w]
-    ring = np.zeros((h, w), dtype=np.uint8)
-    cv2.drawContours(ring, [outline.reshape(-1, 1, 2)], -1, 255, 3, offset=(-x, -y))
-    if not cv2.countNonZero(cv2.bitwise_and(new, ring)):
-        region[inside] = new[inside]
-        return "platform"
     edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
     edge[1:-1, 1:-1] = foot
-    dist = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1]
-    band, near = dist <= 1.5, dist <= rim_px
+    # the band: footprint pixels with an 8-neighbour outside it (exactly d ≤ 1.5 of the 3x3 L2
+    # distance transform: 0.955 beside, 1.369 diagonal to an outside pixel)
+    band = (foot > cv2.erode(edge, _SQUARE)[1:-1, 1:-1]).view(np.bool_)
+    if not np.any((new > 0) & band):  # nothing reaches the outline: no rim
+        region[inside] = new[inside]
+        return "platform"
+    near = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1] <= rim_px
     contact_px = rim_px * _RIM_CONTACT_M / _RIM_M
     n, labels, stats, _ = cv2.connectedComponentsWithStats(new, connectivity=8)
     walls = False
