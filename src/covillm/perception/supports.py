@@ -6,14 +6,16 @@ mask ``M_b`` (:func:`find_supports`):
 
 1. *Candidates*: outer contours of ``M_b`` whose filled footprint ``F`` covers at least
    ``support_min_area_m2`` on the support's own depth, ``A_px · (z / f_x)(z / f_y)`` with ``z``
-   the median depth on the outline.
+   the median depth on every ``_RING_STEP``-th outline point.
 2. *Plane*: the valid pixels of ``F`` on a regular grid (about ``_SAMPLE`` of them) are
    deprojected, ``P = (x_n·D, y_n·D, D)``, and a plane ``n·P + c = 0`` (unit ``n`` toward the
-   camera, ``c > 0``) is found by RANSAC and refined by least squares on its inliers
-   (``|n·P + c| < support_inlier_m``). It is a support when its inliers cover
-   ``support_min_area_m2`` and its normal is within ``support_max_tilt`` of the table's (the
-   optical axis for the mode surface). A tray's floor, even when lower than ``h_m`` and so outside
-   ``M_b``, lies inside the walls' footprint and is found the same way.
+   camera, ``c > 0``) is found by the table fit's RANSAC and least squares
+   (:func:`~covillm.perception.surface.fit_plane`, inliers ``|n·P + c| < support_inlier_m``).
+   It is a support when its normal is within ``support_max_tilt`` of the table's (the optical
+   axis for the mode surface) and its inliers cover ``support_min_area_m2``: every inlier pixel
+   of ``F`` (not only the grid's) times ``mean(z²) / (f_x f_y)`` over the sample's inliers.
+   A tray's floor, even when lower than ``h_m`` and so outside ``M_b``, lies inside the walls'
+   footprint and is found the same way.
 3. *Heights*: inside ``F`` a pixel's height becomes its height above the support plane,
    ``h_s = n·P + c``, where ``h_s ≥ −support_inlier_m``; below the plane (a part beside the
    platform that touches it, the platform's own side faces) the table height stays.
@@ -29,6 +31,11 @@ mask ``M_b`` (:func:`find_supports`):
 
 The supports go to ``detections.json`` as the optional ``supports`` list, and each part's height
 is measured from the support under it.
+
+Cost: the box of ``F`` is touched by a few whole-box passes (the plane's heights on the raw
+image, the new mask and its opening, a 3x3 erosion for the band along the outline); the distance
+transform and the labelling of step 4 run only when the new mask reaches that band, and the
+outer contours are found again only inside ``F``.
 """
 
 from __future__ import annotations
