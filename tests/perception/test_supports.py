@@ -59,6 +59,21 @@ def test_tray_walls_are_no_parts() -> None:
     assert all(d.support == 1 for d in loc.detections)
 
 
+def test_a_tall_pin_overhanging_the_edge_is_a_part_not_a_rim() -> None:
+    """A standing pin near a platform's edge: in the image its top reaches past the outline,
+    so it lies in the rim band; it meets the outline along ~10 px, not along a side."""
+    c = Canvas(seed=4)
+    c.block((150, 120, 330, 300), 0.04)
+    c.disc((154, 210), 6, 0.050)  # top overhangs the platform's left edge
+    c.disc((260, 200), 10, 0.020)
+    loc = localize(c.frame(), LocalizationSettings())
+    assert [s.kind for s in loc.supports] == ["platform"]
+    assert len(loc.detections) == 2, [d.pixel for d in loc.detections]
+    pin = min(loc.detections, key=lambda d: d.pixel[0])
+    assert pin.pixel == pytest.approx((153.5, 210.0), abs=2.0)
+    assert pin.height_m == pytest.approx(0.050, abs=0.004)
+
+
 def test_small_regions_are_never_supports() -> None:
     c = Canvas(seed=3)
     c.block((300, 200, 370, 270), 0.02)  # ~70 x 70 mm: a big part, not a support
@@ -90,3 +105,30 @@ def test_no_support_leaves_the_file_unchanged(tmp_path) -> None:
     json_path, _ = save_localization(localize(c.frame(), LocalizationSettings()), tmp_path)
     data = json.loads(json_path.read_text())
     assert "supports" not in data and all("support_id" not in d for d in data["detections"])
+
+
+def test_outlines_after_a_support_match_a_full_recount() -> None:
+    """Only the footprint's box is searched again for contours; the result is the same set
+    as finding every outer contour of the new mask."""
+    import cv2
+
+    from covillm.perception.mask import outer_contours
+    from covillm.perception.supports import _outlines_after
+
+    mask = np.zeros((120, 160), np.uint8)
+    cv2.rectangle(mask, (40, 30), (120, 90), 255, -1)  # the support's region
+    cv2.circle(mask, (15, 15), 6, 255, -1)  # other regions, inside and outside its box
+    cv2.circle(mask, (140, 100), 8, 255, -1)
+    before = outer_contours(mask)
+    foot = np.zeros((61, 81), np.uint8)
+    foot[:, :] = 1
+    out = mask.copy()
+    out[30:91, 40:121] = 0
+    cv2.circle(out, (60, 50), 7, 255, -1)  # the parts left on it
+    cv2.circle(out, (100, 70), 5, 255, -1)
+    got = _outlines_after(out, before, [(foot, 40, 30)])
+
+    def key(cs):
+        return sorted((*map(tuple, c.reshape(-1, 2)[:3]), len(c)) for c in cs)
+
+    assert key(got) == key(outer_contours(out))
