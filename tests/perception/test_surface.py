@@ -9,15 +9,9 @@ from covillm.config import LocalizationSettings
 from covillm.errors import CovillmError
 from covillm.geometry.intrinsics import d435_640x480
 from covillm.perception.errors import PerceptionError
-from covillm.perception.surface import (
-    Plane,
-    Surface,
-    fit_surface,
-    histogram_mode,
-    histogram_mode_raw,
-    pixel_rays,
-    ray_axes,
-)
+from covillm.perception.histogram import histogram_mode, histogram_mode_raw
+from covillm.perception.planes import Plane, pixel_rays, ray_axes
+from covillm.perception.surface import Surface, fit_surface
 
 INTR = d435_640x480()
 XN, YN = pixel_rays(INTR)
@@ -252,7 +246,7 @@ def test_heights_are_nan_exactly_where_the_depth_is_invalid(kind: str) -> None:
 
 
 def test_fit_plane_finds_a_plane_among_outliers() -> None:
-    from covillm.perception.surface import fit_plane
+    from covillm.perception.planes import fit_plane
 
     rng = np.random.default_rng(0)
     xy = rng.uniform(-0.1, 0.1, (600, 2))

@@ -8,6 +8,7 @@ mask (:mod:`.mask`), object extraction (:mod:`.extract`), their composition with
 """
 
 from covillm.perception.errors import PerceptionError
+from covillm.perception.histogram import histogram_mode
 from covillm.perception.localize import (
     DetectionResult,
     Localization,
@@ -15,7 +16,8 @@ from covillm.perception.localize import (
     save_localization,
 )
 from covillm.perception.overlay import render_overlay, write_overlay
-from covillm.perception.surface import Plane, Surface, fit_surface, histogram_mode
+from covillm.perception.planes import Plane
+from covillm.perception.surface import Surface, fit_surface
 
 __all__ = [
     "DetectionResult",

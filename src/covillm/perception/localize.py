@@ -46,6 +46,7 @@ from covillm.perception.detections import (
 )
 from covillm.perception.errors import PerceptionError
 from covillm.perception.extract import ObjectRegion, area_scale, contour_mask, extract_objects
+from covillm.perception.histogram import histogram_mode_raw
 from covillm.perception.mask import (
     binary_mask,
     drop_border_regions,
@@ -56,7 +57,7 @@ from covillm.perception.mask import (
 )
 from covillm.perception.separate import separate_touching
 from covillm.perception.supports import Support, find_supports
-from covillm.perception.surface import Surface, fit_surface, histogram_mode_raw
+from covillm.perception.surface import Surface, fit_surface
 
 _PLANE_MODE_STEP = 4
 """With the plane surface, ``d_s`` is the histogram mode of every 4th row and column."""
