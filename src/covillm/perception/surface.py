@@ -26,11 +26,10 @@ plane alone leaves as ±5 mm of false height.
 
 Cost (per 640x480 frame, ``bench/localize.py``): the fit touches only the few thousand sample
 points (their rays and bowl basis cached per intrinsics, the RANSAC triples drawn once from the
-fixed seed, :func:`covillm.perception.planes._draws`); the full-image work is the height, computed in float32 as two small
-matrix products and one multiply-add per band of rows that stays in the cache, with NaN marked
-in the same band, and the histogram, counted on the raw uint16 image
-(:func:`covillm.perception.histogram.histogram_mode_raw`,
-bit for bit the float histogram).
+fixed seed, :mod:`covillm.perception.planes`); the full-image work is the height, computed in
+float32 as two small matrix products and one multiply-add per band of rows that stays in the
+cache, with NaN marked in the same band, and the histogram, counted on the raw uint16 image
+(:func:`covillm.perception.histogram.histogram_mode_raw`, bit for bit the float histogram).
 """
 
 from __future__ import annotations
