@@ -25,7 +25,8 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_h.jsonl", 30),
                                                 ("requests_i.jsonl", 35),
                                                 ("requests_j.jsonl", 37),
-                                                ("requests_k.jsonl", 36)])
+                                                ("requests_k.jsonl", 36),
+                                                ("requests_l.jsonl", 31)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

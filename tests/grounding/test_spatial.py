@@ -26,7 +26,9 @@ def test_ranked_from_a_side() -> None:
 def test_corners_and_middle() -> None:
     assert spatial.anchored(PTS, "right", "bottom") == [3]
     assert spatial.anchored(PTS, "left", "bottom") == [4]
-    assert sorted(spatial.anchored(PTS, "right", "top")) == [2, 3]  # both 200 px away
+    # no part is both right of the middle (u > 300) and above it (v < 250): an empty corner
+    assert spatial.anchored(PTS, "right", "top") == []
+    assert spatial.anchored(PTS, "left", "top") == [1]
 
 
 def test_relations() -> None:

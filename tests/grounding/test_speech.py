@@ -216,3 +216,30 @@ def test_a_place_refined_in_the_next_clause() -> None:
               (3, "big circular pin", 540, 310))
     assert steps(v, "The small gear is at the top, in the middle. Assemble it.") == [
         ("small gear", 2)]
+
+
+def test_fixes_after_set_l() -> None:
+    centre = scene((1, "big gear", 320, 240), (2, "small circular pin", 120, 100),
+                   (3, "small rectangular pin", 520, 110), (4, "medium circular pin", 330, 430))
+    text = ("The big gear is in the centre and the three pins are around it: small round pin top "
+            "left, small rectangular pin top right, medium round pin below the gear. Assemble the "
+            "gear and then the pins clockwise from the top left.")
+    assert steps(centre, text) == [("big gear", 1), ("small circular pin", 2),
+                                   ("small rectangular pin", 3), ("medium circular pin", 4)]
+    row5 = scene((1, "small gear", 70, 240), (2, "medium circular pin", 190, 250),
+                 (3, "big gear", 320, 235), (4, "big rectangular pin", 450, 245),
+                 (5, "medium gear", 580, 250))
+    text = ("From the left: small gear, medium circular pin, big gear, big rectangular pin, "
+            "medium gear. Assemble all three gears from left to right.")
+    assert steps(row5, text) == [("small gear", 1), ("big gear", 3), ("medium gear", 5)]
+    text = ("Assemble the medium gear, which is the rightmost, and the small gear, which is the "
+            "leftmost, in reverse order.")
+    assert steps(row5, text) == [("small gear", 1), ("medium gear", 5)]
+    ell = scene((1, "medium rectangular pin", 120, 100), (2, "big circular pin", 120, 380),
+                (3, "small gear", 480, 390))
+    assert steps(ell, "The small gear is top right. Assemble it.") is None  # an empty corner
+    assert steps(ell, "The small gear is bottom right. Assemble it.") == [("small gear", 3)]
+    pair = scene((1, "big circular pin", 150, 250), (2, "medium gear", 480, 230))
+    assert steps(pair, "The big circular pin is on the right. Assemble it.") is None  # a gear
+    assert steps(pair, "The big circular pin is on the left. Assemble it.") == [
+        ("big circular pin", 1)]

@@ -139,7 +139,10 @@ def test_each_place_is_what_its_quote_says() -> None:
 
     assert codes(parts("leftmost", "below #1")) == set()
     v = validate(parts("top-left corner", "below #1"), SCENE.detections, TEXT, CATALOG, cues=CUES)
-    assert {f.code for f in v.findings} == {"misplaced"} and "'top-left corner'" in v.feedback()
+    # part 1 lies middle left: the top-left corner is empty (no part is listed there) and the
+    # quote says "leftmost", so the place is both unsupported and not what the words say
+    assert {f.code for f in v.findings} == {"misplaced", "unsupported_place"}
+    assert "'top-left corner'" in v.feedback()
     assert codes(parts("leftmost", "below #2")) == {"misplaced"}  # #2 is no gear
     assert codes(parts("leftmost", "bottom-most")) == {"misplaced"}  # below the gear, not lowest
 

@@ -62,3 +62,19 @@ def names_a_group(tokens: list[str]) -> bool:
     return any(t in NOUNS and _topic_at(tokens, i) is not None
                and any(q in QUANTIFIERS for q in tokens[max(0, i - 4):i + 3])
                for i, t in enumerate(tokens))
+
+
+def scoped_kind(tokens: list[str]) -> bool:
+    """Whether a quantifier scopes a kind right after it ("all three gears", "both pins", "all
+    of the round pins"): then it counts that kind, not every part named."""
+    for i, t in enumerate(tokens):
+        if t not in QUANTIFIERS:
+            continue
+        j = i + 1
+        while j < len(tokens) and (tokens[j] in QUANTIFIERS or tokens[j] in ("the", "of")):
+            j += 1
+        if j < len(tokens) and tokens[j] in SHAPES:
+            j += 1
+        if j < len(tokens) and tokens[j] in NOUNS:
+            return True
+    return False

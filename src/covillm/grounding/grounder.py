@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
-from covillm.grounding.ellipsis import complete_kinds, names_a_group
+from covillm.grounding.ellipsis import complete_kinds, names_a_group, scoped_kind
 from covillm.grounding.instructed import Instructing
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
@@ -35,6 +35,7 @@ from covillm.grounding.order import (
     ORDER_ALL,
     ORDER_NAMED,
     ORDER_REST,
+    REVERSED,
     SIZE_STARTS,
     find_sort,
 )
@@ -161,7 +162,7 @@ class Grounder(Instructing):
                 issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
                                     "By size from the biggest or from the smallest?"))
             quantified = bool(ORDER_ALL.search(text) or ORDER_NAMED.search(text)
-                              or ORDER_REST.search(text))
+                              or ORDER_REST.search(text)) and not scoped_kind(text.split())
             if (not seq and sort and not ORDER_ALL.search(text)
                     and names_a_group(text.split())):
                 named_in_order = True  # "both rectangular pins ... big to small": that group
@@ -234,9 +235,13 @@ class Grounder(Instructing):
                     f"You said part {det} is the {comp}, but its size next to the other parts "
                     f"does not fit a {comp}. Which part is the {comp}?"))
         order_clauses = parsed[instr_msgs[-1][0]] if instr_msgs else []
+        order_text = " ".join(" ".join(c.tokens) for c, _ in order_clauses)
         instructed, repeated = self._instructed(seq, order_clauses, points, by_id, assign, full,
                                                 names_in_items, resolve, issues, facts,
                                                 by_place)
+        if REVERSED.search(order_text) and len(instructed) >= 2:
+            instructed = instructed[::-1]  # "..., in reverse order"
+            ordered = True
         if repeated:
             issues.append(Issue(
                 IssueCode.REPEATED_IN_ORDER,

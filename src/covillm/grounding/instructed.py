@@ -14,6 +14,7 @@ from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.locator import Locator
+from covillm.grounding.order import find_sort
 from covillm.grounding.parse import Clause
 from covillm.grounding.questions import ids_phrase
 from covillm.grounding.reading import Reading
@@ -53,7 +54,8 @@ class Instructing(Reading, Resolving):
                 start = c.sort or _sort_said_after(c, clauses)
                 if (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and start
                         and all(n in assign for n in fits)):
-                    for n in self._sorted(fits, assign, by_id, (start, start), issues):
+                    said = find_sort(" ".join(c.tokens)) or (start, start)  # "clockwise from …"
+                    for n in self._sorted(fits, assign, by_id, said, issues):
                         add(n)
                 elif (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and fits
                       and all(n in assign for n in fits)

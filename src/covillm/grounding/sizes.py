@@ -6,7 +6,8 @@ A part's top face covers ``w · h`` (rectangular pins) or ``π/4 · w · h`` (ge
 from the catalog's footprint. The check is relative, so the camera's scale cancels: "part 1 is
 the small rectangular pin" where another detection is thirty times smaller than part 1 (smaller
 than any catalog part could be) is a contradiction: asked, never planned. The tolerance
-(:data:`SIZE_FACTOR`, a ratio either way) is wide, so contour noise never trips it.
+(:data:`SIZE_FACTOR`, a ratio either way) is wide, so contour noise never trips it. The
+measured face itself must also be within :data:`ABSOLUTE_FACTOR` of the named part's face.
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ from covillm.catalog import Part
 from covillm.perception.detections import Detection, DetectionsFile
 
 SIZE_FACTOR = 3.0
+ABSOLUTE_FACTOR = 5.0
+"""How far (a ratio either way) a detection's face may be from its named part's face, in m²: the
+twin's pins show up to about 3× their top face (their sides are seen at the image edge)."""
 
 
 def face_area_m2(part: Part) -> float:
@@ -50,6 +54,8 @@ def fits(det: Detection, part: Part, detections: DetectionsFile, catalog_faces: 
     if det.area_px <= 0 or own <= 0:
         return True
     face = face_area_m2(part)
+    if not 1 / ABSOLUTE_FACTOR <= own / face <= ABSOLUTE_FACTOR:
+        return False  # "the big circular pin is on the right", where a 42 mm gear lies
     lo, hi = min(catalog_faces) / face / factor, max(catalog_faces) / face * factor
     for o in detections.detections:
         if o.id == det.id or o.area_px <= 0:

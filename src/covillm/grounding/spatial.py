@@ -143,7 +143,14 @@ def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | No
     v0, v1 = min(p.v for p in points), max(p.v for p in points)
     au = {"left": u0, "right": u1}.get(horizontal or "middle", (u0 + u1) / 2)
     av = {"top": v0, "bottom": v1}.get(vertical or "middle", (v0 + v1) / 2)
-    return _best([(math.hypot(p.u - au, p.v - av), p.id) for p in points], margin)
+    cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
+    # a corner holds only parts on its side of the middle on both axes: an empty corner of an
+    # L-shaped layout is no part's place
+    inside = [p for p in points
+              if (horizontal is None or vertical is None
+                  or ((p.u - cu) * (1 if horizontal == "right" else -1) > 0
+                      and (p.v - cv) * (1 if vertical == "bottom" else -1) > 0))]
+    return _best([(math.hypot(p.u - au, p.v - av), p.id) for p in inside], margin)
 
 
 def lines(points: Sequence[Point], axis: Literal["row", "column"],
