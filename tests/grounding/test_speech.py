@@ -171,14 +171,15 @@ def test_an_instruction_with_nothing_named_is_a_question() -> None:
 
 ROW4 = scene((1, "medium gear", 90, 250), (2, "small rectangular pin", 230, 240),
              (3, "big circular pin", 420, 260), (4, "small gear", 560, 245))
+V_SHAPE = scene((1, "big rectangular pin", 100, 300), (2, "small gear", 320, 120),
+                (3, "big circular pin", 540, 310))
 CROSS = scene((1, "big gear", 150, 130), (2, "small circular pin", 480, 90),
               (3, "medium rectangular pin", 320, 250), (4, "medium circular pin", 130, 400),
               (5, "big rectangular pin", 500, 410))
 
 
 def test_after_in_a_later_clause_orders() -> None:
-    v = scene((1, "big rectangular pin", 100, 300), (2, "small gear", 320, 120),
-              (3, "big circular pin", 540, 310))
+    v = V_SHAPE
     text = ("Please assemble the small gear, the one highest up, after the big circular pin, the "
             "one on the far right.")
     assert steps(v, text) == [("big circular pin", 3), ("small gear", 2)]
@@ -212,8 +213,7 @@ def test_the_rest_sorted() -> None:
 
 
 def test_a_place_refined_in_the_next_clause() -> None:
-    v = scene((1, "big rectangular pin", 100, 300), (2, "small gear", 320, 120),
-              (3, "big circular pin", 540, 310))
+    v = V_SHAPE
     assert steps(v, "The small gear is at the top, in the middle. Assemble it.") == [
         ("small gear", 2)]
 

@@ -127,6 +127,22 @@ def check_depth_image(depth: Any, intrinsics: Intrinsics, what: str = "depth fra
     return depth
 
 
+def _video_stream(kind: rs.stream, uid: int, intrinsics: Intrinsics, fps: int, bpp: int,
+                  fmt: rs.format) -> rs.video_stream:
+    """One software video stream of ``intrinsics``' size and model."""
+    stream = rs.video_stream()
+    stream.type = kind
+    stream.index = 0
+    stream.uid = uid
+    stream.width = intrinsics.width
+    stream.height = intrinsics.height
+    stream.fps = fps
+    stream.bpp = bpp
+    stream.fmt = fmt
+    stream.intrinsics = rs_intrinsics(intrinsics)
+    return stream
+
+
 class SoftwareDepthDevice:
     """An ``rs.software_device`` with one depth sensor streaming Z16 at the given intrinsics.
 
@@ -148,16 +164,7 @@ class SoftwareDepthDevice:
         self.device = rs.software_device()
         self.device.register_info(rs.camera_info.name, name)
         self.sensor = self.device.add_sensor("Stereo Module")
-        stream = rs.video_stream()
-        stream.type = rs.stream.depth
-        stream.index = 0
-        stream.uid = 0
-        stream.width = intrinsics.width
-        stream.height = intrinsics.height
-        stream.fps = self.fps
-        stream.bpp = 2
-        stream.fmt = rs.format.z16
-        stream.intrinsics = rs_intrinsics(intrinsics)
+        stream = _video_stream(rs.stream.depth, 0, intrinsics, self.fps, 2, rs.format.z16)
         self.profile = self.sensor.add_video_stream(stream, True).as_video_stream_profile()
         self.sensor.add_read_only_option(rs.option.depth_units, float(intrinsics.depth_scale))
         self.sensor.add_read_only_option(rs.option.stereo_baseline, float(baseline_m * 1000.0))
@@ -174,16 +181,7 @@ class SoftwareDepthDevice:
         if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
             raise CameraError("T_depth_colour must be a 4x4 rigid transform")
         sensor = self.device.add_sensor("RGB Camera")
-        stream = rs.video_stream()
-        stream.type = rs.stream.color
-        stream.index = 0
-        stream.uid = 1
-        stream.width = intrinsics.width
-        stream.height = intrinsics.height
-        stream.fps = self.fps
-        stream.bpp = 3
-        stream.fmt = rs.format.rgb8
-        stream.intrinsics = rs_intrinsics(intrinsics)
+        stream = _video_stream(rs.stream.color, 1, intrinsics, self.fps, 3, rs.format.rgb8)
         profile = sensor.add_video_stream(stream, True).as_video_stream_profile()
         self.profile.register_extrinsics_to(profile, rs_extrinsics(invert(T)))
         self.colour_intrinsics = intrinsics
