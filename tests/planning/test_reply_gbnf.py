@@ -1,4 +1,4 @@
-"""The reply GBNF: whole-word quotes within a clause, openings, and grammars llama.cpp compiles."""
+"""The reply GBNF: verbatim whole-word quotes, openings, and grammars llama.cpp compiles."""
 
 from __future__ import annotations
 
@@ -29,11 +29,12 @@ def spelled(words: str) -> set[str]:
     return {s for name in starts for s in expand(name)}
 
 
-def test_quotes_are_whole_words_within_a_clause() -> None:
+def test_quotes_are_verbatim_whole_words() -> None:
     words = "the big gear first, then the pin at the far left"
     got = spelled(words)
     assert {"the big gear first", "big gear", "gear", "the pin at the far left", "far"} <= got
-    assert not any("," in q or "then" in q for q in got)  # never across a clause break
+    assert "gear first, then the pin" in got  # a quote may run across a comma and "then"
+    assert words in got
     assert "ig gear" not in got and "the bi" not in got  # whole words only
     for q in got:
         assert q in words

@@ -13,11 +13,13 @@ phrases per id, the operator's words); it keeps only rules every correct reply o
 
 ``n`` is the number of detections, ``<name>`` a catalog name, ``<id>`` a detected id, and a
 ``where`` one of the phrases line ``i`` of the localization list gives (or ``id i``), followed by
-that ``i``: the model picks the phrase and the id follows from the list. A ``<quote>`` is a piece
-of the operator's words made of whole words within one clause
-(:data:`~covillm.grounding.clauses.CLAUSE_BREAK`): with the clause's words ``w_0 … w_m`` and
-``s_k`` the text between ``w_k`` and ``w_{k+1}``, rule ``r_k ::= w_k (s_k r_{k+1})?`` spells every
-piece that starts at ``w_k``, and a quote is any ``r_k`` (grammar size linear in the words).
+that ``i``: the model picks the phrase and the id follows from the list. A ``<quote>`` is a
+verbatim piece of the operator's words that begins and ends at a word boundary, across commas
+and "then" alike (how the operator splits a request is no rule of the reply). Only characters a
+JSON string would escape (quotes, backslashes, line breaks) end a piece: with a segment's words
+``w_0 … w_m`` and ``s_k`` the text between ``w_k`` and ``w_{k+1}``, rule
+``r_k ::= w_k (s_k r_{k+1})?`` spells every piece that starts at ``w_k``, and a quote is any
+``r_k`` (grammar size linear in the words).
 
 The reply opens with one of three fixed :data:`OPENINGS`; the backend scores them and starts
 the grammar where the chosen one ends (:func:`reply_gbnf` with ``written``).
@@ -28,8 +30,6 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping, Sequence
 from typing import Any
-
-from covillm.grounding.clauses import CLAUSE_BREAK
 
 OPENINGS = {
     "plan": '{"parts": [{"said": "',
@@ -62,12 +62,11 @@ def _alt(items: Sequence[str]) -> str:
 
 def quote_rules(words: str) -> tuple[list[str], list[str]]:
     """``(rules, starts)``: GBNF rules ``q-c-k`` spelling every whole-word piece of ``words``
-    within one clause that starts at word ``k`` of clause ``c`` (module docstring), and the
-    names of those start rules."""
+    that starts at word ``k`` of segment ``c`` (the words between characters a JSON string
+    would escape; module docstring), and the names of those start rules."""
     rules: list[str] = []
     starts: list[str] = []
-    segments = [s for piece in CLAUSE_BREAK.split(words) if piece
-                for s in _UNQUOTABLE.split(piece)]
+    segments = _UNQUOTABLE.split(words)
     for c, seg in enumerate(segments):
         found = list(_WORD.finditer(seg))
         for k, m in enumerate(found):
