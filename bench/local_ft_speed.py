@@ -4,8 +4,14 @@ Both planners get the same generated four-part requests (``random_scene`` + ``re
 seed) and the same adapter; each is an :class:`~covillm.planning.llm_planner.LLMPlanner` with
 the config's retries, so a request's time is the whole ``plan()`` call (retries included), after
 one warm-up request that is not counted. Printed per path: model load time, median and mean
-seconds per plan, right plans (meaningful only for a fully trained adapter), and the ratio of
-the medians. The GGUF adapter is exported first when it is missing or older than the adapter.
+seconds per plan (wall), the median CPU seconds of this process per plan (all its threads: on a
+shared machine wall time also counts other processes' turns), the median prompt and reply
+tokens, right plans (meaningful only for a fully trained adapter), and the ratio of the medians.
+The GGUF adapter is exported first when it is missing or older than the adapter.
+
+``--cli K`` also times ``covillm plan --planner local-ft-gguf`` end to end (a fresh process:
+imports, model load, the request; wall seconds) on the first K requests, with the system
+prompt's saved keys/values removed before the first call (cold) and kept for the rest (warm).
 
     python bench/local_ft_speed.py --adapter adapters/smollm2-lora --n 8 --threads 2
 """
@@ -13,9 +19,13 @@ the medians. The GGUF adapter is exported first when it is missing or older than
 from __future__ import annotations
 
 import argparse
+import os
 import random
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -65,22 +75,57 @@ def run(name: str, make: Any, todo: list[tuple[Scene, Request]]) -> dict[str, An
     backend = make()
     load = time.perf_counter() - t0
     planner = LLMPlanner(backend, catalog, retries=settings.retries, name=name)
-    times, right, asked = [], 0, 0
+    times, cpu, prompt, reply, right, asked = [], [], [], [], 0, 0
     for k, (scene, req) in enumerate(todo):
+        c0 = time.process_time()
         out = planner.plan(scene.detections, req.messages)
         if k == 0:
             continue  # warm-up
         times.append(out.latency_s)
+        cpu.append(time.process_time() - c0)
+        prompt.append(sum(c.prompt_tokens for c in planner.calls))
+        reply.append(sum(c.completion_tokens for c in planner.calls))
         got = ([(s.component, s.detection_id) for s in out.result.steps]
                if isinstance(out.result, Plan) else None)
         right += got == req.expected
         asked += got is None
-        print(f"  {name}: {out.latency_s:6.2f} s, {out.attempts} call(s), "
+        print(f"  {name}: {out.latency_s:6.2f} s ({cpu[-1]:.2f} s CPU), {out.attempts} call(s), "
+              f"{prompt[-1]} prompt + {reply[-1]} reply tokens, "
               f"{'right' if got == req.expected else 'asked' if got is None else 'WRONG'}",
               flush=True)
     backend.close()
     return {"name": name, "load": load, "median": statistics.median(times),
-            "mean": statistics.fmean(times), "right": right, "asked": asked, "n": len(times)}
+            "mean": statistics.fmean(times), "cpu": statistics.median(cpu),
+            "prompt": statistics.median(prompt), "reply": statistics.median(reply),
+            "right": right, "asked": asked, "n": len(times)}
+
+
+def cli_runs(adapter: Path, todo: list[tuple[Scene, Request]], k: int) -> list[float]:
+    """Wall seconds of ``covillm plan --planner local-ft-gguf`` on the first ``k`` requests
+    (the system prompt's saved state removed before the first: a cold first call)."""
+    from covillm.perception.detections import write_detections
+    from covillm.planning.llm.gguf_ft import default_state_dir
+
+    state = Path(tempfile.mkdtemp(prefix="covillm-state-"))
+    env = dict(os.environ, XDG_CACHE_HOME=str(state))
+    assert default_state_dir().parent.parent != state  # this process keeps its own cache
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = Path(tmp) / "cell.toml"
+        cfg.write_text(f'[planner]\nfinetuned_adapter = "{adapter}"\n')
+        for i, (scene, req) in enumerate(todo[:k]):
+            det = write_detections(scene.detections, Path(tmp) / f"det{i}.json")
+            cmd = [sys.executable, "-c", "from covillm.cli import main; main()", "plan", "-d",
+                   str(det), "--config", str(cfg), "--planner", "local-ft-gguf", "--json"]
+            for m in req.messages:
+                cmd += ["-s", m]
+            t0 = time.perf_counter()
+            done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+            out.append(time.perf_counter() - t0)
+            print(f"  covillm plan ({'cold' if i == 0 else 'warm'} state): {out[-1]:.2f} s, "
+                  f"exit {done.returncode}", flush=True)
+    shutil.rmtree(state, ignore_errors=True)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -91,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--gguf-only", action="store_true", help="skip the transformers path")
+    ap.add_argument("--cli", type=int, default=0, metavar="K",
+                    help="also time `covillm plan` end to end on K requests")
     args = ap.parse_args(argv)
     settings = PlannerSettings()
     todo = cases(args.n, args.seed, args.parts)
@@ -101,15 +148,22 @@ def main(argv: list[str] | None = None) -> int:
         if not args.gguf_only:
             rows.append(run("local-ft", lambda: hf_backend(args.adapter, args.threads,
                                                            settings), todo))
+        cli = cli_runs(args.adapter, todo, args.cli) if args.cli else []
     except CovillmError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"{args.n} {args.parts}-part requests (seed {args.seed}), {args.threads} threads, "
-          f"adapter {args.adapter}, retries {settings.retries}")
-    print(f"{'path':15s} {'load s':>7s} {'median s':>9s} {'mean s':>7s}  right  asked")
+          f"adapter {args.adapter}, retries {settings.retries}, load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    print(f"{'path':15s} {'load s':>7s} {'median s':>9s} {'mean s':>7s} {'CPU s':>6s} "
+          f"{'prompt':>6s} {'reply':>5s}  right  asked")
     for r in rows:
-        print(f"{r['name']:15s} {r['load']:7.2f} {r['median']:9.2f} {r['mean']:7.2f}  "
+        print(f"{r['name']:15s} {r['load']:7.2f} {r['median']:9.2f} {r['mean']:7.2f} "
+              f"{r['cpu']:6.2f} {r['prompt']:6.0f} {r['reply']:5.0f}  "
               f"{r['right']}/{r['n']}  {r['asked']}/{r['n']}")
+    if cli:
+        warm = f", warm median {statistics.median(cli[1:]):.2f} s" if len(cli) > 1 else ""
+        print(f"covillm plan end to end: cold {cli[0]:.2f} s{warm}")
     if len(rows) == 2:
         print(f"median ratio transformers / gguf: {rows[1]['median'] / rows[0]['median']:.1f}x")
     return 0

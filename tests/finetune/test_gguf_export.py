@@ -50,10 +50,15 @@ def exported(trained: Path) -> tuple[Path, Path]:
 
 
 @pytest.fixture(scope="module")
-def backend(exported: tuple[Path, Path]) -> Any:
+def state_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("llama-state")
+
+
+@pytest.fixture(scope="module")
+def backend(exported: tuple[Path, Path], state_dir: Path) -> Any:
     from covillm.planning.llm.gguf_ft import GgufFtBackend
 
-    return GgufFtBackend(exported[1], n_threads=2, timeout_s=300)
+    return GgufFtBackend(exported[1], n_threads=2, timeout_s=300, state_dir=state_dir)
 
 
 @pytest.fixture(scope="module")
@@ -143,3 +148,26 @@ def test_gguf_reply_is_grammar_valid(backend: Any,
         assert step.get("said", "") in words
     again = backend.complete(messages, schema, ids)  # cached system prompt: same reply
     assert again.text == call.text
+
+
+def test_the_system_prompt_is_saved_once_and_loaded_by_the_next_process(
+        exported: tuple[Path, Path], tmp_path: Path,
+        request_messages: tuple[list[dict[str, str]], Any]) -> None:
+    from covillm.planning.llm.gguf_ft import GgufFtBackend
+
+    messages, _ = request_messages
+    first = GgufFtBackend(exported[1], n_threads=2, timeout_s=300, state_dir=tmp_path)
+    ids, n_system = first.prompt_ids(messages)
+    evaluated = first.evaluate(ids, n_system)
+    assert first.system_from_disk is False
+    assert [p.name for p in tmp_path.iterdir()] == [first.state_file(ids[:n_system]).name]
+    first.close()
+    second = GgufFtBackend(exported[1], n_threads=2, timeout_s=300, state_dir=tmp_path)
+    loaded = second.evaluate(ids, n_system)
+    assert second.system_from_disk is True
+    assert float(np.max(np.abs(loaded - evaluated))) < 1e-3
+    other = [{"role": "system", "content": messages[0]["content"] + " Be brief."}, messages[1]]
+    o_ids, o_system = second.prompt_ids(other)
+    second.evaluate(o_ids, o_system)  # another system prompt: its own file, evaluated
+    assert second.system_from_disk is False and len(list(tmp_path.iterdir())) == 2
+    second.close()

@@ -38,9 +38,18 @@ def dataset_command(
         help="ok replies list their parts (component, place, id) first; the local model "
              "learns grounding as a look-up this way; --no-trace for OpenAI's strict schema",
     )] = True,
+    family: Annotated[list[str] | None, typer.Option(
+        help="phrase families to draw from (repeatable; default: all of "
+             "covillm.synth.families.FAMILIES)")] = None,
+    exclude_family: Annotated[list[str] | None, typer.Option(
+        help="hold this phrase family out (repeatable)")] = None,
+    templates_only: Annotated[bool, typer.Option(
+        help="the original templates only, checked against the rules grounder (the README's "
+             "first recipe)")] = False,
 ) -> None:
     """Write (or --check) OpenAI-format chat examples built from synthetic scenes."""
     from covillm.finetune import dataset as ds
+    from covillm.synth.families import family_names
 
     console = Console(soft_wrap=True)
     if check is not None:
@@ -59,12 +68,17 @@ def dataset_command(
     if not 0.0 <= split < 1.0:
         raise FinetuneError(f"--split must be in [0, 1), got {split}")
     n_val = round(n * split)
-    train = ds.build_dataset(n, seed, trace=trace)
+    try:
+        families = None if templates_only else family_names(exclude_family or (), family)
+    except ValueError as exc:
+        raise FinetuneError(str(exc)) from exc
+    train = ds.build_dataset(n, seed, trace=trace, families=families)
     ds.write_jsonl(out, train)
     console.print(f"wrote {out}: {n} examples, {sum(e.kind != 'plan' for e in train)} clarify "
-                  f"(seeds {seed}..{seed + n - 1})")
+                  f"(seeds {seed}..{seed + n - 1}; families: "
+                  f"{', '.join(families) if families else 'templates (grounder-checked)'})")
     if n_val:
-        val = ds.build_dataset(n_val, seed + n, trace=trace)
+        val = ds.build_dataset(n_val, seed + n, trace=trace, families=families)
         ds.write_jsonl(ds.val_path(out), val)
         console.print(f"wrote {ds.val_path(out)}: {n_val} examples "
                       f"(seeds {seed + n}..{seed + n + n_val - 1})")

@@ -25,6 +25,13 @@ parts (:func:`covillm.synth.scenes.random_scene`), then with probability ``impos
 A draw whose gold reply the project's validator would not accept is drawn again from the same
 generator, so every gold reply passes the same guard the planners pass.
 
+With ``families`` (names of :data:`covillm.synth.families.FAMILIES`; ``covillm dataset
+--family/--exclude-family``) a solvable request is worded by one of those families instead.
+Their labels come from the scene, so their gold is checked against the scene, the catalog and
+its own trace only (``validate`` with empty cues), never against the rules grounder's reading:
+words the grounder misreads stay in the data. A traced gold the checks refuse (a quote whose
+place the validator reads otherwise) is written without its trace.
+
 Seeds. Training and validation examples use seeds in ``[0, TEST_SEED_BASE)``; evaluation scenes use
 ``TEST_SEED_BASE + i``. The ranges are disjoint by construction, and :func:`check_file` also checks
 it by content: the key of an example is ``sha256`` of its user message (the localization with all
@@ -55,11 +62,13 @@ from typing import Any
 
 from covillm.catalog import Catalog, load_catalog
 from covillm.finetune import FinetuneError
+from covillm.grounding.cues import Cues
 from covillm.grounding.grounder import ground
 from covillm.planning.plan import PlannerReply
 from covillm.planning.prompt import build_messages, reply_text
 from covillm.planning.validate import parse_reply, validate
-from covillm.synth.phrasing import IMPOSSIBLE_KINDS, impossible, request
+from covillm.synth.families import family_request
+from covillm.synth.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
 from covillm.synth.scenes import Scene, random_scene
 
 TEST_SEED_BASE = 1_000_000
@@ -81,6 +90,7 @@ class Example:
     scene: Scene
     words: list[str]
     expected: list[tuple[str, int]] | None
+    family: str = "templates"  # the phrase family of a solvable request (clarify: "impossible")
 
     def to_json(self) -> dict[str, Any]:
         return {"messages": self.messages}
@@ -98,9 +108,11 @@ def example(
     n_parts: int | None = None,
     impossible_rate: float = IMPOSSIBLE_RATE,
     trace: bool = True,
+    families: Sequence[str] | None = None,
 ) -> Example:
     """The example of ``seed`` (``n_parts`` fixed, or 2-4 at random); with ``trace`` the gold reply
-    lists its ``parts`` (component, place, id) before the steps."""
+    lists its ``parts`` (component, place, id) before the steps; with ``families`` a solvable
+    request is worded by one of them (module docstring)."""
     catalog = catalog or load_catalog()
     rng = random.Random(seed)
     for _ in range(MAX_REDRAWS):
@@ -116,6 +128,17 @@ def example(
                 continue  # the guard would not see why this cannot be done: draw again
             gold = reply_text(question=question)
             expected = None
+        elif families is not None:
+            kind = "plan"
+            found = family_request(scene, rng, families)
+            if found is None:
+                continue
+            req = found
+            assert req.expected is not None
+            checked = _scene_checked_gold(req, scene, catalog, trace)
+            if checked is None:
+                continue
+            gold, expected = checked, list(req.expected)
         else:
             kind = "plan"
             req = request(scene, rng)
@@ -125,12 +148,28 @@ def example(
             gold = reply_text(steps=req.expected, parts=parts, said=req.said if trace else (),
                               quotes=req.quotes if trace else ())
             expected = list(req.expected)
-        if not validate(gold, scene.detections, req.messages, catalog).ok:
+        if families is None and not validate(gold, scene.detections, req.messages, catalog).ok:
             continue
         chat = build_messages(scene.detections, req.messages, catalog)
         chat.append({"role": "assistant", "content": gold})
-        return Example(chat, seed, kind, scene, list(req.messages), expected)
+        return Example(chat, seed, kind, scene, list(req.messages), expected,
+                       req.family if expected is not None else "impossible")
     raise FinetuneError(f"seed {seed}: no valid example in {MAX_REDRAWS} draws")
+
+
+def _scene_checked_gold(req: Request, scene: Scene, catalog: Catalog, trace: bool) -> str | None:
+    """The gold reply of a family's request, checked against the scene and its own trace (not
+    the grounder's cues); traced when that passes, else bare; ``None``: neither passes."""
+    assert req.expected is not None
+    ids = dict(req.expected)
+    tries = [True, False] if trace and req.where else [False]
+    for traced in tries:
+        gold = reply_text(steps=req.expected,
+                          parts=[(c, w, ids[c]) for c, w in req.where] if traced else [],
+                          said=req.said if traced else (), quotes=req.quotes if traced else ())
+        if validate(gold, scene.detections, req.messages, catalog, cues=Cues()).ok:
+            return gold
+    return None
 
 
 def tune_example(i: int, catalog: Catalog | None = None, n_parts: int | None = 4,
@@ -140,15 +179,18 @@ def tune_example(i: int, catalog: Catalog | None = None, n_parts: int | None = 4
 
 
 def test_example(i: int, catalog: Catalog | None = None, n_parts: int | None = 4,
-                 impossible_rate: float = 0.0) -> Example:
+                 impossible_rate: float = 0.0, families: Sequence[str] | None = None) -> Example:
     """Evaluation example ``i`` (seed ``TEST_SEED_BASE + i``; default: 4 parts, solvable)."""
-    return example(TEST_SEED_BASE + i, catalog, n_parts=n_parts, impossible_rate=impossible_rate)
+    return example(TEST_SEED_BASE + i, catalog, n_parts=n_parts, impossible_rate=impossible_rate,
+                   families=families)
 
 
 def build_dataset(n: int, seed: int = 0, catalog: Catalog | None = None,
                   n_parts: int | None = None,
-                  impossible_rate: float = IMPOSSIBLE_RATE, trace: bool = True) -> list[Example]:
-    """``n`` training examples from seeds ``seed .. seed + n - 1`` (all below the test range)."""
+                  impossible_rate: float = IMPOSSIBLE_RATE, trace: bool = True,
+                  families: Sequence[str] | None = None) -> list[Example]:
+    """``n`` training examples from seeds ``seed .. seed + n - 1`` (all below the test range);
+    ``families``: the phrase families of the solvable ones (``None``: the templates as before)."""
     if n < 1:
         raise FinetuneError(f"--n must be >= 1, got {n}")
     if seed < 0 or seed + n > TEST_SEED_BASE:
@@ -157,7 +199,8 @@ def build_dataset(n: int, seed: int = 0, catalog: Catalog | None = None,
             "seeds from there on are reserved for evaluation scenes"
         )
     catalog = catalog or load_catalog()
-    return [example(seed + k, catalog, n_parts, impossible_rate, trace) for k in range(n)]
+    return [example(seed + k, catalog, n_parts, impossible_rate, trace, families)
+            for k in range(n)]
 
 
 def write_jsonl(path: Path, examples: Iterable[Example | dict[str, Any]]) -> int:

@@ -47,6 +47,7 @@ class Request:
     said: tuple[str, ...] = ()
     # per entry of ``where``, the words that describe that part (a clause), verbatim
     quotes: tuple[str, ...] = ()
+    family: str = "templates"  # the phrase family (:data:`covillm.synth.families.FAMILIES`)
 
 
 @dataclass(frozen=True)

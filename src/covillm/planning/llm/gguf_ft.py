@@ -6,7 +6,11 @@ Training computed the shared system prompt's keys/values under the *base* weight
 the adapter only to the tokens after it (:class:`covillm.finetune.lora.PrefixCache`); this
 backend does the same with llama.cpp: the system prompt is evaluated with the adapter's scale
 at 0, the rest at 1 (``llama_set_adapters_lora``), and the system prompt's cache is kept
-across requests.
+across requests. Since those keys/values depend only on the base model and the system prompt's
+tokens, they are also kept across processes: saved once to ``state_dir`` (a file named by the
+SHA-256 of the base GGUF's identity, the llama.cpp version and the tokens;
+``llama_state_seq_save_file``) and loaded back instead of evaluated, which takes one
+system-prompt evaluation off every ``covillm plan`` call.
 
 Decoding is greedy under the grammar of :mod:`covillm.planning.llm.reply_gbnf`. The first
 choice, plan or ask, is taken on whole openings as in the transformers backend: with
@@ -20,6 +24,9 @@ text a prefix of the language, so a finished reply always parses.
 from __future__ import annotations
 
 import copy
+import ctypes
+import hashlib
+import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,6 +44,13 @@ from covillm.planning.llm.reply_gbnf import OPENINGS, allowed_openings, reply_gb
 from covillm.planning.prompt import places_in, words_in
 
 ADAPTER_GGUF = "adapter.gguf"
+
+
+def default_state_dir() -> Path:
+    """Where the system prompt's saved keys/values go: ``$XDG_CACHE_HOME/covillm/llama-state``
+    (``~/.cache`` when unset)."""
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "covillm" / "llama-state"
 
 
 def adapter_gguf(adapter_dir: str | Path) -> Path:
@@ -58,6 +72,7 @@ class GgufFtBackend(LLMBackend):
         n_threads: int | None = 2,
         max_tokens: int = 320,
         clarify_margin: float = 2.5,
+        state_dir: str | Path | None = None,
     ) -> None:
         llama_cpp = _import_llama()
         self.adapter = Path(adapter)
@@ -84,6 +99,8 @@ class GgufFtBackend(LLMBackend):
         self._system_fmt.add_generation_prompt = False
         self._adapters = (llama_cpp.llama_adapter_lora_p_ctypes * 1)(self.llm._lora_adapter)
         self._scale_on: bool | None = None
+        self.state_dir = Path(state_dir) if state_dir is not None else default_state_dir()
+        self.system_from_disk: bool | None = None  # last system prompt: loaded (True) or evaluated
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
 
     # -- llama.cpp plumbing ------------------------------------------------------------------
@@ -124,16 +141,65 @@ class GgufFtBackend(LLMBackend):
         keep = 0
         while keep < min(len(have), len(ids)) and have[keep] == ids[keep]:
             keep += 1
-        if keep < n_system:  # the system prompt changed: evaluate it again, adapter off
+        if keep < n_system:  # the system prompt changed: load it, or evaluate it adapter off
             llm.n_tokens = 0
-            self.adapter_on(False)
-            llm.eval(ids[:n_system])
+            self.system_from_disk = self.load_system(ids[:n_system])
+            if not self.system_from_disk:
+                self.adapter_on(False)
+                llm.eval(ids[:n_system])
+                self.save_system(ids[:n_system])
             keep = n_system
         keep = min(keep, len(ids) - 1)  # at least one token to get fresh logits
         llm.n_tokens = keep
         self.adapter_on(True)
         llm.eval(ids[keep:])
         return _log_softmax(self._last_logits()[0])
+
+    def state_file(self, system: Sequence[int]) -> Path:
+        """The file of the keys/values of ``system`` (tokens) under this base model."""
+        llama_cpp = _import_llama()
+        st = self.base.stat()
+        key = hashlib.sha256()
+        key.update(f"{self.base.resolve()}|{st.st_size}|{st.st_mtime_ns}|"
+                   f"{llama_cpp.__version__}|".encode())
+        key.update(b",".join(str(t).encode() for t in system))
+        return self.state_dir / f"{key.hexdigest()[:32]}.kv"
+
+    def load_system(self, system: list[int]) -> bool:
+        """Fill the cache with ``system``'s saved keys/values; ``False`` when there are none
+        (or they are unreadable or for other tokens: then the cache is left empty)."""
+        path = self.state_file(system)
+        if not path.is_file():
+            return False
+        llama_cpp = _import_llama()
+        llm = self.llm
+        out = (llama_cpp.llama_token * len(system))()
+        n = ctypes.c_size_t(0)
+        got = llama_cpp.llama_state_seq_load_file(llm.ctx, str(path).encode(), 0, out,
+                                                  len(system), ctypes.byref(n))
+        if not got or list(out[: n.value]) != list(system):
+            llm._ctx.kv_cache_seq_rm(-1, 0, -1)
+            return False
+        llm.input_ids[: len(system)] = system
+        llm.n_tokens = len(system)
+        return True
+
+    def save_system(self, system: list[int]) -> None:
+        """Save the cache's keys/values of ``system`` (best effort: a cache that cannot be
+        written only costs the next process one evaluation)."""
+        llama_cpp = _import_llama()
+        path = self.state_file(system)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            toks = (llama_cpp.llama_token * len(system))(*system)
+            if llama_cpp.llama_state_seq_save_file(self.llm.ctx, str(tmp).encode(), 0, toks,
+                                                   len(system)):
+                tmp.replace(path)
+        except OSError:
+            pass
+        finally:
+            tmp.unlink(missing_ok=True)
 
     def score(self, first: Any, tokens: list[int]) -> float:
         """``Σ_t log p(tokens_t | cache, tokens_<t)``, cache left as it was (``first``: the
