@@ -14,6 +14,13 @@ Prints a table per planner: accuracy, questions asked when needed, wrong plans (
 not the truth: never acceptable), wall-clock latency median and p95, and the p95 of CPU time (on
 a shared machine the wall p95 mostly measures the scheduler). ``--llm-limit`` caps the cases
 per set for LLM planners.
+
+Generated sets also come per phrase family (:data:`covillm.synth.families.FAMILIES`,
+``--family-scenes`` requests each). With ``--lofo``, each fine-tuned planner (``local-ft``,
+``local-ft-gguf``) is also scored leave-one-family-out: for every family ``F`` an adapter trained
+without ``F`` (``--lofo-adapters DIR/F``, trained there first when missing: ``--lofo-examples``
+examples, ``--lofo-steps`` steps; :mod:`covillm.finetune.lofo`) plans ``--lofo-n`` requests of
+``F`` alone, on evaluation scenes.
 """
 
 from __future__ import annotations
@@ -27,13 +34,17 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.planning.plan import Plan
 from covillm.planning.planner import Planner, PlanningError, PlanOutcome, make_planner
 from covillm.synth import phrasing
+from covillm.synth.families import FAMILIES
 from covillm.synth.scenes import Scene, build_scene, random_scene
+
+FINE_TUNED = ("local-ft", "local-ft-gguf")
 
 HERE = Path(__file__).resolve().parents[1]
 DATA = HERE / "tests" / "grounding" / "data"
@@ -67,7 +78,8 @@ def _p95(xs: list[float]) -> float:
     return xs[min(len(xs) - 1, round(0.95 * (len(xs) - 1)))]
 
 
-def cases(n_scenes: int, seed: int) -> dict[str, list[tuple[Scene, phrasing.Request]]]:
+def cases(n_scenes: int, seed: int, family_scenes: int = 0
+          ) -> dict[str, list[tuple[Scene, phrasing.Request]]]:
     catalog = load_catalog()
     rng = random.Random(seed)
     out: dict[str, list[tuple[Scene, phrasing.Request]]] = {}
@@ -82,6 +94,17 @@ def cases(n_scenes: int, seed: int) -> dict[str, list[tuple[Scene, phrasing.Requ
         scene = random_scene(rng, rng.choice((2, 3, 4)), catalog)
         imp.append(phrasing.impossible(scene, rng, kind, catalog))
     out["impossible"] = imp
+    for name, make in FAMILIES.items():
+        fam: list[tuple[Scene, phrasing.Request]] = []
+        for _ in range(50 * family_scenes):
+            if len(fam) == family_scenes:
+                break
+            scene = random_scene(rng, rng.choice((2, 3, 4)), catalog)
+            req = make(scene, rng)
+            if req is not None:
+                fam.append((scene, req))
+        if fam:
+            out[f"family {name}"] = fam
     for label, path in HAND.items():
         hand = []
         for line in path.read_text().splitlines():
@@ -127,6 +150,33 @@ def run(planner: Planner, data: dict[str, list[tuple[Scene, phrasing.Request]]],
                   1000 * _p95(lat), 1000 * _p95(cpu))
 
 
+def lofo_rows(name: str, settings: PlannerSettings, root: Path, run_cfg: Any,
+              families: list[str], n: int, verbose: bool) -> Iterator[Row]:
+    """Leave-one-family-out rows of fine-tuned planner ``name``: per family, the adapter
+    trained without it plans ``n`` requests of that family alone."""
+    from covillm.finetune.lofo import adapter_for, held_out_cases
+
+    catalog = load_catalog()
+    for fam in families:
+        t0 = time.perf_counter()
+        adapter, trained = adapter_for(fam, root, run_cfg, gguf=name == "local-ft-gguf",
+                                       catalog=catalog)
+        print(f"<!-- lofo {fam}: adapter {adapter} ({'trained now' if trained else 'given'}, "
+              f"{time.perf_counter() - t0:.0f} s) -->", flush=True)
+        planner = make_planner(name, settings.model_copy(
+            update={"finetuned_adapter": str(adapter)}), catalog)
+        for row in run(planner, {f"held out: {fam}": held_out_cases(fam, n, catalog)},
+                       verbose):
+            row.planner = f"{name} (lofo)"
+            yield row
+
+
+def _print(r: Row) -> None:
+    print(f"| {r.planner} | {r.set} | {r.n} | {100 * r.accuracy:.1f} % "
+          f"| {r.questions} | {r.wrong_plans} | {r.median_ms:.2f} | {r.p95_ms:.2f} "
+          f"| {r.cpu_p95_ms:.2f} |", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenes", type=int, default=300, help="scenes per part count (>= 300)")
@@ -135,8 +185,18 @@ def main() -> None:
     ap.add_argument("--verbose", action="store_true", help="print every miss to stderr")
     ap.add_argument("--llm-limit", type=int, default=None,
                     help="cases per set for LLM planners (they take seconds per request)")
+    ap.add_argument("--family-scenes", type=int, default=60,
+                    help="generated requests per phrase family (0: none)")
+    ap.add_argument("--lofo", action="store_true",
+                    help="leave-one-family-out scores for local-ft / local-ft-gguf")
+    ap.add_argument("--lofo-adapters", type=Path, default=Path("adapters/lofo"),
+                    help="DIR/<family>: the adapter trained without that family")
+    ap.add_argument("--lofo-examples", type=int, default=400)
+    ap.add_argument("--lofo-steps", type=int, default=360)
+    ap.add_argument("--lofo-families", default=",".join(FAMILIES), help="comma list")
+    ap.add_argument("--lofo-n", type=int, default=30, help="held-out requests per family")
     args = ap.parse_args()
-    data = cases(args.scenes, args.seed)
+    data = cases(args.scenes, args.seed, args.family_scenes)
     settings = PlannerSettings()
     print("| planner | set | n | accuracy | questions asked / needed | wrong plans "
           "| median ms | p95 ms | CPU p95 ms |\n|---|---|---|---|---|---|---|---|---|")
@@ -151,9 +211,14 @@ def main() -> None:
             subset = {k: v[: args.llm_limit] for k, v in data.items()}
         t0 = time.perf_counter()
         for r in run(planner, subset, args.verbose):
-            print(f"| {r.planner} | {r.set} | {r.n} | {100 * r.accuracy:.1f} % "
-                  f"| {r.questions} | {r.wrong_plans} | {r.median_ms:.2f} | {r.p95_ms:.2f} "
-                  f"| {r.cpu_p95_ms:.2f} |", flush=True)
+            _print(r)
+        if args.lofo and name.strip() in FINE_TUNED:
+            from covillm.finetune.lofo import HeldOutRun
+
+            cfg = HeldOutRun(examples=args.lofo_examples, steps=args.lofo_steps)
+            for r in lofo_rows(name.strip(), settings, args.lofo_adapters, cfg,
+                               args.lofo_families.split(","), args.lofo_n, args.verbose):
+                _print(r)
         print(f"<!-- {name}: {time.perf_counter() - t0:.1f} s total -->")
 
 

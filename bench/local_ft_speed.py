@@ -49,7 +49,8 @@ def cases(n: int, seed: int, parts: int) -> list[tuple[Scene, Request]]:
     return out
 
 
-def gguf_backend(adapter: Path, threads: int, settings: PlannerSettings) -> Any:
+def gguf_backend(adapter: Path, threads: int, settings: PlannerSettings,
+                 base_format: str | None = None) -> Any:
     from covillm.finetune.gguf_export import export_adapter
     from covillm.planning.llm.gguf_ft import GgufFtBackend, adapter_gguf
 
@@ -58,7 +59,7 @@ def gguf_backend(adapter: Path, threads: int, settings: PlannerSettings) -> Any:
     if not path.is_file() or path.stat().st_mtime < src.stat().st_mtime:
         export_adapter(adapter)
     return GgufFtBackend(path, n_threads=threads, timeout_s=settings.timeout_s,
-                         clarify_margin=settings.clarify_margin)
+                         clarify_margin=settings.clarify_margin, base_format=base_format)
 
 
 def hf_backend(adapter: Path, threads: int, settings: PlannerSettings) -> Any:
@@ -68,14 +69,14 @@ def hf_backend(adapter: Path, threads: int, settings: PlannerSettings) -> Any:
                                clarify_margin=settings.clarify_margin)
 
 
-def run(name: str, make: Any, todo: list[tuple[Scene, Request]]) -> dict[str, Any]:
+def run(name: str, make: Any, todo: list[tuple[Scene, Request]], settings: PlannerSettings
+        ) -> dict[str, Any]:
     catalog = load_catalog()
-    settings = PlannerSettings()
     t0 = time.perf_counter()
     backend = make()
     load = time.perf_counter() - t0
     planner = LLMPlanner(backend, catalog, retries=settings.retries, name=name)
-    times, cpu, prompt, reply, right, asked = [], [], [], [], 0, 0
+    times, cpu, prompt, reply, first, right, asked = [], [], [], [], [], 0, 0
     for k, (scene, req) in enumerate(todo):
         c0 = time.process_time()
         out = planner.plan(scene.detections, req.messages)
@@ -85,6 +86,8 @@ def run(name: str, make: Any, todo: list[tuple[Scene, Request]]) -> dict[str, An
         cpu.append(time.process_time() - c0)
         prompt.append(sum(c.prompt_tokens for c in planner.calls))
         reply.append(sum(c.completion_tokens for c in planner.calls))
+        if planner.calls:
+            first.append(planner.calls[0].latency_s)
         got = ([(s.component, s.detection_id) for s in out.result.steps]
                if isinstance(out.result, Plan) else None)
         right += got == req.expected
@@ -96,11 +99,13 @@ def run(name: str, make: Any, todo: list[tuple[Scene, Request]]) -> dict[str, An
     backend.close()
     return {"name": name, "load": load, "median": statistics.median(times),
             "mean": statistics.fmean(times), "cpu": statistics.median(cpu),
+            "first": statistics.median(first) if first else float("nan"),
             "prompt": statistics.median(prompt), "reply": statistics.median(reply),
             "right": right, "asked": asked, "n": len(times)}
 
 
-def cli_runs(adapter: Path, todo: list[tuple[Scene, Request]], k: int) -> list[float]:
+def cli_runs(adapter: Path, todo: list[tuple[Scene, Request]], k: int,
+             settings: PlannerSettings) -> list[float]:
     """Wall seconds of ``covillm plan --planner local-ft-gguf`` on the first ``k`` requests
     (the system prompt's saved state removed before the first: a cold first call)."""
     from covillm.perception.detections import write_detections
@@ -112,7 +117,8 @@ def cli_runs(adapter: Path, todo: list[tuple[Scene, Request]], k: int) -> list[f
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         cfg = Path(tmp) / "cell.toml"
-        cfg.write_text(f'[planner]\nfinetuned_adapter = "{adapter}"\n')
+        cfg.write_text(f'[planner]\nfinetuned_adapter = "{adapter}"\nretries = {settings.retries}'
+                       f'\ntimeout_s = {settings.timeout_s}\n')
         for i, (scene, req) in enumerate(todo[:k]):
             det = write_detections(scene.detections, Path(tmp) / f"det{i}.json")
             cmd = [sys.executable, "-c", "from covillm.cli import main; main()", "plan", "-d",
@@ -136,19 +142,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--gguf-only", action="store_true", help="skip the transformers path")
+    ap.add_argument("--retries", type=int, default=None,
+                    help="planner retries (default: the config's); 0 times one call per plan")
+    ap.add_argument("--timeout", type=float, default=None, help="seconds per call (config's)")
+    ap.add_argument("--base-format", default=None, choices=["q8_0", "f16"],
+                    help="serve the base re-encoded (default: the Q4_1 file as shipped)")
     ap.add_argument("--cli", type=int, default=0, metavar="K",
                     help="also time `covillm plan` end to end on K requests")
     args = ap.parse_args(argv)
     settings = PlannerSettings()
+    if args.retries is not None:
+        settings = settings.model_copy(update={"retries": args.retries})
+    if args.timeout is not None:
+        settings = settings.model_copy(update={"timeout_s": args.timeout})
     todo = cases(args.n, args.seed, args.parts)
     rows = []
     try:
-        rows.append(run("local-ft-gguf", lambda: gguf_backend(args.adapter, args.threads,
-                                                              settings), todo))
+        rows.append(run("local-ft-gguf", lambda: gguf_backend(
+            args.adapter, args.threads, settings, args.base_format), todo, settings))
         if not args.gguf_only:
             rows.append(run("local-ft", lambda: hf_backend(args.adapter, args.threads,
-                                                           settings), todo))
-        cli = cli_runs(args.adapter, todo, args.cli) if args.cli else []
+                                                           settings), todo, settings))
+        cli = cli_runs(args.adapter, todo, args.cli, settings) if args.cli else []
     except CovillmError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -156,10 +171,10 @@ def main(argv: list[str] | None = None) -> int:
           f"adapter {args.adapter}, retries {settings.retries}, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     print(f"{'path':15s} {'load s':>7s} {'median s':>9s} {'mean s':>7s} {'CPU s':>6s} "
-          f"{'prompt':>6s} {'reply':>5s}  right  asked")
+          f"{'1st call s':>10s} {'prompt':>6s} {'reply':>5s}  right  asked")
     for r in rows:
         print(f"{r['name']:15s} {r['load']:7.2f} {r['median']:9.2f} {r['mean']:7.2f} "
-              f"{r['cpu']:6.2f} {r['prompt']:6.0f} {r['reply']:5.0f}  "
+              f"{r['cpu']:6.2f} {r['first']:10.2f} {r['prompt']:6.0f} {r['reply']:5.0f}  "
               f"{r['right']}/{r['n']}  {r['asked']}/{r['n']}")
     if cli:
         warm = f", warm median {statistics.median(cli[1:]):.2f} s" if len(cli) > 1 else ""

@@ -12,6 +12,13 @@ SHA-256 of the base GGUF's identity, the llama.cpp version and the tokens;
 ``llama_state_seq_save_file``) and loaded back instead of evaluated, which takes one
 system-prompt evaluation off every ``covillm plan`` call.
 
+With ``base_format="q8_0"`` the base is served re-encoded as Q8_0 (written once next to the
+saved states with ``llama_model_quantize``, from the Q4_1 file the adapter was trained on; the
+Q4_1 weights are representable in Q8_0 to within 1/254 of each block's range). On this
+project's shared AVX2 machine Q8_0 read a 401-token prompt in 3.2–3.5 s CPU against 5.3–5.7 s
+for Q4_1 (one thread) but decoded a token slightly slower (32 vs 24–30 ms), so it is not the
+default (docs/finetune.md).
+
 Decoding is greedy under the grammar of :mod:`covillm.planning.llm.reply_gbnf`. The first
 choice, plan or ask, is taken on whole openings as in the transformers backend: with
 ``ℓ(o) = Σ_t log p(o_t | prompt, o_<t)`` over the tokens of each opening the grammar admits
@@ -46,6 +53,45 @@ from covillm.planning.prompt import places_in, words_in
 ADAPTER_GGUF = "adapter.gguf"
 
 
+BASE_FORMATS = {"q8_0": 7, "f16": 1}  # llama_ftype of each re-encoding (llama.h)
+
+
+def served_base(base: Path, fmt: str | None, cache: Path) -> Path:
+    """``base`` re-encoded as ``fmt`` (a :data:`BASE_FORMATS` key) in ``cache``, written once
+    (named by the source's size and mtime); ``base`` itself for ``fmt`` ``None``."""
+    if fmt is None:
+        return base
+    if fmt not in BASE_FORMATS:
+        raise LLMUnavailableError(f"unknown base format {fmt!r}; known: {', '.join(BASE_FORMATS)}")
+    st = base.stat()
+    out = cache / f"{base.stem}.{st.st_size}.{st.st_mtime_ns}.{fmt}.gguf"
+    if out.is_file():
+        return out
+    llama_cpp = _import_llama()
+    params = llama_cpp.llama_model_quantize_default_params()
+    params.ftype = BASE_FORMATS[fmt]
+    params.allow_requantize = True
+    params.nthread = 2
+    tmp = out.with_suffix(f".{os.getpid()}.tmp")
+    saved = os.dup(2)  # llama.cpp logs every tensor to fd 2
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            rc = llama_cpp.llama_model_quantize(str(base).encode(), str(tmp).encode(),
+                                                ctypes.byref(params))
+        if rc != 0:
+            raise LLMUnavailableError(f"cannot re-encode {base} as {fmt}")
+        tmp.replace(out)
+    except OSError:
+        return base  # a cache that cannot be written: serve the file as it is
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        tmp.unlink(missing_ok=True)
+    return out
+
+
 def default_state_dir() -> Path:
     """Where the system prompt's saved keys/values go: ``$XDG_CACHE_HOME/covillm/llama-state``
     (``~/.cache`` when unset)."""
@@ -73,6 +119,7 @@ class GgufFtBackend(LLMBackend):
         max_tokens: int = 320,
         clarify_margin: float = 2.5,
         state_dir: str | Path | None = None,
+        base_format: str | None = None,
     ) -> None:
         llama_cpp = _import_llama()
         self.adapter = Path(adapter)
@@ -80,8 +127,10 @@ class GgufFtBackend(LLMBackend):
             raise LLMUnavailableError(
                 f"no GGUF adapter at {self.adapter}: write one with `covillm finetune export-gguf`"
             )
-        self.base = Path(base) if base is not None else default_model_path()
+        self.state_dir = Path(state_dir) if state_dir is not None else default_state_dir()
+        self.source = Path(base) if base is not None else default_model_path()
         t0 = time.perf_counter()
+        self.base = served_base(self.source, base_format, self.state_dir)
         try:
             self.llm = llama_cpp.Llama(
                 model_path=str(self.base), lora_path=str(self.adapter), n_ctx=n_ctx,
@@ -90,7 +139,8 @@ class GgufFtBackend(LLMBackend):
         except (ValueError, RuntimeError, OSError) as exc:
             raise LLMUnavailableError(f"cannot load {self.base} + {self.adapter}: {exc}") from exc
         self.load_s = time.perf_counter() - t0
-        self.model = f"{self.base.stem}+{self.adapter.parent.name}"
+        self.model = f"{self.source.stem}+{self.adapter.parent.name}" + (
+            f" ({base_format})" if self.base != self.source else "")
         self.timeout_s = timeout_s
         self.max_tokens = max_tokens
         self.clarify_margin = clarify_margin
@@ -99,7 +149,6 @@ class GgufFtBackend(LLMBackend):
         self._system_fmt.add_generation_prompt = False
         self._adapters = (llama_cpp.llama_adapter_lora_p_ctypes * 1)(self.llm._lora_adapter)
         self._scale_on: bool | None = None
-        self.state_dir = Path(state_dir) if state_dir is not None else default_state_dir()
         self.system_from_disk: bool | None = None  # last system prompt: loaded (True) or evaluated
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
 
