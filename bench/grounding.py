@@ -185,6 +185,8 @@ def main() -> None:
     ap.add_argument("--verbose", action="store_true", help="print every miss to stderr")
     ap.add_argument("--llm-limit", type=int, default=None,
                     help="cases per set for LLM planners (they take seconds per request)")
+    ap.add_argument("--sets", default=None,
+                    help="comma list of set-name prefixes to run (e.g. 'hand-written')")
     ap.add_argument("--family-scenes", type=int, default=60,
                     help="generated requests per phrase family (0: none)")
     ap.add_argument("--lofo", action="store_true",
@@ -197,6 +199,9 @@ def main() -> None:
     ap.add_argument("--lofo-n", type=int, default=30, help="held-out requests per family")
     args = ap.parse_args()
     data = cases(args.scenes, args.seed, args.family_scenes)
+    if args.sets:
+        keep = tuple(p.strip() for p in args.sets.split(","))
+        data = {k: v for k, v in data.items() if k.startswith(keep)}
     settings = PlannerSettings()
     print("| planner | set | n | accuracy | questions asked / needed | wrong plans "
           "| median ms | p95 ms | CPU p95 ms |\n|---|---|---|---|---|---|---|---|---|")
