@@ -213,3 +213,23 @@ def test_a_quote_that_led_nowhere_is_not_written_again() -> None:
     assert led_nowhere(head + 'big circular", "component', dead)
     assert not led_nowhere(head + "big round pin", dead)
     assert not led_nowhere("x" + head + "big circular pin", dead)
+
+
+def test_every_familys_gold_keeps_every_rule() -> None:
+    from covillm.synth.families import family_names
+
+    traced = 0
+    for ex in ds.build_dataset(40, seed=900, families=family_names()):
+        gold, user = ex.messages[2]["content"], ex.messages[1]["content"]
+        words, places = words_in(user), places_in(user)
+        ids = sorted(places)
+        if not gold.startswith(PARTS_OPEN):
+            pat = regex.compile(reply_pattern(reply_schema(ids, CAT), places))
+            assert pat.fullmatch(gold), gold
+            continue
+        traced += 1
+        for k in [k for k in range(len(PARTS_OPEN), len(gold) + 1)
+                  if k == len(gold) or gold[k] in '",}']:
+            pat = regex.compile(rest_pattern(gold[:k], NAMES, places) or "")
+            assert reply_fits(gold[:k], pat, words, NAMES, places, CAT), (ex.family, gold[:k])
+    assert traced >= 15
