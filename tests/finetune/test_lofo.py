@@ -28,8 +28,10 @@ def test_a_given_adapter_is_used_as_it_is(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_bench_trains_without_the_family_and_scores_it(tmp_path: Path) -> None:
+def test_bench_trains_without_the_family_and_scores_it(tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("peft")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))  # the saved system prompt
     pytest.importorskip("llama_cpp")
     from bench.grounding import lofo_rows
 
