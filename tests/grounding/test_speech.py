@@ -243,3 +243,20 @@ def test_fixes_after_set_l() -> None:
     assert steps(pair, "The big circular pin is on the right. Assemble it.") is None  # a gear
     assert steps(pair, "The big circular pin is on the left. Assemble it.") == [
         ("big circular pin", 1)]
+
+
+def test_then_with_a_relative_clause_is_still_an_instruction() -> None:
+    text = ("so first take the big circular pin, the one in the bottom row on the right. then uh "
+            "the big gear which is in the upper-left corner, that's it.")
+    grid = scene((1, "big gear", 120, 120), (2, "small gear", 500, 110),
+                 (3, "big circular pin", 500, 380), (4, "medium gear", 130, 390))
+    assert steps(grid, text) == [("big circular pin", 3), ("big gear", 1)]
+
+
+def test_start_with_keeps_a_counting_scope_off_the_order() -> None:
+    row = scene((1, "small gear", 100, 240), (2, "big rectangular pin", 320, 250),
+                (3, "medium circular pin", 540, 235))
+    text = ("Counting from the left, the second one is the big square pin, the last one is the "
+            "medium round pin and the first one is the small gear. Start with the big square "
+            "pin, followed by the small gear.")
+    assert steps(row, text) == [("big rectangular pin", 2), ("small gear", 1)]

@@ -82,10 +82,12 @@ class Reading(Ordering):
             loc = c.locator
             if loc.relation == "near" and loc.h in ("left", "right") and loc.v is None:
                 loc.relation, loc.h = f"{loc.h}of", None  # "next to it on the left": left of it
-            if (c.instr and c.tokens[0] == "then" and c.linker and not c.locator.empty
-                    and c.mentions and c.position is None and not set(c.tokens) & VERBS
-                    and not {"before", "after"} & set(c.tokens)):
-                c.instr = False  # "Then top row: the medium gear is on the right": a description
+            if (c.instr and c.tokens[0] == "then" and ":" in c.tokens and c.linker
+                    and not c.locator.empty and c.mentions and c.position is None
+                    and not set(c.tokens) & VERBS and not {"before", "after"} & set(c.tokens)):
+                # "Then top row: the medium gear is on the right": a heading and a description
+                # (not "then the big gear which is in the top left corner")
+                c.instr = False
             # "Just that, please.": an instruction for the part just named
             words = [t for t in c.tokens if t not in ("please", "one", "part")]
             if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}

@@ -176,8 +176,8 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += 1  # "the one on the right end": a place, not the verb "end"
             continue
         if t in ("start", "starting", "begin", "beginning") and at(i + 1) == "with":
-            out.append("first")  # "start with the one below": that one first
-            i += 2
+            out.extend(["start", "first"])  # "start with the one below": that one first (a verb
+            i += 2  # stays, so a "counting from the left" scope does not read "first" as a rank)
             continue
         if t in ("firstly", "initially"):
             out.append("first")
