@@ -20,6 +20,8 @@ import random
 from collections.abc import Callable, Sequence
 
 from covillm.grounding import spatial
+from covillm.grounding.language import Ordinal, Region, Side
+from covillm.grounding.places import text as place_text
 from covillm.synth import phrasing as ph
 from covillm.synth.scenes import Scene
 from covillm.synth.wording import (
@@ -90,7 +92,7 @@ def counting(scene: Scene, rng: random.Random) -> ph.Request | None:
                     nth = {2: "second", 3: "third"}.get(k, f"{k}th")
                     np = rng.choice([f"the {nth} one from the {side}",
                                      f"counting from the {side}, the {nth} one"])
-                    opts.append(Place(np, np, f"{spatial.ordinal(k)} from {side}"))
+                    opts.append(Place(np, np, place_text((Ordinal(k, Side(side)),))))
         if not opts:
             other = absolute(scene, c, rng)
             if other is None:
@@ -187,7 +189,7 @@ def front_back(scene: Scene, rng: random.Random) -> ph.Request | None:
                 if n >= 3 and spatial.anchored(pts, h, v, ph.STRICT_PX) == [i] and \
                         (t.u > u_mid) == (h == "right") and (t.v > v_mid) == (v == "bottom"):
                     x = rng.choice([f"the {fb}-{h} one", f"the one at the {fb} {h}"])
-                    opts.append(Place(x, x, f"{v}-{h} corner"))
+                    opts.append(Place(x, x, place_text((Region(h, v),))))  # type: ignore[arg-type]
         if not opts:
             other = absolute(scene, c, rng, ("id", "ordinal", "size"))
             if other is None or "top" in other.np or "bottom" in other.np:

@@ -23,7 +23,18 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from covillm.catalog import Catalog
-from covillm.grounding import spatial
+from covillm.grounding import places, spatial
+from covillm.grounding.language import (
+    ExplicitId,
+    Extreme,
+    Ordinal,
+    Region,
+    Relation,
+    RelationKind,
+    RowMember,
+    Side,
+    Superlative,
+)
 from covillm.synth.scenes import Scene, build_scene
 
 STRICT_PX = 40.0
@@ -111,7 +122,8 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
     i = target
     out.append(Cue(rng.choice([f"part {i}", f"#{i}", f"number {i}", f"the part labelled {i}",
                                f"object {i}", f"detection {i}"]),
-                   rng.choice([f"part {i}", f"number {i}", f"#{i}"]), "id", canon=f"id {i}"))
+                   rng.choice([f"part {i}", f"number {i}", f"#{i}"]), "id",
+                   canon=places.text((ExplicitId(i),))))
     sides = {
         "left": (["the leftmost part", "the one on the far left", "the part furthest to the left",
                   "the left-most one", "the piece on the left"],
@@ -126,7 +138,8 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
     }
     for side, (nps, preds) in sides.items():
         if spatial.extreme(pts, side, STRICT_PX) == [target]:
-            out.append(Cue(rng.choice(nps), rng.choice(preds), "extreme", canon=_EXTREME[side]))
+            out.append(Cue(rng.choice(nps), rng.choice(preds), "extreme",
+                           canon=places.text((Extreme(Side(side)),))))
     u_mid = (min(p.u for p in pts) + max(p.u for p in pts)) / 2
     v_mid = (min(p.v for p in pts) + max(p.v for p in pts)) / 2
     for v in ("top", "bottom"):
@@ -142,7 +155,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
                 rng.choice([f"the one at the {vv} {h}", f"the {vv}-{h} part",
                             f"the part in the {vv} {h} corner", f"the {vv} {h} one"]),
                 rng.choice([f"at the {vv} {h}", f"in the {vv}-{h} corner", f"in the {vv} {h}"]),
-                "corner", canon=f"{v}-{h} corner"))
+                "corner", canon=places.text((Region(h, v),))))
     for side in ("left", "right", "top", "bottom"):
         for k in range(2, n):
             if spatial.ranked(pts, side, k, STRICT_PX) == [target]:
@@ -152,7 +165,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
                                            f"the {nth} part from the {side}",
                                            f"the {nth} one from the {side}"]),
                                f"{nth} from the {side}", "ordinal",
-                               canon=f"{spatial.ordinal(k)} from {side}"))
+                               canon=places.text((Ordinal(k, Side(side)),))))
     if n >= 3 and spatial.anchored(pts, None, None, STRICT_PX) == [target]:
         # the middle only when it is clearly between the others on one axis
         us = sorted(p.u for p in pts)
@@ -177,7 +190,7 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
                 if spatial.extreme(row, h, STRICT_PX) == [target]:
                     out.append(Cue(f"the {h} one in the {rname} row",
                                    f"in the {rname} row on the {h}", "row",
-                                   canon=f"{h} in {rname} row"))
+                                   canon=places.text((RowMember("row", rname), Extreme(Side(h))))))
     for ref_id, ref_name in placed.items():
         ref = by_id[ref_id]
         ref_text = "the " + short_name(rng, ref_name, named)
@@ -192,16 +205,15 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
         ):
             if spatial.relation(pts, ref, rel, STRICT_PX, STRICT_PX) == [target] and \
                     _clearly_dominant(t, ref, rel):
-                word = {"right": "right of", "left": "left of"}.get(rel, rel)
                 out.append(Cue(rng.choice(nps).format(r=ref_text),
                                rng.choice(preds).format(r=ref_text), "relation", True,
-                               (ref_name,), canon=f"{word} #{ref_id}"))
+                               (ref_name,), canon=places.text((Relation(_KIND[rel], (ref_id,)),))))
         if spatial.nearest(pts, ref, 2 * STRICT_PX) == [target]:
             out.append(Cue(rng.choice(["the one next to {r}", "the part closest to {r}",
                                        "the piece beside {r}"]).format(r=ref_text),
                            rng.choice(["next to {r}", "beside {r}", "closest to {r}"]).format(
                                r=ref_text), "near", True, (ref_name,),
-                           canon=f"next to #{ref_id}"))
+                           canon=places.text((Relation(RelationKind.NEAR, (ref_id,)),))))
     if len(placed) >= 2:
         (a_id, a_name), (b_id, b_name) = list(placed.items())[:2]
         if spatial.between(pts, by_id[a_id], by_id[b_id], STRICT_PX) == [target]:
@@ -209,16 +221,20 @@ def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
             b = "the " + short_name(rng, b_name, named)
             lo, hi = sorted((a_id, b_id))
             out.append(Cue(f"the one between {a} and {b}", f"between {a} and {b}", "between",
-                           True, (a_name, b_name), canon=f"between #{lo} and #{hi}"))
+                           True, (a_name, b_name),
+                           canon=places.text((Relation(RelationKind.BETWEEN, (lo, hi)),))))
     for largest, words in ((True, ["the biggest part", "the largest one"]),
                            (False, ["the smallest part", "the tiniest piece"])):
         if n >= 2 and spatial.by_size(pts, largest, 1, 0.3) == [target]:
             out.append(Cue(rng.choice(words), rng.choice(words), "size",
-                           canon="largest" if largest else "smallest"))
+                           canon=places.text((Superlative(largest),))))
     return out
 
 
-_EXTREME = {"left": "leftmost", "right": "rightmost", "top": "top-most", "bottom": "bottom-most"}
+_EXTREME = {side.value: words for side, words in places.MOST.items()}
+"""The list's extreme of each side ("leftmost"), by the side's name."""
+_KIND = {"right": RelationKind.RIGHT_OF, "left": RelationKind.LEFT_OF, "above": RelationKind.ABOVE,
+         "below": RelationKind.BELOW}
 
 
 def _ranked_canon(side: str, k: int, n: int) -> str:
@@ -227,7 +243,7 @@ def _ranked_canon(side: str, k: int, n: int) -> str:
         return _EXTREME[side]
     if k == n:
         return _EXTREME["right" if side == "left" else "bottom"]
-    return f"{spatial.ordinal(k)} from {side}"
+    return places.text((Ordinal(k, Side(side)),))
 
 
 def _clearly_dominant(t: spatial.Point, ref: spatial.Point, rel: str) -> bool:
