@@ -199,12 +199,20 @@ def main() -> None:
     ap.add_argument("--lofo-steps", type=int, default=360)
     ap.add_argument("--lofo-families", default=",".join(FAMILIES), help="comma list")
     ap.add_argument("--lofo-n", type=int, default=30, help="held-out requests per family")
+    ap.add_argument("--adapter", type=Path, default=None,
+                    help="LoRA adapter dir for local-ft / local-ft-gguf (default: the config's)")
+    ap.add_argument("--retries", type=int, default=None,
+                    help="LLM planner retries after a rejected reply (default: the config's)")
     args = ap.parse_args()
     data = cases(args.scenes, args.seed, args.family_scenes)
     if args.sets:
         keep = tuple(p.strip() for p in args.sets.split(","))
         data = {k: v for k, v in data.items() if k.startswith(keep)}
     settings = PlannerSettings()
+    if args.adapter is not None:
+        settings = settings.model_copy(update={"finetuned_adapter": str(args.adapter)})
+    if args.retries is not None:
+        settings = settings.model_copy(update={"retries": args.retries})
     print("| planner | set | n | accuracy | questions asked / needed | wrong plans "
           "| median ms | p95 ms | CPU p95 ms |\n|---|---|---|---|---|---|---|---|---|")
     for name in args.planners.split(","):
