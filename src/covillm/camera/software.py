@@ -143,6 +143,20 @@ def _video_stream(kind: rs.stream, uid: int, intrinsics: Intrinsics, fps: int, b
     return stream
 
 
+def _video_frame(pixels: NDArray[Any], bpp: int, width: int, frame_number: int,
+                 timestamp_ms: float, profile: rs.stream_profile) -> rs.software_video_frame:
+    """One software frame of ``pixels`` (``bpp`` bytes a pixel) on the hardware clock."""
+    frame = rs.software_video_frame()
+    frame.pixels = np.ascontiguousarray(pixels)
+    frame.bpp = bpp
+    frame.stride = bpp * width
+    frame.timestamp = float(timestamp_ms)
+    frame.domain = rs.timestamp_domain.hardware_clock
+    frame.frame_number = int(frame_number)
+    frame.profile = profile
+    return frame
+
+
 class SoftwareDepthDevice:
     """An ``rs.software_device`` with one depth sensor streaming Z16 at the given intrinsics.
 
@@ -189,15 +203,8 @@ class SoftwareDepthDevice:
 
     def push(self, depth: NDArray[np.uint16], frame_number: int, timestamp_ms: float) -> None:
         """Inject one validated ``uint16`` HxW image as the next depth frame."""
-        frame = rs.software_video_frame()
-        frame.pixels = np.ascontiguousarray(depth)
-        frame.bpp = 2
-        frame.stride = 2 * self.intrinsics.width
-        frame.timestamp = float(timestamp_ms)
-        frame.domain = rs.timestamp_domain.hardware_clock
-        frame.frame_number = int(frame_number)
-        frame.profile = self.profile
-        self.sensor.on_video_frame(frame)
+        self.sensor.on_video_frame(_video_frame(depth, 2, self.intrinsics.width, frame_number,
+                                                timestamp_ms, self.profile))
 
     def push_colour(self, image: NDArray[np.uint8], frame_number: int,
                     timestamp_ms: float) -> None:
@@ -205,15 +212,9 @@ class SoftwareDepthDevice:
         depth frame's timestamp so the two are matched into one frame set)."""
         if self.colour_sensor is None or self.colour_intrinsics is None:
             raise CameraError("the software device has no colour stream (call add_colour)")
-        frame = rs.software_video_frame()
-        frame.pixels = np.ascontiguousarray(image)
-        frame.bpp = 3
-        frame.stride = 3 * self.colour_intrinsics.width
-        frame.timestamp = float(timestamp_ms)
-        frame.domain = rs.timestamp_domain.hardware_clock
-        frame.frame_number = int(frame_number)
-        frame.profile = self.colour_profile
-        self.colour_sensor.on_video_frame(frame)
+        self.colour_sensor.on_video_frame(_video_frame(
+            image, 3, self.colour_intrinsics.width, frame_number, timestamp_ms,
+            self.colour_profile))
 
 
 class SoftwareDepthCamera(Camera):
