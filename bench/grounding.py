@@ -8,7 +8,7 @@ operator request phrased by :mod:`covillm.synth.phrasing`; a plan counts when it
 instruction, contradiction, ambiguous name or location, pointing at nothing, an instructed part
 never located) that must come back as a question. Then the hand-written requests in
 ``tests/grounding/data/requests.jsonl`` (set A, written before the grounder was tuned),
-``requests_b.jsonl`` … ``requests_l.jsonl`` (sets B to L, each written before the round of
+``requests_b.jsonl`` … ``requests_m.jsonl`` (sets B to M, each written before the round of
 fixes that followed it; their first, untuned scores are in ``tests/grounding/data/README.md``).
 Prints a table per planner: accuracy, questions asked when needed, wrong plans (a plan that is
 not the truth: never acceptable), wall-clock latency median and p95, and the p95 of CPU time (on
@@ -48,12 +48,9 @@ FINE_TUNED = ("local-ft", "local-ft-gguf")
 
 HERE = Path(__file__).resolve().parents[1]
 DATA = HERE / "tests" / "grounding" / "data"
-HAND = {"hand-written A": DATA / "requests.jsonl", "hand-written B": DATA / "requests_b.jsonl",
-        "hand-written C": DATA / "requests_c.jsonl", "hand-written D": DATA / "requests_d.jsonl",
-        "hand-written E": DATA / "requests_e.jsonl", "hand-written F": DATA / "requests_f.jsonl",
-        "hand-written G": DATA / "requests_g.jsonl", "hand-written H": DATA / "requests_h.jsonl",
-        "hand-written I": DATA / "requests_i.jsonl", "hand-written J": DATA / "requests_j.jsonl",
-        "hand-written K": DATA / "requests_k.jsonl", "hand-written L": DATA / "requests_l.jsonl"}
+HAND = {f"hand-written {p.stem.removeprefix('requests_').upper() if '_' in p.stem else 'A'}": p
+        for p in sorted(DATA.glob("requests*.jsonl"), key=lambda p: (len(p.stem), p.stem))}
+"""Every hand-written set: ``requests.jsonl`` is set A, ``requests_x.jsonl`` set X."""
 
 
 @dataclass

@@ -46,3 +46,8 @@ def test_leaves_other_words_to_the_clause_parser(words: str) -> None:
 )
 def test_ranks_within_a_line(words: str, selectors: tuple[object, ...]) -> None:
     assert selector_at(words.split(), 0) == (selectors, len(words.split()))
+
+
+def test_a_rank_of_a_row_said_with_of() -> None:
+    assert selector_at(["third", "part", "of", "the", "bottom", "row", "is"], 0) == (
+        (RowMember("row", "bottom"), Ordinal(3, Side.LEFT)), 6)

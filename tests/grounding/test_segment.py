@@ -22,3 +22,12 @@ def test_clauses_and_lists() -> None:
     assert [c for c, _ in split(["the", "gear", "is", "left", "and", "the", "pin", "right"])] == [
         ["the", "gear", "is", "left"], ["the", "pin", "right"]]
     assert list_markers(["1", ".", "gear", "2", ".", "pin"])[:2] == ["list1", "gear"]
+
+
+def test_a_colon_after_an_instruction_for_a_row_parts_the_clauses() -> None:
+    got = split(["do", "the", "top", "row", ":",
+                 "the", "small", "gear", "is", "the", "left", "one"])
+    assert [c for c, _ in got] == [["do", "the", "top", "row"],
+                                   ["the", "small", "gear", "is", "the", "left", "one"]]
+    # a heading without a verb stays one clause: "Top row: A on the left"
+    assert len(split(["top", "row", ":", "the", "small", "gear", "on", "the", "left"])) == 1

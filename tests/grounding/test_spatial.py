@@ -73,3 +73,11 @@ def test_singled_out_lists_only_phrases_that_resolve_to_one_part() -> None:
 
 def test_singled_out_needs_two_parts() -> None:
     assert spatial.singled_out(PTS[:1]) == {1: []}
+
+
+def test_the_middle_is_nearest_the_parts_mean() -> None:
+    # a row of three and one part high above its middle: the box centre lies between the row's
+    # middle and the lone part; the mean does not
+    pts = [Point(1, 100, 300, 1.0), Point(2, 320, 290, 1.0), Point(3, 540, 305, 1.0),
+           Point(4, 320, 60, 1.0)]
+    assert spatial.anchored(pts, None, None) == [2]

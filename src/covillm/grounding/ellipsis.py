@@ -12,7 +12,10 @@ an order, not a part, and is left as it is.
 
 from __future__ import annotations
 
+import re
+
 from covillm.grounding.parse import NOUNS, SHAPES, SIZES
+from covillm.grounding.vocabulary import VERBS
 
 QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})
 """Words that make a kind phrase speak of several parts."""
@@ -78,3 +81,31 @@ def scoped_kind(tokens: list[str]) -> bool:
         if j < len(tokens) and tokens[j] in NOUNS:
             return True
     return False
+
+
+_PLURAL_KIND = re.compile(r"\b(?:the|all|both|those|these)\s+(?:of\s+the\s+)?"
+                          r"(?:([a-z]+)\s+)?(gears|cogs|pins|pegs|dowels)\b")
+
+
+def plural_kinds(message: str) -> list[str]:
+    """The kinds an instruction asks for in the plural with no count ("assemble the gears",
+    "then all the round pins"): raw phrases such as ``"round pins"`` said after an instruction
+    verb of their sentence. Said so, a kind means at least two parts (plurals are singular once
+    tokenized, so this reads the raw words)."""
+    out: list[str] = []
+    for sentence in re.split(r"[.;!?\n]", message.lower()):
+        words = re.findall(r"[a-z']+", sentence)
+        verb = next((i for i, w in enumerate(words) if w in VERBS), None)
+        if verb is None:
+            continue
+        tail = " ".join(words[verb + 1:])
+        for m in _PLURAL_KIND.finditer(tail):
+            size_or_shape = m.group(1)
+            if size_or_shape is not None and (size_or_shape.isdigit()
+                                              or size_or_shape in _COUNTS):
+                continue  # "the two gears" counts itself
+            out.append(" ".join(x for x in (size_or_shape, m.group(2)) if x))
+    return out
+
+
+_COUNTS = frozenset({"two", "three", "four", "five", "six", "other", "remaining", "rest"})

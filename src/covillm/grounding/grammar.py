@@ -16,7 +16,8 @@ reads the longest run of tokens at the cursor that forms a whole selector:
                  PENULTIMATE [filler] FROM [THE] SIDE     "the penultimate one from the right"
     superlative  [ORD] SUPER [FILLER] [IN [THE] PICTURE]  "the second biggest", "largest one"
     remaining    [LAST] REMAINING [FILLER]                "the remaining one", "the other part"
-    in_line      (ORD|LAST) [FILLER] IN [THE] SIDE LINE   "the first one in the top row" (rows
+    in_line      (ORD|LAST) [FILLER] (IN|OF) [THE] SIDE LINE
+                                                          "the first one in the top row" (rows
                                                           count from the left, columns from the
                                                           top)
 
@@ -58,11 +59,11 @@ from_end: LAST filler? FROM THE? SIDE              -> last_from
         | PENULTIMATE filler? FROM THE? SIDE       -> next_last_from
 superlative: ORD? SUPER FILLER? scope?
 remaining: LAST? REMAINING FILLER?
-in_line: (ORD | LAST) FILLER? IN THE? (SIDE | MIDDLE) LINE
+in_line: (ORD | LAST) FILLER? (IN | OF) THE? (SIDE | MIDDLE) LINE
 filler: FILLER | NOUN
 scope: IN THE? PICTURE
 %declare ORD LAST FROM THE SIDE SUPER FILLER NOUN REMAINING TO NEAR IN PICTURE ON AT MIDDLE LINE
-%declare BUT PENULTIMATE
+%declare BUT PENULTIMATE OF
 """
 
 TERMINALS: dict[str, str] = {
@@ -72,7 +73,7 @@ TERMINALS: dict[str, str] = {
     **{w: "FILLER" for w in ("one", "part", "piece", "object", "item")},
     "gear": "NOUN", "pin": "NOUN",
     **{w: "REMAINING" for w in ("remaining", "other", "leftover")},
-    "to": "TO", "near": "NEAR", "in": "IN", "on": "ON", "at": "AT", "middle": "MIDDLE",
+    "to": "TO", "near": "NEAR", "in": "IN", "of": "OF", "on": "ON", "at": "AT", "middle": "MIDDLE",
     "row": "LINE", "column": "LINE", "but": "BUT", "penultimate": "PENULTIMATE",
     **{w: "PICTURE" for w in ("picture", "image", "photo", "overlay", "frame", "scene",
                               "workspace", "view")},

@@ -59,11 +59,20 @@ class Instructing(Reading, Resolving):
                         add(n)
                 elif (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and fits
                       and all(n in assign for n in fits)
-                      and any(t in QUANTIFIERS for t in c.tokens)):
-                    # "assemble the two gears, the small one first": every gear named, each once
+                      and (any(t in QUANTIFIERS for t in c.tokens) or _ranked_next(c, clauses))):
+                    # "assemble the two gears, the small one first", "all the gears, big one
+                    # first, then the medium, then the small": every gear named, each once, those
+                    # with an item of their own in that item's place
+                    own = {n for x, m in seq if x is not c and isinstance(m, Mention)
+                           for n in [resolve(m)[0]] if n}
                     for n in sorted(fits, key=lambda n: self._mention_rank(n, facts)):
-                        if n not in instructed:
+                        if n not in instructed and n not in own:
                             instructed.append(n)
+                elif (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE
+                      and c.locator.selectors == (Remaining(),)
+                      and len(rest := [n for n in fits if n in assign
+                                       and n not in instructed]) == 1):
+                    add(rest[0])  # "the pin on the right first and the other pin then"
                 elif iss and id(it) in by_place:
                     add(by_place[id(it)])  # "do the peg on the left first"
                 elif iss:
@@ -99,6 +108,11 @@ class Instructing(Reading, Resolving):
                 continue
             ids, _problem = self._locate(Fact(Mention(), it, 0, component="?"), points,
                                          by_id, assign, resolve)
+            if ids and len(ids) > 1 and not c.mentions:
+                # "top middle is A, bottom middle is B. do the bottom one first": of the parts
+                # level at that end, the one the operator named
+                named = [d for d in ids if d in owner]
+                ids = named if len(named) == 1 else ids
             det = ids[0] if ids and len(ids) == 1 else None
             name = owner.get(det) if det is not None else None
             if name is None:
@@ -130,7 +144,7 @@ class Instructing(Reading, Resolving):
                                               for t in nxt.tokens)):
                 start = nxt.sort  # "..., right to left" or "..., each from left to right"
         axis = "u" if sel.axis == "row" else "v"
-        if len(group) > 1 and (start is None or Side(start).axis != axis):
+        if len(group) > 1 and (start not in _SIDES or Side(start).axis != axis):
             issues.append(Issue(
                 IssueCode.AMBIGUOUS_ORDER,
                 f"In which order should I assemble {describe(sel)}?"))
@@ -156,6 +170,9 @@ class Instructing(Reading, Resolving):
         return [n for n in names if n is not None]
 
 
+_SIDES = frozenset(s.value for s in Side)
+
+
 def _sort_said_after(c: Clause, clauses: list[tuple[Clause, str]]) -> str | None:
     """ "Assemble the gears, smallest first": a sort said on its own right after the clause, in
     the same sentence."""
@@ -166,6 +183,17 @@ def _sort_said_after(c: Clause, clauses: list[tuple[Clause, str]]) -> str | None
     if opener in SENTENCE or nxt.mentions or not nxt.locator.empty:
         return None
     return nxt.sort
+
+
+def _ranked_next(c: Clause, clauses: list[tuple[Clause, str]]) -> bool:
+    """ "Assemble the pins, the rectangular one first": the clause right after a kind names
+    one of that kind by "one" and gives it a place in the order."""
+    at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
+    if at is None or at + 1 >= len(clauses):
+        return False
+    nxt, opener = clauses[at + 1]
+    return (opener not in SENTENCE and nxt.position is not None and len(nxt.mentions) == 1
+            and "one" in nxt.tokens)
 
 
 def _told_by_relation(tokens: list[str], facts: list[Fact]) -> str | None:

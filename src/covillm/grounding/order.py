@@ -42,6 +42,13 @@ _SORT_UPDOWN = re.compile(
     r"\b(?:from )?(?:the )?(bottom(?= up)|top(?= down)) (?:up|upwards|down|downwards)\b")
 
 
+_DIAGONAL = re.compile(
+    r"\b(?:from )?(?:the )?(top|bottom) (left|right)(?: corner)? (?:to|towards|through|->) "
+    r"(?:the )?(?:top|bottom) (?:left|right)\b"
+    r"|\bfrom (?:the )?(top|bottom) (left|right)(?: corner)? "
+    r"(?:up|upwards|down|downwards|across)\b")
+"""A sort along a diagonal: "from top left to bottom right", "from the bottom right up"."""
+
 _FROM_SIDE = re.compile(r"(?:^|[.;!?] )(?:starting )?from the (left|right|top|bottom) :")
 """A listing's heading that names only its start: "From the left: A, B, C"."""
 
@@ -55,8 +62,27 @@ _CIRCLE_START = re.compile(r"\b(?:from|at|with) (?:the )?(top|bottom|left|right)
 
 
 
+def sort_key(start: str) -> Callable[[spatial.Point], float]:
+    """The key that sorts parts from ``start`` onwards: a side ("left": ``u`` ascending) or a
+    corner ("bottom-right": ``-(u + v)``, the projection on the diagonal travelled away from it).
+    """
+    if "-" in start:
+        v, h = start.split("-")
+        du = 1.0 if h == "left" else -1.0
+        dv = 1.0 if v == "top" else -1.0
+        return lambda p: du * p.u + dv * p.v
+    return {"left": lambda p: p.u, "right": lambda p: -p.u, "top": lambda p: p.v,
+            "bottom": lambda p: -p.v}[start]
+
+
+LINEAR_STARTS = ("left", "right", "top", "bottom", "top-left", "top-right", "bottom-left",
+                 "bottom-right")
+"""The starts of a sort along a straight line: the four sides and the four corners."""
+
+
 def find_sort(text: str) -> tuple[str, str] | None:
-    """The side an ordering starts from and its words: "from left to right" → ("left", ...).
+    """The side (or corner) an ordering starts from and its words: "from left to right" →
+    ("left", ...), "from the bottom right up" → ("bottom-right", ...).
 
     The last such phrase counts: "From left to right: A, B, C. Assemble them from right to
     left" orders from the right."""
@@ -66,7 +92,12 @@ def find_sort(text: str) -> tuple[str, str] | None:
         where = ("-".join(g for g in start.groups() if g) if start else "")
         turn = "clockwise" if circ.group(1) == "clockwise" else "counterclockwise"
         return f"{turn}:{where}", circ.group(0) + (f" {start.group(0)}" if start else "")
-    found = [(m.start(), m.group(2), m.group(0)) for m in _SORT.finditer(text)]
+    diagonal = [(m.start(), "-".join(g for g in m.groups() if g), m.group(0))
+                for m in _DIAGONAL.finditer(text)]
+    spans = [(m.start(), m.end()) for m in _DIAGONAL.finditer(text)]
+    found = [(m.start(), m.group(2), m.group(0)) for m in _SORT.finditer(text)
+             if not any(a <= m.start() < b for a, b in spans)]
+    found += diagonal
     found += [(m.start(), m.group(1), m.group(0)) for m in _SORT_UPDOWN.finditer(text)]
     found += [(m.start(), m.group(1), m.group(0)) for m in _SIZE_FIRST.finditer(text)]
     found += [(m.start(), m.group(1), m.group(0)) for m in _FROM_SIDE.finditer(text)]
@@ -96,7 +127,7 @@ class Ordering:
         for sent in sentences:
             text = " ".join(" ".join(c.tokens) for c in sent)
             m = find_sort(text)
-            if m is None or m[0] not in ("left", "right", "top", "bottom") or any(
+            if m is None or m[0] not in LINEAR_STARTS or any(
                 c.instr and any(t in VERBS for t in c.tokens) for c in sent
             ):
                 continue
@@ -104,9 +135,7 @@ class Ordering:
             numbers = [x for c in sent for x in
                        ([c.locator.id] if c.locator.id is not None else []) + c.numbers]
             side = m[0]
-            key: Callable[[spatial.Point], float] = {
-                "left": lambda p: p.u, "right": lambda p: -p.u, "top": lambda p: p.v,
-                "bottom": lambda p: -p.v}[side]
+            key = sort_key(side)
             if not names and len(numbers) == len(points):
                 # "from left to right: 2, 4, 1, 3" restates the ids: check it
                 used.update(id(c) for c in sent)
@@ -157,10 +186,9 @@ class Ordering:
                 m: tuple[str, str], issues: list[Issue]) -> list[str]:
         start = m[0]
         key: dict[str, float]
-        if start in ("left", "right", "top", "bottom"):
-            axis = "u" if start in ("left", "right") else "v"
-            sign = 1.0 if start in ("left", "top") else -1.0
-            key = {n: sign * getattr(by_id[assign[n]], axis) for n in names}
+        if start in LINEAR_STARTS:
+            along = sort_key(start)
+            key = {n: along(by_id[assign[n]]) for n in names}
             vals = sorted(key.values())
             if any(b - a <= self.tol for a, b in itertools.pairwise(vals)):
                 issues.append(Issue(

@@ -21,6 +21,7 @@ from covillm.grounding.language import (
     Superlative,
 )
 from covillm.grounding.locator import Locator
+from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at
 from covillm.grounding.vocabulary import (
     LINKERS,
     ORDINALS,
@@ -36,7 +37,6 @@ SIZES = frozenset({"small", "medium", "big"})
 SHAPES = frozenset({"circular", "rectangular"})
 NOUNS = frozenset({"gear", "pin"})
 _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
-_SIZE_ENDS = {"biggest", "smallest", "big", "small"}
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
@@ -80,6 +80,7 @@ class ClauseParser:
         self.numbers: list[int] = []
         self.last: Mention | None = None
         self.sort: str | None = None
+        self._quantified = False  # an instruction so far only by "all"/"everything"
 
     def at(self, k: int = 0) -> str:
         j = self.i + k
@@ -138,6 +139,8 @@ class ClauseParser:
         if demonstrative and t in ("one", "part", "piece"):
             self.i += 1
             return Mention(noun="it")  # "left of that one": the part named just before
+        if demonstrative and (t in LINKERS or t in ("", ",")):
+            return Mention(noun="it")  # "the part above that is ...": "that" alone
         if t in ("them", "those", "these", "both"):
             self.i += 1
             return Mention(noun="them")
@@ -169,7 +172,7 @@ class ClauseParser:
                 self.i += 1
             elif t in RELS and not (t == "near" and self.at(1) == "last"):
                 self._relation(t)
-            elif (t in DIRS | _SIZE_ENDS and self._sort_phrase()) or (
+            elif (t in DIRS | SIZE_ENDS and self._sort_phrase()) or (
                     t in TRIGGERS and self._selector()):
                 pass
             elif t in ("clockwise", "counterclockwise", "anticlockwise"):
@@ -219,8 +222,18 @@ class ClauseParser:
                 self.position = "last"
                 self.instr = True
                 self.i += 1
+            elif t in ("all", "everything") and not self.instr:
+                self.instr = self._quantified = True
+                self.i += 1
+            elif t == ":" and self._quantified and not self.mentions:
+                # "Everything on the right side: A at the top, B below it": a heading that
+                # describes, not an instruction (but "all three gears: ..." names the group)
+                self.instr = self._quantified = False
+                self.linker = True
+                self.i += 1
             elif t == "then" or t in VERBS or t in ("order", "all", "everything"):
                 self.instr = True
+                self._quantified = False
                 self.i += 1
             elif t in LINKERS:
                 self.linker = True
@@ -300,32 +313,13 @@ class ClauseParser:
             self.mentions.extend(inner.mentions)
 
     def _sort_phrase(self) -> bool:
-        """ "(from) left to right", "biggest to smallest", "bottom up": an ordering, not a place."""
-        if self.at() in ("biggest", "smallest") and self.at(1) == "first":
-            self.instr = True  # "the gears, biggest first"
-            self.sort = self.at()
-            self.i += 2
-            return True
-        if (self.at(), self.at(1)) in (("top", "down"), ("top", "downwards"), ("bottom", "up"),
-                                        ("bottom", "upwards")):
-            self.instr = True
-            self.sort = self.at()
-            self.i += 2
-            return True
-        j = 1
-        if self.at(j) in ("one", "part"):
-            j += 1
-        if self.at(j) not in ("to", "->", "towards", "through"):
-            return False
-        j += 1
-        if self.at(j) == "the":
-            j += 1
-        ends = _SIZE_ENDS if self.at() in _SIZE_ENDS else DIRS | _SIZE_ENDS
-        if self.at(j) not in ends or (self.at() in _SIZE and self.at(j + 1) in _NOUN):
+        """A sort phrase at the cursor (:func:`~covillm.grounding.sorts.sort_phrase_at`)."""
+        got = sort_phrase_at(self.t, self.i)
+        if got is None:
             return False
         self.instr = True
-        self.sort = self.at()
-        self.i += j + 1
+        self.sort, n = got
+        self.i += n
         return True
 
     def _ordinal(self) -> None:

@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-import itertools
-
 from covillm.grounding import spatial
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
+from covillm.grounding.joins import join_clauses
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
 from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import VERBS, Vocabulary
+from covillm.grounding.vocabulary import Vocabulary
 
 
 class Reading(Ordering):
@@ -64,75 +63,11 @@ class Reading(Ordering):
         listing_facts, listing_issues, listed = self._listing(clauses, points, k)
         facts.extend(listing_facts)
         issues.extend(listing_issues)
-        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
-            # "assemble the top part in the picture, the small gear", "first the biggest part,
-            # it is the big gear": an instructed place, then the name of the part there
-            if (nopener == "," and c.instr and not c.mentions and not c.locator.empty
-                    and len(nxt.mentions) == 1 and nxt.locator.empty and not nxt.instr
-                    and not nxt.asides and (not nxt.linker or nxt.tokens[0] in ("it", "that"))
-                    and id(c) not in listed and id(nxt) not in listed):
-                c.mentions = list(nxt.mentions)
-                listed.add(id(nxt))
-        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
-            # "gear then pin": a bare name right before a "then" clause is instructed too
-            if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
-                    and nxt.instr):
-                c.instr = True
-        for c, _ in clauses:
-            loc = c.locator
-            if loc.relation == "near" and loc.h in ("left", "right") and loc.v is None:
-                loc.relation, loc.h = f"{loc.h}of", None  # "next to it on the left": left of it
-            if (c.instr and c.tokens[0] == "then" and ":" in c.tokens and c.linker
-                    and not c.locator.empty and c.mentions and c.position is None
-                    and not set(c.tokens) & VERBS and not {"before", "after"} & set(c.tokens)):
-                # "Then top row: the medium gear is on the right": a heading and a description
-                # (not "then the big gear which is in the top left corner")
-                c.instr = False
-            # "Just that, please.": an instruction for the part just named
-            words = [t for t in c.tokens if t not in ("please", "one", "part")]
-            if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}
-                    and set(words) & {"that", "this", "it"}):
-                c.instr = True
-            elif (c.tokens[0] in ("just", "only") and c.mentions and c.locator.empty
-                  and not c.linker):
-                c.instr = True  # "Just the small one."
-        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
-            # "the small gear is the other gear, top left": the place said beats "the other"
-            if (nopener == "," and c.mentions and c.locator.selectors == (Remaining(),)
-                    and not nxt.mentions and not nxt.locator.empty and not nxt.instr
-                    and not nxt.locator.remaining and id(nxt) not in listed):
-                c.locator = c.locator.refined_by(nxt.locator)
-                listed.add(id(nxt))
-        for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
-            # "the small round pin, top right": a name, then its place in a clause of its own
-            if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
-                    and not nxt.mentions and not nxt.locator.empty and not nxt.instr
-                    and not nxt.locator.remaining and id(nxt) not in listed
-                    and id(c) not in listed):
-                c.locator = nxt.locator
-                listed.add(id(nxt))
-        for j, ((c, _), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
-            # "the one in the middle, that's the small rectangular pin": a place, then its name;
-            # "next to the big pin, on its right, is the medium gear": the nearer words refine
-            if (nopener == "," and not c.mentions and not c.locator.empty and not c.instr
-                    and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this", "is")
-                    and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
-                nxt.locator = c.locator
-                listed.add(id(c))
-                before = clauses[j - 1][0] if j > 0 else None
-                if (before is not None and clauses[j][1] == "," and before.locator.relation
-                        and not before.mentions and not before.instr
-                        and id(before) not in listed):
-                    listed.add(id(before))
-                    anchor = before.locator.refs[0] if before.locator.refs else None
-                    if c.locator.relation is not None:  # "next to X, on its right": X's right
-                        c.locator.refs = [anchor if isinstance(r, Mention) and r.is_anaphor
-                                          and anchor is not None else r
-                                          for r in c.locator.refs]
-                    nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"
+        join_clauses(clauses, listed)
         prev_start: int | None = None  # where the last instruction clause's items begin
         prev_locator: Locator | None = None  # the place the clause before said
         prev_sentence = sentence_no = 0
+        prev_clause: Clause | None = None
         for c, opener in clauses:
             if opener in SENTENCE:
                 sentence_no += 1
@@ -171,9 +106,13 @@ class Reading(Ordering):
                 merged = _merge_mentions(*c.mentions)
                 if merged is not None:
                     c.mentions = [merged]
-            # "the gear is top left, it's the medium one": more words for the part just named
-            if (c.tokens[0] in ("it", "that", "this") and c.linker and c.locator.empty
-                    and len(c.mentions) == 1 and last_mention is not None):
+            # "the gear is top left, it's the medium one": more words for the part just named;
+            # "then the gear above it, which is medium": for the clause's own part
+            named = (prev_clause.mentions[-1] if c.tokens[0] == "which" and prev_clause
+                     is not None and prev_clause.mentions else last_mention)
+            if (c.tokens[0] in ("it", "that", "this", "which") and c.linker and c.locator.empty
+                    and len(c.mentions) == 1 and named is not None):
+                last_mention = named
                 merged = _merge_mentions(last_mention, c.mentions[0])
                 if merged is not None:
                     last_mention.size, last_mention.shape, last_mention.noun = (
@@ -220,7 +159,10 @@ class Reading(Ordering):
                 facts.append(Fact(m, loc, k))
             group_item = (instr and only_line and len(targets) == 1 and targets[0].size is None
                           and any(t in QUANTIFIERS for t in c.tokens))
-            if located and len(targets) == 1 and not group_item:
+            # "assemble the pin on the right first and the other pin then": an item, no fact
+            other_kind = (instr and c.locator.selectors == (Remaining(),) and len(targets) == 1
+                          and targets[0].size is None)
+            if located and len(targets) == 1 and not group_item and not other_kind:
                 facts.append(Fact(targets[0], c.locator, k))  # not "then the two pins in the row"
             elif located and len(targets) > 1:
                 unparsed.append(" ".join(c.tokens))
@@ -249,6 +191,15 @@ class Reading(Ordering):
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
             if instr:
                 n_items = len(items)
+                rank = 1 if c.position == "first" else c.position
+                told = (_told_by_ordinal(rank, facts)
+                        if isinstance(rank, int) and not c.mentions and not located
+                        and not c.numbers and {"one", "part", "piece"} & set(c.tokens) else None)
+                if told is not None:
+                    # "the third part of the top row is X ... assemble the third one": the part
+                    # that rank named, not the third step
+                    c.position = None
+                    items.append((c, told))
                 if (c.position is not None and not targets and not c.numbers
                         and not (located and not c.mentions)):
                     pending_first = c
@@ -290,6 +241,7 @@ class Reading(Ordering):
                         last.position = pending_first.position
                     pending_first = None
             prev_locator = c.locator
+            prev_clause = c
             if c.last is not None:
                 last_mention = c.last
             for said in [*c.locator.refs, *c.mentions]:
@@ -323,6 +275,14 @@ def _completed(m: Mention, facts: list[Fact], k: int) -> Fact | None:
     return fits[0] if len(fits) == 1 else None
 
 
+def _told_by_ordinal(k: int, facts: list[Fact]) -> Mention | None:
+    """ "the third one" with nothing else said: the one part a fact placed by the rank ``k``
+    ("the third part of the top row is ..."), if exactly one fact did."""
+    told = [f.mention for f in facts if f.locator.ordinal is not None
+            and f.locator.ordinal[0] == k and not f.mention.unknown]
+    return told[0] if len(told) == 1 else None
+
+
 def _first_index(tokens: list[str], words: set[str]) -> int:
     return next((i for i, t in enumerate(tokens) if t in words), len(tokens))
 
@@ -341,8 +301,6 @@ def _merge_mentions(a: Mention, b: Mention) -> Mention | None:
         return None
     return out
 
-
-_JUST_THAT = frozenset({"just", "only", "that", "this", "it"})
 
 CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correction", "wait",
                          "oops", "instead", "scratch"})

@@ -35,6 +35,12 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             cur = [t]
             opener = "\n"  # a numbered item starts a sentence of its own
             continue
+        if t == ":" and depth <= 0 and set(cur) & VERBS and set(cur) & {"row", "column"}:
+            # "just do the bottom row: the medium gear is the left one, ...": the instruction,
+            # then what its parts are
+            out.append((cur, opener))
+            cur, opener = [], ","
+            continue
         if t in SEP and depth <= 0:
             if cur:
                 out.append((cur, opener))

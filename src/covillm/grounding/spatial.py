@@ -144,6 +144,11 @@ def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | No
     au = {"left": u0, "right": u1}.get(horizontal or "middle", (u0 + u1) / 2)
     av = {"top": v0, "bottom": v1}.get(vertical or "middle", (v0 + v1) / 2)
     cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
+    if horizontal is None and vertical is None:
+        # "the middle one": nearest the parts' mean, which a lone outlier (one part above a
+        # row) moves less than it moves the box centre
+        au = sum(p.u for p in points) / len(points)
+        av = sum(p.v for p in points) / len(points)
     # a corner holds only parts on its side of the middle on both axes: an empty corner of an
     # L-shaped layout is no part's place
     inside = [p for p in points

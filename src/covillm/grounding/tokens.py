@@ -67,6 +67,9 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         if w.endswith("'s"):
             words.extend([w[:-2], "is"])
             continue
+        if w == "its" and (not words or words[-1] in (".", ",", ";", "and", "but")):
+            words.extend(["it", "is"])  # "its the medium one": the apostrophe left out
+            continue
         w = plural(w)
         w = vocab.repair(w)
         w = plural(w)
@@ -196,7 +199,7 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         # words
         if t in SUPERLATIVES:
             out.append(SUPERLATIVES[t])
-        elif t == "middle" and _noun_follows(w, i + 1):
+        elif t == "middle" and _noun_follows(w, i + 1) and not _sized_after(w, i + 1):
             out.append("medium")
         elif t in DIR_WORDS:
             out.append(DIR_WORDS[t])
@@ -290,6 +293,17 @@ _NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":"
 def _says_near_side(w: list[str]) -> bool:
     """Whether the words use "near" for the operator's side next to a side ("near left")."""
     return any(a in NEAR_WORDS and b in ("left", "right") for a, b in itertools.pairwise(w))
+
+
+def _sized_after(w: list[str], k: int) -> bool:
+    """ "The middle gear is the small gear": the clause gives the part a size of its own after
+    a linker, so "middle" is its place, not its size."""
+    for j in range(k, min(k + 4, len(w))):
+        if w[j] in (".", ",", ";", "and", "then"):
+            return False
+        if w[j] in ("is", "are", "'s"):
+            return any(x in SIZE_WORDS for x in w[j + 1:j + 4])
+    return False
 
 
 def _noun_follows(w: list[str], k: int) -> bool:

@@ -114,6 +114,8 @@ COMMON = {
     "far", "very", "most", "leftmost", "rightmost", "going", "goes", "come", "comes", "afterwards",
     "afterward", "subsequently", "initially", "end", "finish", "start", "begin", "seen", "viewed",
     "looking", "look", "camera", "view", "robot", "arm", "assembled", "installed",
+    "line", "lined", "diagonal", "diagonally", "across", "stacked", "whole", "entire", "sized",
+    "along",
 }
 
 

@@ -1,0 +1,91 @@
+"""Clauses that belong together, joined before they are read.
+
+An operator often splits one description over two clauses: a place, then the name of the part
+there ("the one in the middle, that's the small rectangular pin"); a name, then its place ("the
+small round pin, top right"); an instructed place, then its name ("first the biggest part, it is
+the big gear"). Each join moves the words onto one clause and marks the other as used
+(``listed``, by ``id``), so the reading sees one fact. A few per-clause readings that depend on
+the clause only ("Just that, please." is an instruction; "Then top row: ..." a heading) are
+settled here too.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from covillm.grounding.language import Mention, Remaining
+from covillm.grounding.parse import Clause
+from covillm.grounding.vocabulary import VERBS
+
+_JUST_THAT = frozenset({"just", "only", "that", "this", "it"})
+
+
+def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
+    """Join the clauses of one message that describe one part (module docstring), in place."""
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "assemble the top part in the picture, the small gear", "first the biggest part,
+        # it is the big gear": an instructed place, then the name of the part there
+        if (nopener == "," and c.instr and not c.mentions and not c.locator.empty
+                and len(nxt.mentions) == 1 and nxt.locator.empty and not nxt.instr
+                and not nxt.asides
+                and (not nxt.linker or nxt.tokens[0] in ("it", "that", "which", "this"))
+                and id(c) not in listed and id(nxt) not in listed):
+            c.mentions = list(nxt.mentions)
+            listed.add(id(nxt))
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "gear then pin": a bare name right before a "then" clause is instructed too
+        if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
+                and nxt.instr):
+            c.instr = True
+    for c, _ in clauses:
+        loc = c.locator
+        if loc.relation == "near" and loc.h in ("left", "right") and loc.v is None:
+            loc.relation, loc.h = f"{loc.h}of", None  # "next to it on the left": left of it
+        if (c.instr and c.tokens[0] == "then" and ":" in c.tokens and c.linker
+                and not c.locator.empty and c.mentions and c.position is None
+                and not set(c.tokens) & VERBS and not {"before", "after"} & set(c.tokens)):
+            # "Then top row: the medium gear is on the right": a heading and a description
+            # (not "then the big gear which is in the top left corner")
+            c.instr = False
+        # "Just that, please.": an instruction for the part just named
+        words = [t for t in c.tokens if t not in ("please", "one", "part")]
+        if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}
+                and set(words) & {"that", "this", "it"}):
+            c.instr = True
+        elif (c.tokens[0] in ("just", "only") and c.mentions and c.locator.empty
+              and not c.linker):
+            c.instr = True  # "Just the small one."
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "the small gear is the other gear, top left": the place said beats "the other"
+        if (nopener == "," and c.mentions and c.locator.selectors == (Remaining(),)
+                and not nxt.mentions and not nxt.locator.empty and not nxt.instr
+                and not nxt.locator.remaining and id(nxt) not in listed):
+            c.locator = c.locator.refined_by(nxt.locator)
+            listed.add(id(nxt))
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "the small round pin, top right": a name, then its place in a clause of its own
+        if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
+                and not nxt.mentions and not nxt.locator.empty and not nxt.instr
+                and not nxt.locator.remaining and id(nxt) not in listed
+                and id(c) not in listed):
+            c.locator = nxt.locator
+            listed.add(id(nxt))
+    for j, ((c, _), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
+        # "the one in the middle, that's the small rectangular pin": a place, then its name;
+        # "next to the big pin, on its right, is the medium gear": the nearer words refine
+        if (nopener == "," and not c.mentions and not c.locator.empty and not c.instr
+                and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this", "is")
+                and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
+            nxt.locator = c.locator
+            listed.add(id(c))
+            before = clauses[j - 1][0] if j > 0 else None
+            if (before is not None and clauses[j][1] == "," and before.locator.relation
+                    and not before.mentions and not before.instr
+                    and id(before) not in listed):
+                listed.add(id(before))
+                anchor = before.locator.refs[0] if before.locator.refs else None
+                if c.locator.relation is not None:  # "next to X, on its right": X's right
+                    c.locator.refs = [anchor if isinstance(r, Mention) and r.is_anaphor
+                                      and anchor is not None else r
+                                      for r in c.locator.refs]
+                nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"

@@ -1,0 +1,46 @@
+"""Sort phrases in canonical tokens: an ordering of parts, not a place.
+
+"(from) left to right", "biggest to smallest", "bottom up", "the gears, biggest first" start at
+a side or a size; "from top left to bottom right" and "from the bottom right up" start at a
+corner and run along the diagonal (the start is written ``"bottom-right"``). A size phrase is no
+sort when a part noun follows its end ("small to big gear" is not read as a sort).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+SIDES = frozenset({"left", "right", "top", "bottom", "middle"})
+SIZE_ENDS = frozenset({"biggest", "smallest", "big", "small"})
+_TO = ("to", "->", "towards", "through")
+_UPDOWN = {("top", "down"), ("top", "downwards"), ("bottom", "up"), ("bottom", "upwards")}
+_NOUNS = frozenset({"gear", "pin"})
+
+
+def sort_phrase_at(t: Sequence[str], i: int) -> tuple[str, int] | None:
+    """The start of the sort phrase at ``t[i]`` and the number of tokens it spans, or ``None``."""
+
+    def at(k: int) -> str:
+        return t[i + k] if 0 <= i + k < len(t) else ""
+
+    if at(0) in ("biggest", "smallest") and at(1) == "first":
+        return at(0), 2  # "the gears, biggest first"
+    if at(0) in ("top", "bottom") and at(1) in ("left", "right"):
+        j = 3 if at(2) == "corner" else 2
+        if at(j) in _TO:
+            k = j + 2 if at(j + 1) == "the" else j + 1
+            if at(k) in ("top", "bottom") and at(k + 1) in ("left", "right"):
+                return f"{at(0)}-{at(1)}", k + 2  # "from top left to bottom right"
+        elif (at(-1) == "from" or (at(-1) == "the" and at(-2) == "from")) and at(j) in (
+                "up", "upwards", "down", "downwards", "across"):
+            return f"{at(0)}-{at(1)}", j + 1  # "from the bottom right up"
+    if (at(0), at(1)) in _UPDOWN:
+        return at(0), 2
+    j = 2 if at(1) in ("one", "part") else 1
+    if at(j) not in _TO:
+        return None
+    j += 2 if at(j + 1) == "the" else 1
+    ends = SIZE_ENDS if at(0) in SIZE_ENDS else SIDES | SIZE_ENDS
+    if at(j) not in ends or (at(0) in ("small", "medium", "big") and at(j + 1) in _NOUNS):
+        return None
+    return at(0), j + 1
