@@ -241,3 +241,17 @@ def test_a_part_beyond_the_instructed_ones_only_where_words_went_unread() -> Non
     twice = validate(reply([("small gear", 1), ("big circular pin", 1)]), SCENE.detections,
                      TEXT, CATALOG, cues=partial)
     assert "duplicate_detection" in {f.code for f in twice.findings}
+
+
+def test_every_part_but_those_left_out() -> None:
+    row = build_scene([("big gear", 90, 240), ("small circular pin", 250, 250),
+                       ("medium rectangular pin", 410, 245), ("small gear", 570, 250)], CATALOG)
+    said = ("The leftmost part is the big gear and the rightmost part is the small gear. "
+            "Assemble everything except the two in the middle, left to right.")
+    cues = ground(row.detections, [said], CATALOG).cues
+    assert cues.all_parts and cues.left_out == (2, 3)
+    ok = validate(reply([("big gear", 1), ("small gear", 4)]), row.detections, said, CATALOG,
+                  cues=cues)
+    assert ok.ok
+    short = validate(reply([("big gear", 1)]), row.detections, said, CATALOG, cues=cues)
+    assert "missing_component" in {f.code for f in short.findings}

@@ -5,7 +5,8 @@
 - ``assignments``: component → detection id, only where a cue resolved to exactly one detection;
 - ``instructed``: the components the instruction asks for, in the instructed order;
 - ``ordered``: whether the words fix that order (``"assemble everything"`` does not);
-- ``all_parts``: the instruction asks for every detected part;
+- ``all_parts``: the instruction asks for every detected part (but those in ``left_out``:
+  "everything except the two in the middle");
 - ``issues``: what makes the request impossible to execute as said. ``blocking`` issues (unknown
   part, contradiction, ambiguity, a cue pointing at nothing, no instruction, an instructed part
   never located) forbid any plan; the others only mean the parser did not understand some words.
@@ -69,6 +70,7 @@ class Cues:
     ordered: bool = False
     all_parts: bool = False
     issues: tuple[Issue, ...] = ()
+    left_out: tuple[int, ...] = ()
 
     @property
     def blocking(self) -> tuple[Issue, ...]:

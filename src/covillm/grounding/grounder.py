@@ -315,10 +315,13 @@ class Grounder(Instructing):
                     IssueCode.AMBIGUOUS_ORDER,
                     f"You said what comes {(opener == 'then' and 'next') or 'last'}, but not what "
                     "comes first. In which order should I assemble the parts?"))
+        left_out = self._left_out(order_clauses, points, by_id, assign, resolve)
+        instructed = [n for n in instructed if assign.get(n) not in left_out]
         if all_parts:
             if sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)
-            unnamed = [d.id for d in detections.detections if d.id not in assign.values()]
+            unnamed = [d.id for d in detections.detections
+                       if d.id not in assign.values() and d.id not in left_out]
             if unnamed:
                 issues.append(Issue(
                     IssueCode.UNNAMED_PART,
@@ -370,7 +373,7 @@ class Grounder(Instructing):
                 f"{named_text}."))
         issues = dedupe(issues)
         cues = Cues(assignments=dict(assign), instructed=tuple(instructed), ordered=ordered,
-                    all_parts=all_parts, issues=tuple(issues))
+                    all_parts=all_parts, issues=tuple(issues), left_out=tuple(sorted(left_out)))
         if issues:
             first = first_issues(issues)
             question = " ".join(i.message for i in first)

@@ -20,6 +20,7 @@ from covillm.grounding.questions import ids_phrase
 from covillm.grounding.reading import Reading
 from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
 from covillm.grounding.segment import SENTENCE
+from covillm.grounding.vocabulary import NUMBER_WORDS
 
 
 class Instructing(Reading, Resolving):
@@ -123,6 +124,33 @@ class Instructing(Reading, Resolving):
             else:
                 add(name)
         return instructed, repeated
+
+    def _left_out(self, clauses: list[tuple[Clause, str]], points: list[spatial.Point],
+                  by_id: dict[int, spatial.Point], assign: dict[str, int], resolve: Resolver
+                  ) -> set[int]:
+        """The ids an instruction leaves out: "everything except the gear", "all but the two in
+        the middle" (the ``n`` parts nearest the place said, when a count is given)."""
+        out: set[int] = set()
+        for c, _ in clauses:
+            if not c.tokens or c.tokens[0] != "except":
+                continue
+            for m in c.mentions:
+                name, _iss = resolve(m)
+                if name in assign:
+                    out.add(assign[name])
+            if c.mentions or c.locator.empty:
+                continue
+            count = next((NUMBER_WORDS[t] for t in c.tokens if t in NUMBER_WORDS), None)
+            loc = c.locator
+            if count is not None and loc.relation is None and loc.id is None and (
+                    loc.ordinal is None and loc.line is None):
+                out.update(spatial.nearest_to_anchor(points, loc.h, loc.v, count))
+                continue
+            ids, _problem = self._locate(Fact(Mention(), loc, 0, component="?"), points,
+                                         by_id, assign, resolve)
+            if ids and len(ids) == 1:
+                out.add(ids[0])
+        return out
 
     def _line_order(self, c: Clause, sel: RowMember, clauses: list[tuple[Clause, str]],
                     points: list[spatial.Point], owner: dict[int, str], issues: list[Issue]

@@ -52,6 +52,9 @@ _DIAGONAL = re.compile(
 _FROM_SIDE = re.compile(r"(?:^|[.;!?] )(?:starting )?from the (left|right|top|bottom) :")
 """A listing's heading that names only its start: "From the left: A, B, C"."""
 
+_WALKS = frozenset({"go", "going"})
+"""Verbs of the eye walking over the layout, not of assembly."""
+
 SIZE_STARTS = ("biggest", "smallest", "big", "small")
 _SIZE_FIRST = re.compile(r"\b(biggest|smallest)(?: one| part)? first\b")
 BY_SIZE = re.compile(r"\b(?:(?:in )?order of size|by size|sorted by size|according to size)\b")
@@ -88,7 +91,13 @@ def find_sort(text: str) -> tuple[str, str] | None:
     left" orders from the right."""
     circ = _CIRCULAR.search(text)
     if circ is not None:
-        start = _CIRCLE_START.search(text, circ.start() - 40 if circ.start() > 40 else 0)
+        # the start said right after the turn ("clockwise, starting from the top"), else right
+        # before it in the same sentence ("from the top left, clockwise")
+        start = _CIRCLE_START.search(text[:circ.end() + 40], circ.end())
+        if start is None:
+            opens = max(text.rfind(p, 0, circ.start()) for p in (". ", "; ", "! ", "? "))
+            begin = max(opens + 1, circ.start() - 40, 0)
+            start = _CIRCLE_START.search(text[:circ.start()], begin)
         where = ("-".join(g for g in start.groups() if g) if start else "")
         turn = "clockwise" if circ.group(1) == "clockwise" else "counterclockwise"
         return f"{turn}:{where}", circ.group(0) + (f" {start.group(0)}" if start else "")
@@ -105,6 +114,30 @@ def find_sort(text: str) -> tuple[str, str] | None:
         return None
     _, side, words = max(found)
     return side, words
+
+
+def around(points: list[spatial.Point], turn: str, where: str
+           ) -> tuple[list[spatial.Point], bool]:
+    """ "Clockwise from the top left": ``points`` by the angle about their centroid, starting at
+    the one nearest the named direction, and whether two lie in nearly the same direction.
+    Image ``v`` grows downwards, so clockwise on the screen is increasing
+    ``atan2(v - v̄, u - ū)``."""
+    cu = sum(p.u for p in points) / len(points)
+    cv = sum(p.v for p in points) / len(points)
+    du = sum(spatial.DIRECTIONS[w][0] for w in where.split("-"))
+    dv = sum(spatial.DIRECTIONS[w][1] for w in where.split("-"))
+    a0 = math.atan2(dv, du)
+    sign = 1.0 if turn == "clockwise" else -1.0
+    angle = {p.id: math.atan2(p.v - cv, p.u - cu) for p in points}
+
+    def off(a: float, b: float) -> float:
+        return (sign * (a - b)) % (2 * math.pi)
+
+    first = min(points, key=lambda p: min(off(angle[p.id], a0), off(a0, angle[p.id])))
+    key = {p.id: off(angle[p.id], angle[first.id]) for p in points}
+    vals = sorted(key.values())
+    return (sorted(points, key=lambda p: key[p.id]),
+            any(b - a < 0.15 for a, b in itertools.pairwise(vals)))
 
 
 class Ordering:
@@ -127,19 +160,19 @@ class Ordering:
         for sent in sentences:
             text = " ".join(" ".join(c.tokens) for c in sent)
             m = find_sort(text)
-            if m is None or m[0] not in LINEAR_STARTS or any(
-                c.instr and any(t in VERBS for t in c.tokens) for c in sent
-            ):
+            circular = m is not None and ":" in m[0] and bool(m[0].split(":")[1])
+            if m is None or (m[0] not in LINEAR_STARTS and not circular) or any(
+                c.instr and any(t in VERBS - _WALKS for t in c.tokens) for c in sent
+            ):  # "go clockwise from the bottom right: A, B, C" is still a listing
                 continue
             names = [mm for c in sent for mm in c.mentions]
             numbers = [x for c in sent for x in
                        ([c.locator.id] if c.locator.id is not None else []) + c.numbers]
             side = m[0]
-            key = sort_key(side)
             if not names and len(numbers) == len(points):
                 # "from left to right: 2, 4, 1, 3" restates the ids: check it
                 used.update(id(c) for c in sent)
-                truth = [p.id for p in sorted(points, key=key)]
+                truth = [p.id for p in self._along(points, side)[0]]
                 if numbers != truth:
                     issues.append(Issue(
                         IssueCode.CONTRADICTION,
@@ -163,9 +196,8 @@ class Ordering:
                     f"You listed {len(names)} parts '{m[1]}', but I see {len(pts)}. "
                     "Which part is which?"))
                 continue
-            order = sorted(pts, key=key)
-            gaps = [abs(key(b) - key(a)) for a, b in itertools.pairwise(order)]
-            if any(g <= self.tol for g in gaps):
+            order, level = self._along(pts, side)
+            if level:
                 issues.append(Issue(
                     IssueCode.AMBIGUOUS_LOCATION,
                     f"Some parts are level, so '{m[1]}' does not tell them apart. "
@@ -175,6 +207,17 @@ class Ordering:
                 words = [f"{spatial.ordinal(rank)} {m[1]}"]
                 facts.append(Fact(mm, Locator(words=words, id=p.id), k))
         return facts, issues, used
+
+    def _along(self, pts: list[spatial.Point], start: str
+               ) -> tuple[list[spatial.Point], bool]:
+        """``pts`` in the order a listing's sort says (a side, a corner or a turn: "clockwise
+        from the bottom right"), and whether two are level so the order is not fixed."""
+        if ":" in start:
+            turn, where = start.split(":")
+            return around(list(pts), turn, where)
+        key = sort_key(start)
+        order = sorted(pts, key=key)
+        return order, any(abs(key(b) - key(a)) <= self.tol for a, b in itertools.pairwise(order))
 
     def _mention_rank(self, name: str, facts: list[Fact]) -> tuple[int, int]:
         for i, f in enumerate(facts):
@@ -208,34 +251,20 @@ class Ordering:
     def _around(self, names: list[str], assign: dict[str, int],
                 by_id: dict[int, spatial.Point], start: str, words: str, issues: list[Issue]
                 ) -> list[str]:
-        """ "Clockwise from the top left": by the angle about the parts' centroid, starting at
-        the part nearest the named direction. Image ``v`` grows downwards, so clockwise on the
-        screen is increasing ``atan2(v - v̄, u - ū)``."""
+        """ "Clockwise from the top left" over named parts (:func:`around`)."""
         turn, where = start.split(":")
         pts = [by_id[assign[n]] for n in names]
         if not where or len(pts) < 2:
             issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
                                 f"Where should '{words}' start? Tell me the first part."))
             return names
-        cu = sum(p.u for p in pts) / len(pts)
-        cv = sum(p.v for p in pts) / len(pts)
-        du = sum(spatial.DIRECTIONS[w][0] for w in where.split("-"))
-        dv = sum(spatial.DIRECTIONS[w][1] for w in where.split("-"))
-        a0 = math.atan2(dv, du)
-        sign = 1.0 if turn == "clockwise" else -1.0
-        angle = {n: math.atan2(by_id[assign[n]].v - cv, by_id[assign[n]].u - cu) for n in names}
-
-        def off(a: float, b: float) -> float:
-            return (sign * (a - b)) % (2 * math.pi)
-
-        first = min(names, key=lambda n: min(off(angle[n], a0), off(a0, angle[n])))
-        key = {n: off(angle[n], angle[first]) for n in names}
-        vals = sorted(key.values())
-        if any(b - a < 0.15 for a, b in itertools.pairwise(vals)):
+        ordered, level = around(pts, turn, where)
+        if level:
             issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
                                 f"Two parts lie in the same direction, so '{words}' does not fix "
                                 "the order. In which order should I assemble them?"))
-        return sorted(names, key=lambda n: key[n])
+        owner = {assign[n]: n for n in names}
+        return [owner[p.id] for p in ordered]
 
     def _order(self, items: list[tuple[Clause, Mention | Locator]]
                ) -> list[tuple[Clause, Mention | Locator]]:

@@ -40,6 +40,7 @@ _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
+_ORDER_WORDS = frozenset({"then", "before", "after", "finally", "order"})
 
 
 @dataclass
@@ -59,6 +60,7 @@ class Clause:
     last: Mention | None  # the last part named in the clause, reference or not
     negated: bool = False
     sort: str | None = None  # "(from) right to left", "big to small": the side or size it starts
+    ranks: tuple[int, ...] = ()  # every ordering word in turn: "the third one first" → (3, 1)
 
 
 class ClauseParser:
@@ -81,6 +83,7 @@ class ClauseParser:
         self.last: Mention | None = None
         self.sort: str | None = None
         self._quantified = False  # an instruction so far only by "all"/"everything"
+        self.ranks: list[int] = []
 
     def at(self, k: int = 0) -> str:
         j = self.i + k
@@ -154,7 +157,7 @@ class ClauseParser:
 
     def parse(self) -> Clause:
         loc = self.loc
-        negated = self.at() in ("not", "rather", "instead")
+        negated = self.at() in ("not", "rather", "instead", "except")
         while self.i < len(self.t):
             t = self.at()
             if t == "(":
@@ -240,9 +243,20 @@ class ClauseParser:
                 self.i += 1
             else:
                 self.i += 1
+        if (self.list_marker is not None and self.linker and self.mentions and not loc.empty
+                and self.position is None and not set(self.t) & (VERBS | _ORDER_WORDS)):
+            self.instr = False  # "2. The big gear is the rightmost part.": a numbered description
+        if loc.ordinal is not None and loc.line is None and loc.relation is None:
+            # "the second part from the top on the left side": the rank within that column
+            side = loc.ordinal[1]
+            if side in ("top", "bottom") and loc.h in ("left", "right") and loc.v is None:
+                loc.line, loc.h = ("column", loc.h), None
+            elif side in ("left", "right") and loc.v in ("top", "bottom") and loc.h is None:
+                loc.line, loc.v = ("row", loc.v), None
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
-                      self.asides, self.numbers, self.last, negated, self.sort)
+                      self.asides, self.numbers, self.last, negated, self.sort,
+                      tuple(self.ranks))
 
     def _selector(self) -> bool:
         """A selector phrase the grammar (:mod:`covillm.grounding.grammar`) reads at the cursor."""
@@ -358,6 +372,7 @@ class ClauseParser:
             return
         # an ordering word
         self.position = "first" if k == 1 else ("last" if k == -1 else k)
+        self.ranks.append(k)
         self.instr = True
         self.i += 1
 

@@ -191,14 +191,16 @@ class Reading(Ordering):
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
             if instr:
                 n_items = len(items)
-                rank = 1 if c.position == "first" else c.position
+                rank = c.ranks[0] if c.ranks else None
                 told = (_told_by_ordinal(rank, facts)
-                        if isinstance(rank, int) and not c.mentions and not located
+                        if rank is not None and rank > 0 and not c.mentions and not located
                         and not c.numbers and {"one", "part", "piece"} & set(c.tokens) else None)
                 if told is not None:
                     # "the third part of the top row is X ... assemble the third one": the part
-                    # that rank named, not the third step
-                    c.position = None
+                    # that rank named, not the third step; "the third one first": then the
+                    # last ordering word is its step
+                    c.position = (None if len(c.ranks) == 1 else
+                                  {1: "first", -1: "last"}.get(c.ranks[-1], c.ranks[-1]))
                     items.append((c, told))
                 if (c.position is not None and not targets and not c.numbers
                         and not (located and not c.mentions)):
@@ -215,6 +217,8 @@ class Reading(Ordering):
                         items.append((c, m))
                 elif located and not c.mentions and not (
                         c.locator.remaining and ORDER_REST.search(" ".join(c.tokens))):
+                    if group is not None:  # "assemble the bottom two from right to left"
+                        c.locator = Locator(words=list(c.locator.words), line=group)
                     items.append((c, c.locator))  # not "then the other two": the rest
                 elif (not c.mentions and not located and not c.numbers and not items
                       and last_mention is not None and not IN_ORDER.search(" ".join(c.tokens))

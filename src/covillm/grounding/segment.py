@@ -1,6 +1,7 @@
 """Cutting one message's tokens into clauses, and numbered lists into ``listN`` markers.
 
-A clause ends at ``. ; ! ? , / |``, a line break, "and", "then" or "finally" (outside brackets);
+A clause ends at ``. ; ! ? , / |``, a line break, "and", "then", "finally" or "except" (outside
+brackets);
 "between A and B" keeps its "and" as ``&``. A numbered item ("1.", "2)", "step 3:") opens a
 clause of its own.
 """
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS
 
-SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&"}
+SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&", "except"}
 SENTENCE = {".", ";", "!", "?", "\n"}
 _NOUN = {"gear", "pin"}
 
@@ -35,9 +36,10 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             cur = [t]
             opener = "\n"  # a numbered item starts a sentence of its own
             continue
-        if t == ":" and depth <= 0 and set(cur) & VERBS and set(cur) & {"row", "column"}:
-            # "just do the bottom row: the medium gear is the left one, ...": the instruction,
-            # then what its parts are
+        if t == ":" and depth <= 0 and ((set(cur) & VERBS and set(cur) & {"row", "column"})
+                                        or cur[:1] == ["except"]):
+            # "just do the bottom row: the medium gear is the left one, ...", "everything
+            # except the big gear: the small gear is ...": the instruction, then its parts
             out.append((cur, opener))
             cur, opener = [], ","
             continue
@@ -48,8 +50,8 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             opener = t
             if t in SENTENCE:
                 in_between = False
-            if t in ("then", "finally"):
-                cur.append(t)
+            if t in ("then", "finally", "except"):
+                cur.append(t)  # "except the gear": the clause says what is left out
             continue
         cur.append(t)
     if cur:

@@ -158,6 +158,23 @@ def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | No
     return _best([(math.hypot(p.u - au, p.v - av), p.id) for p in inside], margin)
 
 
+def nearest_to_anchor(points: Sequence[Point], horizontal: str | None, vertical: str | None,
+                      n: int) -> list[int]:
+    """The ``n`` parts nearest the anchor :func:`anchored` uses ("the two in the middle"), or
+    none when the ``n``-th and the next are level (within ``TOL_PX``)."""
+    if not points or n <= 0 or n > len(points):
+        return []
+    u0, u1 = min(p.u for p in points), max(p.u for p in points)
+    v0, v1 = min(p.v for p in points), max(p.v for p in points)
+    au = {"left": u0, "right": u1}.get(horizontal or "", sum(p.u for p in points) / len(points))
+    av = {"top": v0, "bottom": v1}.get(vertical or "", sum(p.v for p in points) / len(points))
+    ranked = sorted(points, key=lambda p: math.hypot(p.u - au, p.v - av))
+    dist = [math.hypot(p.u - au, p.v - av) for p in ranked]
+    if n < len(ranked) and dist[n] - dist[n - 1] <= TOL_PX:
+        return []
+    return [p.id for p in ranked[:n]]
+
+
 def lines(points: Sequence[Point], axis: Literal["row", "column"],
           gap: float = LINE_GAP_PX) -> list[list[Point]]:
     """Rows (top to bottom) or columns (left to right): clusters split where the gap > ``gap``."""

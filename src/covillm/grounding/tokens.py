@@ -119,6 +119,15 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append(t + "of")
             i += 2
             continue
+        # "everything except / apart from / other than / but the gear": what is left out
+        if (t, at(i + 1)) in (("apart", "from"), ("other", "than"), ("except", "for")):
+            out.append("except")
+            i += 2
+            continue
+        if t == "excluding" or (t == "but" and at(i - 1) in ("all", "everything", "them")):
+            out.append("except")
+            i += 1
+            continue
         if t == "on" and at(i + 1) == "top" and at(i + 2) == "of":
             out.append("above")
             i += 3

@@ -115,7 +115,7 @@ COMMON = {
     "afterward", "subsequently", "initially", "end", "finish", "start", "begin", "seen", "viewed",
     "looking", "look", "camera", "view", "robot", "arm", "assembled", "installed",
     "line", "lined", "diagonal", "diagonally", "across", "stacked", "whole", "entire", "sized",
-    "along",
+    "along", "apart", "except", "excluding", "besides",
 }
 
 

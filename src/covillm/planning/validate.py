@@ -228,10 +228,14 @@ def validate(
                 f"the instructed order is {' → '.join(cues.instructed)}, your steps give "
                 f"{' → '.join(seen_components)}",
             ))
-    if cues.all_parts and len(seen_ids) != len(known_ids):
+    wanted = set(known_ids) - set(cues.left_out)
+    if cues.all_parts and set(seen_ids) != wanted:
         findings.append(Finding(
             "missing_component",
-            f"the operator asked to assemble every part: use all {len(known_ids)} detections",
+            f"the operator asked to assemble every part: use all {len(known_ids)} detections"
+            if not cues.left_out else
+            f"the operator asked to assemble every part but {sorted(cues.left_out)}: use "
+            f"detections {sorted(wanted)}",
         ))
 
     findings += trace_findings(parsed, detections)
