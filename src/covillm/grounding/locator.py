@@ -92,6 +92,17 @@ class Locator:
     def text(self) -> str:
         return describe_all(self.selectors) or ", ".join(self.words)
 
+    def rank_within_side(self) -> None:
+        """ "The second part from the top on the left side": a rank along one axis and a side
+        on the other is the rank within that side's column (or row), in place."""
+        if self.ordinal is None or self.line is not None or self.relation is not None:
+            return
+        side = self.ordinal[1]
+        if side in ("top", "bottom") and self.h in ("left", "right") and self.v is None:
+            self.line, self.h = ("column", self.h), None
+        elif side in ("left", "right") and self.v in ("top", "bottom") and self.h is None:
+            self.line, self.v = ("row", self.v), None
+
     def refined_by(self, nearer: Locator) -> Locator:
         """This place narrowed by words said after it ("right of it, at the top"): every
         constraint of ``nearer`` replaces or adds to this one's (its relation too, when it has

@@ -246,13 +246,7 @@ class ClauseParser:
         if (self.list_marker is not None and self.linker and self.mentions and not loc.empty
                 and self.position is None and not set(self.t) & (VERBS | _ORDER_WORDS)):
             self.instr = False  # "2. The big gear is the rightmost part.": a numbered description
-        if loc.ordinal is not None and loc.line is None and loc.relation is None:
-            # "the second part from the top on the left side": the rank within that column
-            side = loc.ordinal[1]
-            if side in ("top", "bottom") and loc.h in ("left", "right") and loc.v is None:
-                loc.line, loc.h = ("column", loc.h), None
-            elif side in ("left", "right") and loc.v in ("top", "bottom") and loc.h is None:
-                loc.line, loc.v = ("row", loc.v), None
+        loc.rank_within_side()
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
                       self.asides, self.numbers, self.last, negated, self.sort,
