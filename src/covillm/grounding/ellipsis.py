@@ -2,8 +2,9 @@
 top middle", "the rectangular pins are both in the front row: small on the left, big in the
 middle".
 
-A *topic* is a kind phrase without a size (``[shape] noun``) said of several parts: after a
-quantifier ("two", "three", "both", "all") or followed by "are" or ":". Until another kind is named
+A *topic* is a kind phrase without a size (``[shape] noun``) said of several parts: in the plural
+("gears first, big then medium"), after a quantifier ("two", "three", "both", "all") or followed
+by "are" or ":". Until another kind is named
 in full, a bare size word ("small", "the big one") stands for that size of the topic's kind, so
 the tokens are completed before the clauses are parsed: ``small`` → ``small rectangular pin``,
 ``the big one`` → ``the big gear``. A size inside a sort ("big to small", "from small to big") is
@@ -12,10 +13,9 @@ an order, not a part, and is left as it is.
 
 from __future__ import annotations
 
-import re
-
+from covillm.grounding.language import Mention
 from covillm.grounding.parse import NOUNS, SHAPES, SIZES
-from covillm.grounding.vocabulary import VERBS
+from covillm.grounding.vocabulary import PluralNoun
 
 QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})
 """Words that make a kind phrase speak of several parts."""
@@ -29,7 +29,7 @@ def _topic_at(tokens: list[str], i: int) -> list[str] | None:
     if j > 0 and tokens[j - 1] in SIZES:
         return None
     plural = any(t in QUANTIFIERS for t in tokens[max(0, j - 3):j]) or (
-        i + 1 < len(tokens) and tokens[i + 1] in ("are", ":"))
+        i + 1 < len(tokens) and tokens[i + 1] in ("are", ":")) or isinstance(tokens[i], PluralNoun)
     return tokens[j:i + 1] if plural else None
 
 
@@ -83,29 +83,21 @@ def scoped_kind(tokens: list[str]) -> bool:
     return False
 
 
-_PLURAL_KIND = re.compile(r"\b(?:the|all|both|those|these)\s+(?:of\s+the\s+)?"
-                          r"(?:([a-z]+)\s+)?(gears|cogs|pins|pegs|dowels)\b")
-
-
-def plural_kinds(message: str) -> list[str]:
-    """The kinds an instruction asks for in the plural with no count ("assemble the gears",
-    "then all the round pins"): raw phrases such as ``"round pins"`` said after an instruction
-    verb of their sentence. Said so, a kind means at least two parts (plurals are singular once
-    tokenized, so this reads the raw words)."""
-    out: list[str] = []
-    for sentence in re.split(r"[.;!?\n]", message.lower()):
-        words = re.findall(r"[a-z']+", sentence)
-        verb = next((i for i, w in enumerate(words) if w in VERBS), None)
-        if verb is None:
+def plural_kinds(tokens: list[str]) -> list[Mention]:
+    """The kinds a clause names in the plural with no size and no count ("assemble the gears",
+    "then the round pins"): said so, a kind means at least two parts."""
+    out: list[Mention] = []
+    for i, t in enumerate(tokens):
+        if not isinstance(t, PluralNoun):
             continue
-        tail = " ".join(words[verb + 1:])
-        for m in _PLURAL_KIND.finditer(tail):
-            size_or_shape = m.group(1)
-            if size_or_shape is not None and (size_or_shape.isdigit()
-                                              or size_or_shape in _COUNTS):
-                continue  # "the two gears" counts itself
-            out.append(" ".join(x for x in (size_or_shape, m.group(2)) if x))
+        shape = tokens[i - 1] if i > 0 and tokens[i - 1] in SHAPES else None
+        j = i - 1 if shape else i
+        before = tokens[max(0, j - 3):j]
+        if (j > 0 and tokens[j - 1] in SIZES) or any(
+                b in QUANTIFIERS - {"all"} or b.isdigit() or b in _COUNTS for b in before):
+            continue  # "the small pins" names sizes; "the two gears" counts itself
+        out.append(Mention(shape=shape, noun=str(t)))
     return out
 
 
-_COUNTS = frozenset({"two", "three", "four", "five", "six", "other", "remaining", "rest"})
+_COUNTS = frozenset({"other", "remaining", "rest"})

@@ -74,14 +74,6 @@ class Grounder(Instructing):
         tokens = list_markers(counting_scope(complete_kinds(tokenize(message, self.vocab))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
-    def _mention_of(self, phrase: str) -> Mention | None:
-        """The kind a short phrase names ("round pins" → a circular pin of any size), or
-        ``None`` when it names a size too, several parts or nothing known."""
-        c = ClauseParser(tokenize(phrase, self.vocab)).parse()
-        m = c.mentions[0] if len(c.mentions) == 1 else None
-        return m if m is not None and m.size is None and not m.unknown and m.noun in (
-            "gear", "pin") else None
-
     # ---------------------------------------------------------------- main
     def ground(self, detections: DetectionsFile, messages: Sequence[str]) -> Grounding:
         if isinstance(messages, str):
@@ -355,15 +347,14 @@ class Grounder(Instructing):
                 f"You asked for {len(instructed)} parts but I see only "
                 f"{len(detections.detections)}. Which ones should I assemble?"))
 
-        for kind in plural_kinds(messages[instr_msgs[-1][0]]) if instr_msgs else []:
-            said = self._mention_of(kind)
-            if said is not None and len([n for n in instructed if self._fits(said, n)]) == 1:
+        for said in [m for c, _ in order_clauses if c.instr for m in plural_kinds(c.tokens)]:
+            kind = f"{said.text}s"
+            if len(one := [n for n in instructed if self._fits(said, n)]) == 1:
                 # "the gear in the middle is small. assemble the gears.": one is no plural
                 issues.append(Issue(
                     IssueCode.UNNAMED_INSTRUCTED,
-                    f"You asked for the {kind}, but the only one you named is the "
-                    f"{next(n for n in instructed if self._fits(said, n))}. Which parts are the "
-                    f"other {kind}?"))
+                    f"You asked for the {kind}, but the only one you named is the {one[0]}. "
+                    f"Which parts are the other {kind}?"))
         if not instructed and not any(i.blocking for i in issues):
             # "Assemble both parts." with none named: never an empty plan
             named_text = ", ".join(f"the {n}" for n in assign) or "no part"

@@ -20,7 +20,7 @@ from covillm.grounding.questions import ids_phrase
 from covillm.grounding.reading import Reading
 from covillm.grounding.resolve import Fact, Resolver, Resolving, line_of
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import NUMBER_WORDS
+from covillm.grounding.vocabulary import NUMBER_WORDS, PluralNoun
 
 
 class Instructing(Reading, Resolving):
@@ -60,7 +60,8 @@ class Instructing(Reading, Resolving):
                         add(n)
                 elif (iss is not None and iss.code is IssueCode.AMBIGUOUS_REFERENCE and fits
                       and all(n in assign for n in fits)
-                      and (any(t in QUANTIFIERS for t in c.tokens) or _ranked_next(c, clauses))):
+                      and (any(t in QUANTIFIERS or isinstance(t, PluralNoun) for t in c.tokens)
+                           or _ranked_next(c, clauses))):
                     # "assemble the two gears, the small one first", "all the gears, big one
                     # first, then the medium, then the small": every gear named, each once, those
                     # with an item of their own in that item's place

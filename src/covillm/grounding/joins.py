@@ -25,7 +25,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "assemble the top part in the picture, the small gear", "first the biggest part,
         # it is the big gear": an instructed place, then the name of the part there
-        if (nopener == "," and c.instr and not c.mentions and not c.locator.empty
+        if (nopener in (",", ";") and c.instr and not c.mentions and not c.locator.empty
                 and len(nxt.mentions) == 1 and nxt.locator.empty and not nxt.instr
                 and not nxt.asides
                 and (not nxt.linker or nxt.tokens[0] in ("it", "that", "which", "this"))

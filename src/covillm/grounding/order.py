@@ -116,6 +116,19 @@ def find_sort(text: str) -> tuple[str, str] | None:
     return side, words
 
 
+def _reading_order(sent: list[Clause]) -> tuple[str, str] | None:
+    """ "Top row: A, B, C." with no direction said: a row is listed as it is read, from the
+    left; a column from the top."""
+    lines = [c for c in sent if c.locator.line is not None]
+    if len(lines) != 1 or lines[0].instr or len(lines[0].locator.selectors) != 1 or (
+            ":" not in lines[0].tokens):
+        return None  # not "Top row first: A. then the bottom row: B" (an order of rows)
+    head = lines[0].locator.line
+    if head is None or head[0] not in ("row", "column"):
+        return None
+    return ("left", "from left to right") if head[0] == "row" else ("top", "from top to bottom")
+
+
 def around(points: list[spatial.Point], turn: str, where: str
            ) -> tuple[list[spatial.Point], bool]:
     """ "Clockwise from the top left": ``points`` by the angle about their centroid, starting at
@@ -159,7 +172,7 @@ class Ordering:
             sentences[-1].append(c)
         for sent in sentences:
             text = " ".join(" ".join(c.tokens) for c in sent)
-            m = find_sort(text)
+            m = find_sort(text) or _reading_order(sent)
             circular = m is not None and ":" in m[0] and bool(m[0].split(":")[1])
             if m is None or (m[0] not in LINEAR_STARTS and not circular) or any(
                 c.instr and any(t in VERBS - _WALKS for t in c.tokens) for c in sent

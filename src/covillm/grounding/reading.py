@@ -29,7 +29,9 @@ class Reading(Ordering):
             return None
         if m.noun == "pin" and m.shape is None:
             return None
-        name = self.vocab.component_name(m.size, m.shape, m.noun)
+        # "the big circular one": only pins have a shape
+        noun = "pin" if m.noun == "*" and m.shape is not None else m.noun
+        name = self.vocab.component_name(m.size, m.shape, noun)
         return name if name in self._names else None
 
     def _fits(self, m: Mention, name: str) -> bool:

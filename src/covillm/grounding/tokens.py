@@ -34,6 +34,7 @@ from covillm.grounding.vocabulary import (
     SIZE_WORDS,
     SUPERLATIVES,
     TOKEN,
+    PluralNoun,
     Vocabulary,
     phrase_re,
     plural,
@@ -71,9 +72,9 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
             words.extend(["it", "is"])  # "its the medium one": the apostrophe left out
             continue
         w = plural(w)
-        w = vocab.repair(w)
-        w = plural(w)
-        words.append(w)
+        many = isinstance(w, PluralNoun)
+        w = plural(vocab.repair(w))
+        words.append(PluralNoun(w) if many and not isinstance(w, PluralNoun) else w)
     return _phrases(words, vocab)
 
 
@@ -217,7 +218,8 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         elif t in SHAPE_WORDS:
             out.append(SHAPE_WORDS[t])
         elif t in NOUN_WORDS:
-            out.append(NOUN_WORDS[t])
+            noun = NOUN_WORDS[t]
+            out.append(PluralNoun(noun) if isinstance(t, PluralNoun) else noun)
         elif t in INTENSIFIERS:
             pass
         else:

@@ -233,9 +233,22 @@ def phrase_re(phrases: tuple[tuple[str, str], ...]) -> re.Pattern[str]:
     return re.compile(rf"(?<![\w-])(?:{alternatives})(?![\w-])")
 
 
+class PluralNoun(str):
+    """A part noun the operator said in the plural ("gears" → ``PluralNoun("gear")``): equal to
+    the singular token everywhere, but an instruction that names a kind so ("assemble the gears",
+    "gears first, big then medium") speaks of several parts."""
+
+    __slots__ = ()
+
+
+_PLURAL_KINDS = frozenset({"gears", "cogs", "pins", "pegs", "dowels"})
+
+
 def plural(word: str) -> str:
-    if word in ("gears", "cogs", "pins", "pegs", "dowels", "ones", "parts", "pieces", "objects",
-                "items", "rows", "columns", "bolts", "screws", "nuts", "washers", "springs"):
+    if word in _PLURAL_KINDS:
+        return PluralNoun(word[:-1])
+    if word in ("ones", "parts", "pieces", "objects", "items", "rows", "columns", "bolts",
+                "screws", "nuts", "washers", "springs"):
         return word[:-1]
     return word
 
