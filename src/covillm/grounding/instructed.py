@@ -12,7 +12,7 @@ import itertools
 from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
-from covillm.grounding.language import Mention, Remaining, RowMember, Side, describe
+from covillm.grounding.language import Extreme, Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.locator import Locator
 from covillm.grounding.order import find_sort
 from covillm.grounding.parse import Clause
@@ -169,9 +169,14 @@ class Instructing(Reading, Resolving):
             if start is not None or (opener in SENTENCE and j > (at or 0) + 1):
                 break
             if nxt.sort and not nxt.mentions and nxt.locator.empty and (
-                    j == (at or 0) + 1 or any(t in ("each", "both", "all", "every")
+                    j == (at or 0) + 1 or any(t in ("each", "both", "all", "every", "always")
                                               for t in nxt.tokens)):
                 start = nxt.sort  # "..., right to left" or "..., each from left to right"
+            elif (j == (at or 0) + 1 and not nxt.mentions and nxt.position in ("first", "last")
+                  and len(nxt.locator.selectors) == 1
+                  and isinstance(end := nxt.locator.selectors[0], Extreme)):
+                # "the two parts on the right, top one first": the line starts at that end
+                start = (end.side if nxt.position == "first" else end.side.opposite).value
         axis = "u" if sel.axis == "row" else "v"
         if len(group) > 1 and (start not in _SIDES or Side(start).axis != axis):
             issues.append(Issue(

@@ -14,10 +14,17 @@ from __future__ import annotations
 import itertools
 
 from covillm.grounding.language import Mention, Remaining
+from covillm.grounding.locator import Locator
 from covillm.grounding.parse import Clause
 from covillm.grounding.vocabulary import VERBS
 
 _JUST_THAT = frozenset({"just", "only", "that", "this", "it"})
+
+
+def near_side(loc: Locator) -> None:
+    """ "Next to it on the left": left of it (in place)."""
+    if loc.relation == "near" and loc.h in ("left", "right") and loc.v is None:
+        loc.relation, loc.h = f"{loc.h}of", None
 
 
 def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
@@ -25,7 +32,9 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "assemble the top part in the picture, the small gear", "first the biggest part,
         # it is the big gear": an instructed place, then the name of the part there
-        if (nopener in (",", ";") and c.instr and not c.mentions and not c.locator.empty
+        said_after = nopener in (",", ";") or (
+            nopener in (".", "!") and nxt.tokens[0] in ("it", "that"))  # "... . It's a X."
+        if (said_after and c.instr and not c.mentions and not c.locator.empty
                 and len(nxt.mentions) == 1 and nxt.locator.empty and not nxt.instr
                 and not nxt.asides
                 and (not nxt.linker or nxt.tokens[0] in ("it", "that", "which", "this"))
@@ -38,9 +47,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                 and nxt.instr):
             c.instr = True
     for c, _ in clauses:
-        loc = c.locator
-        if loc.relation == "near" and loc.h in ("left", "right") and loc.v is None:
-            loc.relation, loc.h = f"{loc.h}of", None  # "next to it on the left": left of it
+        near_side(c.locator)
         if (c.instr and c.tokens[0] == "then" and ":" in c.tokens and c.linker
                 and not c.locator.empty and c.mentions and c.position is None
                 and not set(c.tokens) & VERBS and not {"before", "after"} & set(c.tokens)):
@@ -89,3 +96,4 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                                       and anchor is not None else r
                                       for r in c.locator.refs]
                 nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"
+                near_side(nxt.locator)  # "next to it, on the right, is Y": right of it

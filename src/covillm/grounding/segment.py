@@ -22,7 +22,10 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
     opener = "."
     in_between = False
     depth = 0
-    for t in tokens:
+    for i, t in enumerate(tokens):
+        if cur and depth <= 0 and _run_on(cur, tokens, i):
+            out.append((cur, opener))  # speech without punctuation: a clause starts here
+            cur, opener = [], "," if tokens[i] not in _ASSEMBLE else "."
         depth += {"(": 1, ")": -1}.get(t, 0)
         if t == "between":
             in_between = True
@@ -57,6 +60,23 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
     if cur:
         out.append((cur, opener))
     return out
+
+
+_ASSEMBLE = frozenset({"assemble", "install", "insert", "put", "mount", "do", "start", "begin"})
+_PLACES = frozenset({"left", "right", "top", "bottom", "middle"})
+
+
+def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
+    """Whether a new clause starts at ``tokens[i]`` though nothing marks it, in a clause that
+    already named a part after a linker ("left one is a medium rectangular pin middle one is the
+    big gear ... assemble left to right"): at a place that opens "<place> one is", or at an
+    assembly verb right after a part noun."""
+    if not (set(cur) & LINKERS and set(cur) & _NOUN):
+        return False
+    at = tokens[i:i + 3]
+    if len(at) == 3 and at[0] in _PLACES and at[1] in ("one", "part") and at[2] in LINKERS:
+        return True
+    return at[0] in _ASSEMBLE and cur[-1] in _NOUN | {"one"}
 
 
 def list_markers(tokens: list[str]) -> list[str]:

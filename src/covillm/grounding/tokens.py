@@ -68,7 +68,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         if w.endswith("'s"):
             words.extend([w[:-2], "is"])
             continue
-        if w == "its" and (not words or words[-1] in (".", ",", ";", "and", "but")):
+        if w == "its" and (not words or words[-1] in (".", ",", ";", "?", "!", "and", "but")):
             words.extend(["it", "is"])  # "its the medium one": the apostrophe left out
             continue
         w = plural(w)
