@@ -40,7 +40,7 @@ from covillm.catalog import load_catalog
 from covillm.config import PlannerSettings
 from covillm.planning.plan import Plan
 from covillm.planning.planner import Planner, PlanningError, PlanOutcome, make_planner
-from covillm.synth import phrasing
+from covillm.synth import impossible, phrasing
 from covillm.synth.families import FAMILIES
 from covillm.synth.scenes import Scene, build_scene, random_scene
 
@@ -89,9 +89,9 @@ def cases(n_scenes: int, seed: int, family_scenes: int = 0
             out[f"{n} parts"].append((scene, phrasing.request(scene, rng)))
     imp = []
     for k in range(max(n_scenes, 70)):
-        kind = phrasing.IMPOSSIBLE_KINDS[k % len(phrasing.IMPOSSIBLE_KINDS)]
+        kind = impossible.IMPOSSIBLE_KINDS[k % len(impossible.IMPOSSIBLE_KINDS)]
         scene = random_scene(rng, rng.choice((2, 3, 4)), catalog)
-        imp.append(phrasing.impossible(scene, rng, kind, catalog))
+        imp.append(impossible.impossible(scene, rng, kind, catalog))
     out["impossible"] = imp
     for name, make in FAMILIES.items():
         fam: list[tuple[Scene, phrasing.Request]] = []

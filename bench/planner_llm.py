@@ -29,7 +29,8 @@ from covillm.errors import CovillmError
 from covillm.planning.llm_planner import make_llm_planner
 from covillm.planning.plan import Plan, PlannerReply
 from covillm.planning.validate import parse_reply
-from covillm.synth.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
+from covillm.synth.impossible import IMPOSSIBLE_KINDS, impossible
+from covillm.synth.phrasing import Request, request
 from covillm.synth.scenes import Scene, random_scene
 
 

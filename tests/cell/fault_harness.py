@@ -37,7 +37,8 @@ from covillm.camera.base import CameraError
 from covillm.camera.software import SoftwareDepthCamera
 from covillm.cell import loop as loop_module
 from covillm.cell.events import Event, StageStarted
-from covillm.cell.loop import AssemblyLoop, Cell, LoopResult
+from covillm.cell.loop import AssemblyLoop, Cell
+from covillm.cell.outcome import LoopResult
 from covillm.cell.records import RecordError, RunRecord, read_jsonl
 from covillm.cell.recovery import recover_and_stop
 from covillm.cell.simulated_operator import SimulatedOperator

@@ -269,7 +269,7 @@ def test_unexpected_exception_on_step_two_stops_the_arm_and_fails_the_run(tmp_pa
 def test_cli_says_one_line_and_exits_2_when_a_run_failed(tmp_path: Path) -> None:
     from covillm.cell.errors import RunFailedError
     from covillm.cell.events import State
-    from covillm.cell.loop import LoopResult
+    from covillm.cell.outcome import LoopResult
     from covillm.cli.run import exit_on_fault
 
     run = RunRecord.create(tmp_path, kind="test")

@@ -8,7 +8,7 @@ import pytest
 
 from covillm.grounding import GroundingError
 from covillm.products import load_products
-from covillm.synth import phrasing
+from covillm.synth import impossible, phrasing
 from covillm.synth.scenes import product_scene, random_scene
 from tests.grounding.grounding_helpers import CATALOG, run, scene, steps
 
@@ -209,8 +209,8 @@ def test_generated_scenes_and_impossible_requests() -> None:
         req = phrasing.request(sc, rng)
         assert steps(sc, *req.messages) == req.expected, req.messages
     for k in range(70):
-        kind = phrasing.IMPOSSIBLE_KINDS[k % len(phrasing.IMPOSSIBLE_KINDS)]
-        sc, req = phrasing.impossible(random_scene(rng, rng.choice((2, 3, 4)), CATALOG), rng,
+        kind = impossible.IMPOSSIBLE_KINDS[k % len(impossible.IMPOSSIBLE_KINDS)]
+        sc, req = impossible.impossible(random_scene(rng, rng.choice((2, 3, 4)), CATALOG), rng,
                                       kind, CATALOG)
         g = run(sc, *req.messages)
         assert not g.ok, (kind, req.messages)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 
 from covillm.grounding.spatial import points_of, singled_out
-from covillm.synth import phrasing
+from covillm.synth import impossible, phrasing
 from covillm.synth.scenes import random_scene
 from tests.grounding.grounding_helpers import CATALOG
 
@@ -33,8 +33,8 @@ def test_seeded_and_varied() -> None:
 
 def test_impossible_requests_expect_a_question() -> None:
     rng = random.Random(5)
-    for kind in phrasing.IMPOSSIBLE_KINDS:
-        sc, req = phrasing.impossible(random_scene(rng, 3, CATALOG), rng, kind, CATALOG)
+    for kind in impossible.IMPOSSIBLE_KINDS:
+        sc, req = impossible.impossible(random_scene(rng, 3, CATALOG), rng, kind, CATALOG)
         assert req.expected is None and req.kind == kind and req.messages[0]
         assert set(sc.truth.values()) <= set(CATALOG.names())
 

@@ -27,13 +27,13 @@ import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from rich.console import Console
 
-from covillm.camera.base import Camera, DepthFrame
+from covillm.camera.base import Camera
 from covillm.catalog import Catalog, load_catalog
 from covillm.cell import memory_hooks
 from covillm.cell.events import (
@@ -56,6 +56,7 @@ from covillm.cell.events import (
     StepDone,
 )
 from covillm.cell.operator import Operator
+from covillm.cell.outcome import LoopResult, Progress, StepReport, StopLoop
 from covillm.cell.printer import ConsolePrinter
 from covillm.cell.probes import EventCamera, EventRobot
 from covillm.cell.recorder import RunRecorder, outcome_record
@@ -66,7 +67,6 @@ from covillm.memory.signature import Signature
 from covillm.memory.store import ComponentMemory
 from covillm.perception.capture import capture
 from covillm.perception.denoise import FilterChain
-from covillm.perception.detections import DetectionsFile
 from covillm.perception.localize import localize
 from covillm.planning.plan import Clarify, Plan, PlanStep
 from covillm.planning.planner import Planner
@@ -87,60 +87,6 @@ class Cell:
     slot_pose: Callable[[str], NDArray[np.float64]]
     verify: Callable[[PlanStep], bool | None] | None = None
     name: str = "cell"
-
-
-@dataclass
-class StepReport:
-    step: int
-    component: str
-    detection_id: int
-    target: str
-    verified: bool | None
-    duration_s: float
-
-
-@dataclass
-class LoopResult:
-    status: Status
-    message: str
-    run: RunRecord | None
-    plan: Plan | None = None
-    steps: list[StepReport] = field(default_factory=list)
-    timings: dict[str, float] = field(default_factory=dict)
-    questions: list[str] = field(default_factory=list)
-    state: State = State.DONE
-    failed_in: State | None = None
-    error: str | None = None
-    """One line when an exception ended the run (``"ValueError: …"``)."""
-    traceback: str | None = None
-    listener_errors: list[str] = field(default_factory=list)
-
-    @property
-    def steps_done(self) -> int:
-        return len(self.steps)
-
-
-class StopLoop(CovillmError):  # noqa: N818  (a control-flow signal, not an error)
-    """Raised inside the loop to end it safely with a status."""
-
-    def __init__(self, status: Status, message: str) -> None:
-        super().__init__(message)
-        self.status = status
-
-
-@dataclass
-class _Progress:
-    """What one run has got to so far."""
-
-    frame: DepthFrame | None = None
-    detections: DetectionsFile | None = None
-    messages: list[str] = field(default_factory=list)
-    questions: list[str] = field(default_factory=list)
-    pending_question: str | None = None
-    plan: Plan | None = None
-    step_index: int = 0
-    step_started: float = 0.0
-    reports: list[StepReport] = field(default_factory=list)
 
 
 class AssemblyLoop:
@@ -177,7 +123,7 @@ class AssemblyLoop:
         self.camera: Camera = EventCamera(cell.camera, self.emit)
         self.state: State = State.SCAN
         self.timings: dict[str, float] = {}
-        self._p = _Progress()
+        self._p = Progress()
         self.memory = memory  # the memory of components (cell.memory_hooks), if kept
         self.signatures: dict[int, Signature] = {}
         self.memory_taken = False
@@ -328,7 +274,7 @@ class AssemblyLoop:
     def run(self) -> LoopResult:
         """Run once from ``scan`` to a terminal state; never raises but for a ``BaseException``
         that is not an ``Exception`` (after stopping the arm and closing the run)."""
-        self._p = p = _Progress()
+        self._p = p = Progress()
         self.timings = {}
         handlers: dict[State, Callable[[], State]] = {
             State.SCAN: self._scan,

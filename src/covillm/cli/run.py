@@ -13,7 +13,7 @@ from covillm.cli.app import app
 from covillm.config import load_config
 
 if TYPE_CHECKING:
-    from covillm.cell.loop import LoopResult
+    from covillm.cell.outcome import LoopResult
 
 _RUN_HELP = """Run the collaborative loop on the real cell: D435 on the flange, xArm 6 at robot.ip.
 

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from covillm.cell.loop import AssemblyLoop, Cell, LoopResult
+from covillm.cell.loop import AssemblyLoop, Cell
+from covillm.cell.outcome import LoopResult
 from covillm.cell.records import RunRecord, list_runs
 from covillm.config import CellConfig
 from covillm.console.hub import Hub

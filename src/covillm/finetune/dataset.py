@@ -20,7 +20,7 @@ One example is one line ``{"messages": [system, user, assistant]}``:
 Example ``k`` of a set is drawn from its own generator ``random.Random(seed)``: a scene of 2-4
 parts (:func:`covillm.synth.scenes.random_scene`), then with probability ``impossible_rate``
 (0.15) a request that must be answered with a question (kind drawn uniformly,
-:func:`covillm.synth.phrasing.impossible`), else a solvable request
+:func:`covillm.synth.impossible.impossible`), else a solvable request
 (:func:`covillm.synth.phrasing.request`).
 A draw whose gold reply the project's validator would not accept is drawn again from the same
 generator, so every gold reply passes the same guard the planners pass.
@@ -68,7 +68,8 @@ from covillm.planning.plan import PlannerReply
 from covillm.planning.prompt import build_messages, reply_text
 from covillm.planning.validate import parse_reply, validate
 from covillm.synth.families import family_request
-from covillm.synth.phrasing import IMPOSSIBLE_KINDS, Request, impossible, request
+from covillm.synth.impossible import IMPOSSIBLE_KINDS, impossible
+from covillm.synth.phrasing import Request, request
 from covillm.synth.scenes import Scene, random_scene
 
 TEST_SEED_BASE = 1_000_000

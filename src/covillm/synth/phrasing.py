@@ -10,9 +10,7 @@ form is unique ("the gear"); the instruction varies in ordering language (first/
 lists, numbered lists, before/after, "in that order") and its place (before or after the
 classification, or mixed into it); a few words get typos.
 
-:func:`impossible` builds requests that must be answered with a question: an unknown part, no
-instruction, a contradiction, an ambiguous name or location, a cue that points at nothing, an
-instructed part never located.
+The requests that must be answered with a question are built in :mod:`covillm.synth.impossible`.
 """
 
 from __future__ import annotations
@@ -22,7 +20,6 @@ import random
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from covillm.catalog import Catalog
 from covillm.grounding import places, spatial
 from covillm.grounding.language import (
     ExplicitId,
@@ -35,13 +32,11 @@ from covillm.grounding.language import (
     Side,
     Superlative,
 )
-from covillm.synth.scenes import Scene, build_scene
+from covillm.synth.names import name_variant, short_name
+from covillm.synth.noise import names_at, noise, quotes_at, verbatim
+from covillm.synth.scenes import Scene
 
 STRICT_PX = 40.0
-IMPOSSIBLE_KINDS = ("unknown_part", "no_instruction", "contradiction", "ambiguous_reference",
-                    "ambiguous_location", "no_match", "unnamed_instructed")
-
-
 @dataclass(frozen=True)
 class Request:
     """Operator messages and the expected answer: steps, or ``None`` for a question."""
@@ -71,45 +66,8 @@ class Cue:
     canon: str = ""  # the same place in the localization list's words ("leftmost", "above #2")
 
 
-_SIZE = {"small": ["small", "small", "little", "tiny"], "medium": ["medium", "medium",
-         "middle-sized", "mid-size"], "big": ["big", "big", "large"]}
-_SHAPE = {"circular": ["circular", "round", "round"], "rectangular": ["rectangular", "square",
-          "rectangle"]}
-_NOUN = {"gear": ["gear", "gear", "gear", "cog"], "pin": ["pin", "pin", "pin", "peg"]}
-_TYPO_WORDS = ("rectangular", "circular", "assemble", "leftmost", "rightmost", "medium", "bottom",
-               "right", "small", "gear", "install", "second", "third", "between", "smallest",
-               "biggest", "middle", "finally", "round", "square", "insert", "after", "before")
-
-
 _PREPOSITIONS = ("on", "at", "in", "to", "above", "below", "under", "beneath", "next", "beside",
                  "between", "closest", "furthest")
-
-
-def name_variant(rng: random.Random, component: str) -> str:
-    words = component.split()
-    size, rest = words[0], words[1:]
-    out = [rng.choice(_SIZE[size])]
-    if len(rest) == 2:
-        out.append(rng.choice(_SHAPE[rest[0]]))
-    noun = rest[-1]
-    out.append(rng.choice(_NOUN[noun]))
-    return " ".join(out)
-
-
-def short_name(rng: random.Random, component: str, named: list[str]) -> str:
-    """A shorter name when it still fits only ``component`` among ``named``; else a variant."""
-    words = component.split()
-    options = []
-    cat = " ".join(words[1:])
-    if sum(1 for n in named if n.endswith(cat)) == 1:
-        options.append(" ".join(words[1:]) if len(words) == 3 else words[-1])
-        if len(words) == 3:
-            options.append(f"{rng.choice(_SHAPE[words[1]])} {rng.choice(_NOUN[words[2]])}")
-    if sum(1 for n in named if n.split()[-1] == words[-1]) == 1:
-        options.append(rng.choice(_NOUN[words[-1]]))
-    if options and rng.random() < 0.6:
-        return rng.choice(options)
-    return name_variant(rng, component)
 
 
 def _cues(scene: Scene, target: int, placed: dict[int, str], rng: random.Random,
@@ -258,7 +216,7 @@ def _cap(s: str) -> str:
     return s[:1].upper() + s[1:]
 
 
-def _classification(rng: random.Random, name: str, cue: Cue) -> str:
+def classification(rng: random.Random, name: str, cue: Cue) -> str:
     templates: list[Callable[[], str]] = [
         lambda: f"{_cap(cue.np)} is the {name}",
         lambda: f"{_cap(cue.np)} is a {name}",
@@ -272,7 +230,7 @@ def _classification(rng: random.Random, name: str, cue: Cue) -> str:
     return rng.choice(templates)()
 
 
-def _instruction(rng: random.Random, names: list[str]) -> str:
+def instruction(rng: random.Random, names: list[str]) -> str:
     n = len(names)
     the = [f"the {x}" for x in names]
     options: list[Callable[[], str]] = [
@@ -294,27 +252,7 @@ def _instruction(rng: random.Random, names: list[str]) -> str:
     return rng.choice(options)()
 
 
-def _typo(rng: random.Random, text: str) -> str:
-    words = text.split(" ")
-    idx = [i for i, w in enumerate(words) if w.strip(".,;:").lower() in _TYPO_WORDS]
-    if not idx:
-        return text
-    i = rng.choice(idx)
-    w = words[i]
-    core = w.rstrip(".,;:")
-    tail = w[len(core):]
-    if len(core) < 5:
-        return text
-    j = rng.randrange(1, len(core) - 2)
-    if rng.random() < 0.5:
-        core = core[:j] + core[j + 1] + core[j] + core[j + 2:]
-    else:
-        core = core[:j] + core[j + 1:]
-    words[i] = core + tail
-    return " ".join(words)
-
-
-def _describe(rng: random.Random, scene: Scene, instructed: list[str]
+def describe(rng: random.Random, scene: Scene, instructed: list[str]
               ) -> list[tuple[str, Cue]] | None:
     """One cue per instructed part (absolute cues first so relations have references)."""
     placed: dict[int, str] = {}
@@ -337,7 +275,7 @@ def _describe(rng: random.Random, scene: Scene, instructed: list[str]
 def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Request:
     """A solvable request for ``scene`` (all of its parts, in ``scene.order``)."""
     instructed = list(scene.order)
-    described = _describe(rng, scene, instructed)
+    described = describe(rng, scene, instructed)
     assert described is not None  # an id cue always exists
     named = list(instructed)
     style = rng.random()
@@ -347,12 +285,12 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         # "From left to right: the small gear, the big pin, ..."
         text_, side, order, quotes = listing
         short = [short_name(rng, c, named) for c in instructed]
-        text = text_ + " " + _instruction(rng, short) + "."
+        text = text_ + " " + instruction(rng, short) + "."
         where = tuple((c, _ranked_canon(side, k, len(order))) for k, c in enumerate(order, 1))
-        noisy = _noise(rng, text, typo_rate)
+        noisy = noise(rng, text, typo_rate)
         return Request([noisy], [(c, scene.id_of(c)) for c in instructed], where=where,
-                       said=_verbatim(text, noisy, _names_at(text, short, len(text_))),
-                       quotes=_verbatim(text, noisy, _quotes_at(text, quotes)))
+                       said=verbatim(text, noisy, names_at(text, short, len(text_))),
+                       quotes=verbatim(text, noisy, quotes_at(text, quotes)))
     if style > 0.88 and len(instructed) >= 2:
         # a dialogue: the first message leaves one part unplaced, the answer places it
         referenced = {r for _, q in described for r in q.refs}
@@ -360,22 +298,22 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         if free:
             held_comp, held_cue = rng.choice(free)
             rest = [(c, q) for c, q in described if c != held_comp]
-            sents = [_classification(rng, name_variant(rng, c), q) for c, q in rest]
+            sents = [classification(rng, name_variant(rng, c), q) for c, q in rest]
             cls = ". ".join(sents)
             # the held part is named in full: its short name would have nothing to stand for
             short = [name_variant(rng, c) if c == held_comp or rng.random() < 0.5
                      else short_name(rng, c, named)
                      for c in instructed]
-            first = (cls + ". " if cls else "") + _instruction(rng, short) + "."
+            first = (cls + ". " if cls else "") + instruction(rng, short) + "."
             held = (_cap(held_cue.np) if rng.random() < 0.4 and not held_cue.relational
-                    else _classification(rng, name_variant(rng, held_comp), held_cue))
+                    else classification(rng, name_variant(rng, held_comp), held_cue))
             answer = held + "."
             where = tuple((c, q.canon) for c, q in [*rest, (held_comp, held_cue)])
-            noisy = _noise(rng, first, typo_rate)
+            noisy = noise(rng, first, typo_rate)
             return Request([noisy, answer], [(c, scene.id_of(c)) for c in instructed],
                            where=where,
-                           said=_verbatim(first, noisy, _names_at(first, short, len(cls))),
-                           quotes=(*_verbatim(first, noisy, _quotes_at(first, sents)), held))
+                           said=verbatim(first, noisy, names_at(first, short, len(cls))),
+                           quotes=(*verbatim(first, noisy, quotes_at(first, sents)), held))
     if style < 0.2 and not any(c.relational for _, c in described):
         # mixed: "Pick the small gear on the left first, then ..."
         by_comp = dict(described)
@@ -394,11 +332,11 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
     else:
         where = tuple((c, q.canon) for c, q in described)
         for comp, cue in described:
-            sentences.append(_classification(rng, name_variant(rng, comp), cue))
+            sentences.append(classification(rng, name_variant(rng, comp), cue))
         quotes = list(sentences)
         short = [short_name(rng, c, named) if rng.random() < 0.5 else name_variant(rng, c)
                  for c in instructed]
-        instr = _instruction(rng, short)
+        instr = instruction(rng, short)
         said = list(short)
         if all(c.family == "id" for _, c in described) and rng.random() < 0.4:
             ids = [str(scene.id_of(c)) for c in instructed]
@@ -412,55 +350,11 @@ def request(scene: Scene, rng: random.Random, typo_rate: float = 0.25) -> Reques
         if "\n" in instr:
             sentences = [cls, instr]
     text = " ".join(sentences)
-    noisy = _noise(rng, text, typo_rate)
+    noisy = noise(rng, text, typo_rate)
     begin = text.find(instr)
     return Request([noisy], [(c, scene.id_of(c)) for c in instructed], where=where,
-                   said=_verbatim(text, noisy, _names_at(text, said, begin)),
-                   quotes=_verbatim(text, noisy, _quotes_at(text, quotes)))
-
-
-def _quotes_at(text: str, quotes: list[str]) -> list[tuple[int, int]]:
-    """Where each quote (a clause of ``text``) lies in ``text``."""
-    spans = []
-    for q in quotes:
-        a = text.find(q)
-        assert a >= 0, (q, text)
-        spans.append((a, a + len(q)))
-    return spans
-
-
-def _names_at(text: str, names: list[str] | tuple[str, ...], begin: int) -> list[tuple[int, int]]:
-    """Where the instruction (from ``begin``) names each part: in turn, else anywhere after."""
-    spans, at = [], begin
-    for name in names:
-        a = text.find(name, at)
-        if a < 0:  # "Assemble B after A" names them out of order
-            a = text.find(name, begin)
-        assert a >= 0, (name, text)
-        spans.append((a, a + len(name)))
-        at = a + len(name)
-    return spans
-
-
-def _verbatim(clean: str, noisy: str, spans: list[tuple[int, int]]) -> tuple[str, ...]:
-    """The text of ``clean``'s ``spans`` in ``noisy`` (what :func:`_noise` made of ``clean``: the
-    same length after a swap or a case change, one character shorter after a deletion)."""
-    p = next((k for k, (a, b) in enumerate(zip(clean.lower(), noisy.lower(), strict=False))
-              if a != b), len(noisy))
-    cut = len(clean) - len(noisy)  # 1 after a deletion at p
-
-    def at(x: int) -> int:
-        return x - cut if x > p else x
-
-    return tuple(noisy[at(a):at(b)] for a, b in spans)
-
-
-def _noise(rng: random.Random, text: str, typo_rate: float) -> str:
-    if rng.random() < typo_rate:
-        text = _typo(rng, text)
-    if rng.random() < 0.15:
-        text = text.lower()
-    return text
+                   said=verbatim(text, noisy, names_at(text, said, begin)),
+                   quotes=verbatim(text, noisy, quotes_at(text, quotes)))
 
 
 def _listing(rng: random.Random, scene: Scene, instructed: list[str]
@@ -469,7 +363,7 @@ def _listing(rng: random.Random, scene: Scene, instructed: list[str]
     if len(instructed) != len(scene.detections.detections) or len(instructed) < 2:
         return None
     side = rng.choice(["left", "top"])
-    key = (lambda c: _pix(scene, c)[0]) if side == "left" else (lambda c: _pix(scene, c)[1])
+    key = (lambda c: pixel_of(scene, c)[0]) if side == "left" else (lambda c: pixel_of(scene, c)[1])
     order = sorted(instructed, key=key)
     if any(key(b) - key(a) <= STRICT_PX for a, b in itertools.pairwise(order)):
         return None
@@ -478,101 +372,7 @@ def _listing(rng: random.Random, scene: Scene, instructed: list[str]
     return f"{words}: {', '.join(names[:-1])} and {names[-1]}.", side, order, names
 
 
-def impossible(scene: Scene, rng: random.Random, kind: str, catalog: Catalog
-               ) -> tuple[Scene, Request]:
-    """A request for (a variant of) ``scene`` that must be answered with a question."""
-    instructed = list(scene.order)
-    ids = {c: scene.id_of(c) for c in instructed}
-
-    def id_cues(names: list[str]) -> list[str]:
-        return [f"Part {ids[c]} is the {name_variant(rng, c)}." for c in names]
-
-    if kind == "unknown_part":
-        bogus = rng.choice(["hex bolt", "spring", "washer", "triangular pin", "hex nut",
-                            "huge gear", "bearing", "screw"])
-        names = [name_variant(rng, c) for c in instructed]
-        pos = rng.randrange(len(names) + 1)
-        cls = id_cues(instructed)
-        if rng.random() < 0.5:
-            cls.append(f"The {bogus} is next to it.")
-        names.insert(pos, bogus)
-        return scene, Request([" ".join(cls) + " " + _instruction(rng, names) + "."], None, kind)
-    if kind == "no_instruction":
-        described = _describe(rng, scene, instructed) or []
-        text = ". ".join(_classification(rng, name_variant(rng, c), q) for c, q in described)
-        return scene, Request([text + "."], None, kind)
-    if kind == "contradiction":
-        a = rng.choice(instructed)
-        others = [c for c in catalog.names() if c not in instructed]
-        if rng.random() < 0.5 and len(instructed) >= 2:
-            b = rng.choice([c for c in instructed if c != a])
-            text = (f"Part {ids[a]} is the {a}. Part {ids[b]} is the {a}. "
-                    + " ".join(id_cues([c for c in instructed if c not in (a, b)]))
-                    + f" {_instruction(rng, instructed)}.")
-        else:
-            b = rng.choice(others)
-            text = (" ".join(id_cues(instructed)) + f" Part {ids[a]} is also the {b}. "
-                    + f"{_instruction(rng, instructed)}.")
-        return scene, Request([text], None, kind)
-    if kind == "ambiguous_reference":
-        # two parts of one category named, the instruction uses the bare category
-        gears = [c for c in catalog.names() if c.endswith("gear")]
-        pair = rng.sample(gears, 2)
-        rest = [c for c in scene.order if not c.endswith("gear")][: max(0, len(scene.order) - 2)]
-        sc = _rebuild(scene, pair + rest, catalog, rng)
-        ids2 = {c: sc.id_of(c) for c in sc.order}
-        text = " ".join(f"Part {ids2[c]} is the {c}." for c in sc.order)
-        text += f" Assemble the gear first, then the {pair[1]}."
-        return sc, Request([text], None, kind)
-    if kind == "ambiguous_location":
-        # two parts level on the left; "the leftmost one" cannot tell them apart
-        placed = [(c, *_pix(scene, c)) for c in scene.order]
-        placed.sort(key=lambda x: x[1])
-        c0, u0, v0 = placed[0]
-        c1, _u1, v1 = placed[1]
-        v1 = v0 + (120 if v0 < 300 else -120)
-        placed[1] = (c1, u0 + rng.uniform(-5, 5), v1)
-        sc = build_scene(placed, catalog, order=scene.order,
-                         ids=[scene.id_of(c) for c, _, _ in placed])
-        target = rng.choice([c0, c1])
-        rest = [c for c in sc.order if c != target]
-        text = (f"The leftmost one is the {name_variant(rng, target)}. "
-                + " ".join(f"Part {sc.id_of(c)} is the {c}." for c in rest)
-                + f" {_instruction(rng, list(sc.order))}.")
-        return sc, Request([text], None, kind)
-    if kind == "no_match":
-        n = len(scene.detections.detections)
-        pts = spatial.points_of(scene.detections)
-        top = min(pts, key=lambda p: p.v)
-        top_name = scene.truth[top.id]
-        other = rng.choice([c for c in instructed if c != top_name] or instructed)
-        if rng.random() < 0.5 and other != top_name:
-            cue = f"The part above the {top_name} is the {other}."
-            rest = [c for c in instructed if c != other]
-        else:
-            cue = f"Part {n + rng.randint(1, 4)} is the {other}."
-            rest = [c for c in instructed if c != other]
-        text = " ".join(id_cues(rest)) + f" {cue} {_instruction(rng, instructed)}."
-        return scene, Request([text], None, kind)
-    if kind == "unnamed_instructed":
-        missing = rng.choice(instructed)
-        rest = [c for c in instructed if c != missing]
-        if not rest:
-            extra = rng.choice([c for c in catalog.names() if c not in instructed])
-            return scene, Request(
-                [" ".join(id_cues(instructed)) + f" {_instruction(rng, [*instructed, extra])}."],
-                None, kind)
-        return scene, Request([" ".join(id_cues(rest)) + f" {_instruction(rng, instructed)}."],
-                              None, kind)
-    raise ValueError(f"unknown impossible kind {kind!r}")
-
-
-def _pix(scene: Scene, component: str) -> tuple[float, float]:
+def pixel_of(scene: Scene, component: str) -> tuple[float, float]:
+    """The overlay pixel of ``component``'s detection in ``scene``."""
     d = scene.detections.by_id(scene.id_of(component))
     return d.pixel
-
-
-def _rebuild(scene: Scene, names: list[str], catalog: Catalog, rng: random.Random) -> Scene:
-    from covillm.synth.scenes import random_scene
-
-    return random_scene(rng, len(names), catalog, components=names)

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 from covillm.grounding import spatial
 from covillm.synth import phrasing as ph
+from covillm.synth.names import name_variant
+from covillm.synth.noise import typo
 from covillm.synth.scenes import Scene
 
 FILLERS = ("um, ", "uh, ", "so ", "okay so ", "alright, ", "um so ", "well, ")
@@ -28,7 +30,7 @@ class Words:
 
     def add(self, piece: str, said_for: str | None = None) -> None:
         if self.typo_rate and self.rng.random() < self.typo_rate:
-            piece = ph._typo(self.rng, piece)
+            piece = typo(self.rng, piece)
         a = len(self.text)
         self.text += piece
         if said_for is not None:
@@ -113,7 +115,7 @@ def absolute(scene: Scene, comp: str, rng: random.Random, families: Sequence[str
 
 def names_for(scene: Scene, rng: random.Random) -> dict[str, str]:
     """A name variant per part ("mid-size round peg")."""
-    return {c: ph.name_variant(rng, c) for c in scene.order}
+    return {c: name_variant(rng, c) for c in scene.order}
 
 
 def describe_each(scene: Scene, rng: random.Random, places: dict[str, Place], order: list[str],
