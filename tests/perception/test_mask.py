@@ -1,4 +1,4 @@
-"""ROI, valid set, the binary mask, the opening, splitting at depth steps, border background."""
+"""ROI, valid set, the binary mask, the opening, border background."""
 
 from __future__ import annotations
 
@@ -19,10 +19,10 @@ from covillm.perception.mask import (
     kernel_px,
     raw_bounds,
     roi_box,
-    split_at_steps,
     valid_mask,
     valid_mask_raw,
 )
+from covillm.perception.steps import split_at_steps
 
 INTR = d435_640x480()
 SHAPE = (INTR.height, INTR.width)
@@ -95,41 +95,6 @@ def test_pixel_lengths_scale_with_the_focal_length() -> None:
     assert kernel_px(1, 100.0, s) == 1
 
 
-def _touching(tall: float, low: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    depth = np.full(SHAPE, 0.40)
-    depth[200:240, 200:230] = 0.40 - tall
-    depth[200:240, 230:290] = 0.40 - low
-    valid = np.ones(SHAPE, bool)
-    mask = np.where(depth < 0.392, 255, 0).astype(np.uint8)
-    return depth, valid, mask
-
-
-def test_touching_parts_of_different_heights_are_split_at_the_step() -> None:
-    depth, valid, mask = _touching(0.050, 0.020)
-    s = LocalizationSettings()
-    assert n_regions(mask) == 1
-    split = split_at_steps(mask, depth, valid, s, INTR.fx, 10, 0.40 - depth)
-    assert n_regions(split) == 2
-    assert np.count_nonzero(split) >= 0.95 * np.count_nonzero(mask)
-    off_s = LocalizationSettings(step_split_m=0.0)
-    off = split_at_steps(mask, depth, valid, off_s, INTR.fx, 10, 0.40 - depth)
-    assert np.array_equal(off, mask)
-    depth, valid, mask = _touching(0.024, 0.020)  # a 4 mm step stays one region
-    assert n_regions(split_at_steps(mask, depth, valid, s, INTR.fx, 10, 0.40 - depth)) == 1
-
-
-def test_a_gear_hub_stays_inside_its_gear() -> None:
-    depth = np.full(SHAPE, 0.40)
-    yy, xx = np.mgrid[0 : SHAPE[0], 0 : SHAPE[1]]
-    r2 = (xx - 320) ** 2 + (yy - 240) ** 2
-    depth[r2 <= 30**2] = 0.39  # 10 mm disc
-    depth[r2 <= 10**2] = 0.38  # 20 mm hub: a 10 mm step, above step_split_m
-    valid = np.ones(SHAPE, bool)
-    mask = np.where(depth < 0.392, 255, 0).astype(np.uint8)
-    split = split_at_steps(mask, depth, valid, LocalizationSettings(), INTR.fx, 10, 0.40 - depth)
-    assert n_regions(split) == 1  # the hub is nested: outer contours see one gear
-
-
 def test_background_along_the_edge_goes_and_a_part_standing_on_it_stays() -> None:
     depth = np.full(SHAPE, 0.40)
     depth[450:, :] = 0.385  # a 15 mm rim along the bottom edge
@@ -157,20 +122,6 @@ def test_border_fraction_counts_outline_points_on_the_roi_edge() -> None:
     assert border_fraction(square + 50, (0, 0, 640, 480)) == 0.0
 
 
-def test_a_small_lower_lobe_stays_with_its_object_and_a_small_tall_pin_does_not() -> None:
-    depth = np.full(SHAPE, 0.40)
-    depth[200:260, 200:260] = 0.35  # a 50 mm object, 3600 px
-    depth[225:233, 260:268] = 0.38  # a 20 mm lobe of 64 px, below split_min_px
-    depth[300:360, 300:360] = 0.38  # a 20 mm gear-like block
-    depth[325:333, 360:368] = 0.35  # a 50 mm pin of 64 px against it
-    valid = np.ones(SHAPE, bool)
-    mask = np.where(depth < 0.392, 255, 0).astype(np.uint8)
-    s = LocalizationSettings(split_min_px=150.0)
-    split = split_at_steps(mask, depth, valid, s, INTR.fx, 150.0, 0.40 - depth)
-    assert n_regions(split[190:270, 190:280]) == 1
-    assert n_regions(split[290:370, 290:380]) == 2
-
-
 @pytest.mark.parametrize("scale", [0.001, 0.0001, 1e-3 / 3])
 @pytest.mark.parametrize("roi", [None, (5, 7, 600, 400)])
 def test_raw_valid_mask_is_the_float_one(scale: float, roi) -> None:
@@ -190,46 +141,3 @@ def test_raw_valid_mask_is_the_float_one(scale: float, roi) -> None:
 def test_raw_valid_mask_of_nothing_is_a_perception_error() -> None:
     with pytest.raises(PerceptionError, match="no valid depth"):
         valid_mask_raw(np.zeros(SHAPE, np.uint16), 0.001, LocalizationSettings())
-
-
-def test_separate_parts_with_one_core_each_come_back_unsplit() -> None:
-    """Two blocks apart: each region holds one core, so the mask is returned as it is."""
-    depth = np.full(SHAPE, 0.40)
-    depth[100:160, 100:160] = 0.37
-    depth[100:160, 300:360] = 0.35
-    mask = np.where(depth < 0.392, 255, 0).astype(np.uint8)
-    valid = np.ones(SHAPE, bool)
-    out = split_at_steps(mask, depth, valid, LocalizationSettings(), INTR.fx, 10, 0.40 - depth)
-    assert out is mask
-
-
-@pytest.mark.parametrize("scale", [0.001, 0.0001, 0.00025])
-def test_step_cores_on_raw_depth_are_the_float_ones_bit_for_bit(scale: float) -> None:
-    """The uint16 path (window min / max of raw values and a tabulated step limit) must cut the
-    same pixels as the float32 metres path, steps right at ``step_split_m`` included."""
-    from covillm.perception.mask import _core, _core_of, metres
-
-    rng = np.random.default_rng(int(scale * 1e5))
-    split = 0.008
-    step = round(split / scale)
-    for _ in range(10):
-        raw = (0.4 / scale + rng.integers(0, step // 3, (40, 50))).astype(np.uint16)
-        raw[:, 25:] += np.uint16(rng.integers(step - 2, step + 3))
-        raw[rng.random(raw.shape) < 0.1] = 0
-        valid = raw > 0
-        inside = rng.random(raw.shape) < 0.7
-        for k in (3, 5):
-            fast = _core_of(inside, raw, valid, k, split, scale)
-            slow = _core(inside, metres(raw, scale), valid, k, split)
-            assert np.array_equal(fast, slow)
-            assert not fast.all() and fast.any()  # the steps are cut, the flats kept
-
-
-def test_localize_on_raw_depth_splits_touching_parts_as_on_metres() -> None:
-    depth, valid, mask = _touching(0.05, 0.02)
-    raw = np.round(depth / INTR.depth_scale).astype(np.uint16)
-    s = LocalizationSettings(surface="mode")
-    metres_split = split_at_steps(mask, raw * INTR.depth_scale, valid, s, INTR.fx, 10, 0.4 - depth)
-    raw_split = split_at_steps(mask, raw, valid, s, INTR.fx, 10, 0.4 - depth, INTR.depth_scale)
-    assert np.array_equal(raw_split, metres_split)
-    assert n_regions(raw_split) == 2

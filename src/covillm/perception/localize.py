@@ -4,7 +4,7 @@
     surface = mode d_s | table plane (+ bin walls, + bowl)        (surface.fit_surface)
     M_b     = valid ∧ height > h_m, opened                        (mask.binary_mask)
     supports: large flat regions; heights from them, rims removed (supports.find_supports)
-    pieces  = M_b split at depth steps, edge background dropped   (mask.split_at_steps,
+    pieces  = M_b split at depth steps, edge background dropped   (steps.split_at_steps,
                                                                    mask.drop_border_regions)
     touching parts separated by shape (watershed)                 (separate.separate_touching)
     parts   = contours through the area / aspect gates, centroid  (extract.extract_objects)
@@ -52,10 +52,10 @@ from covillm.perception.mask import (
     drop_border_regions,
     outer_contours,
     roi_box,
-    split_at_steps,
     valid_mask_raw,
 )
 from covillm.perception.separate import separate_touching
+from covillm.perception.steps import split_at_steps
 from covillm.perception.supports import Support, find_supports
 from covillm.perception.surface import Surface, fit_surface
 

@@ -14,16 +14,8 @@ specks and one-pixel bridges narrower than the kernel; ``morph_open_px`` is the 
 640x480 (``reference_focal_px``) and scales with the frame's focal length, so it covers the same
 millimetres at any resolution. ``0`` disables the opening.
 
-Beyond the paper, touching parts of different heights are split at the depth step between them
-(:func:`split_at_steps`): pixels where ``max D − min D`` over a ``step_window_px`` window exceeds
-``step_split_m`` are cut from the mask, the remaining connected cores become markers, and every
-mask pixel goes back to its nearest marker within its own region, so each part keeps its full
-outline and only a two-pixel seam between parts is removed. A piece smaller than
-``split_min_px`` (at 640x480, scaled like the area gates) loses its marker and rejoins its
-neighbour, unless it stands more than 5 mm above every piece it touches: a pin against a gear
-stays a part, the lower lobes of one toy or tool (legs, a shaft) do not. Regions without a core
-stay whole. Whether any region holds two cores is first decided in each region's own bounding
-box (grown by the window, so exactly as on the whole image); only then is the image split.
+Parts that touch are split elsewhere: at depth steps in :mod:`.steps`, by shape in
+:mod:`.separate`.
 """
 
 from __future__ import annotations
@@ -35,7 +27,6 @@ from typing import Any, cast
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from covillm.config import LocalizationSettings
 from covillm.perception.errors import PerceptionError
@@ -157,202 +148,10 @@ def metres(depth: NDArray[Any], depth_scale: float) -> NDArray[np.float64]:
     return np.multiply(depth, depth_scale, dtype=np.float64)
 
 
-def _top(values: NDArray[np.float64]) -> float:
-    return float(np.percentile(values, 95)) if values.size else -np.inf
-
-
-def _stands_out(
-    labels: NDArray[np.int64],
-    label: int,
-    height_m: NDArray[np.floating],
-    boxes: list[tuple[slice, slice] | None],
-) -> bool:
-    """Whether piece ``label`` is taller than every piece it touches by more than 5 mm (a pin
-    against a gear), rather than a lower lobe of a bigger object (a toy's leg)."""
-    box = boxes[label - 1]
-    assert box is not None
-    ys, xs = box
-    y0, x0 = max(ys.start - 2, 0), max(xs.start - 2, 0)
-    crop = labels[y0 : ys.stop + 2, x0 : xs.stop + 2]
-    piece = crop == label
-    ring = cv2.dilate(piece.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
-    top = _top(height_m[y0 : ys.stop + 2, x0 : xs.stop + 2][piece])
-    for other in np.unique(crop[ring & ~piece & (crop > 0)]):
-        other_box = boxes[int(other) - 1]
-        assert other_box is not None
-        if top <= _top(height_m[other_box][labels[other_box] == other]) + 0.005:
-            return False
-    return True
-
-
-def _core(
-    inside: NDArray[np.bool_],
-    depth_m: NDArray[np.float64],
-    valid: NDArray[np.bool_],
-    k: int,
-    split_m: float,
-) -> NDArray[np.bool_]:
-    """``inside`` without its pixels where ``max D − min D`` over a k x k window of valid pixels
-    exceeds ``split_m`` (float32, as the depth steps are compared)."""
-    kernel = np.ones((k, k), np.uint8)
-    d32 = depth_m.astype(np.float32)
-    near = np.asarray(cv2.erode(np.where(valid, d32, np.float32(np.inf)), kernel), np.float32)
-    far = np.asarray(cv2.dilate(np.where(valid, d32, np.float32(0.0)), kernel), np.float32)
-    far -= near
-    core = far <= np.float32(split_m)  # ¬(step > split), NaN-free: far ≥ 0 or −inf
-    core &= inside
-    return core
-
-
-@lru_cache(maxsize=4)
-def _step_limits(depth_scale: float, split_m: float) -> NDArray[np.uint16]:
-    """``T[n]``, for every raw value ``n``, the largest raw ``r`` with ``f(r) − f(n) ≤ split_m``
-    in float32, ``f(r) = float32(r·depth_scale)`` (the depths :func:`_core` compares). ``f`` is
-    monotone, so a window of raw values steps by at most ``split_m`` exactly when its largest
-    value is at most ``T[its smallest]`` (cached per scale and step, read-only)."""
-    f = np.multiply(np.arange(65536), depth_scale, dtype=np.float64).astype(np.float32)
-    s = np.float32(split_m)
-    n = np.arange(65536)
-    t = np.searchsorted(f, f.astype(np.float64) + float(s), side="right") - 1
-    t = np.clip(t, n, 65535)
-    for _ in range(8):  # settle the float32 rounding at the edge, one raw value at a time
-        t += (t < 65535) & (f[np.minimum(t + 1, 65535)] - f <= s)
-        t -= (t > n) & (f[t] - f > s)
-    up = f[np.minimum(t + 1, 65535)] - f
-    if not (np.all(f[t] - f <= s) and np.all((t == 65535) | (up > s))):
-        raise PerceptionError(f"cannot tabulate depth steps of {split_m} m at scale {depth_scale}")
-    limits = t.astype(np.uint16)
-    limits.flags.writeable = False
-    return limits
-
-
-def _core_of(
-    inside: NDArray[np.bool_],
-    depth: NDArray[Any],
-    valid: NDArray[np.bool_],
-    k: int,
-    split_m: float,
-    depth_scale: float,
-) -> NDArray[np.bool_]:
-    """:func:`_core` of ``D = depth·depth_scale``; on a raw uint16 image without converting it:
-    the window's smallest and largest valid raw values (invalid pixels as 65535 and 0) and the
-    step test ``largest ≤ T[smallest]`` (:func:`_step_limits`), bit for bit the float test."""
-    if depth.dtype != np.uint16:
-        return _core(inside, metres(depth, depth_scale), valid, k, split_m)
-    kernel = np.ones((k, k), np.uint8)
-    near = np.asarray(cv2.erode(np.where(valid, depth, np.uint16(65535)), kernel), np.uint16)
-    far = np.asarray(cv2.dilate(depth * valid, kernel))
-    core = far <= np.take(_step_limits(depth_scale, split_m), near)
-    core &= inside
-    return core
-
-
 def outer_contours(mask: NDArray[np.uint8]) -> Sequence[NDArray[np.int32]]:
     """The outer contours of a 0/255 mask, every outline point (N, 1, 2) kept."""
     found = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
     return cast(Sequence[NDArray[np.int32]], found)
-
-
-def _box(contour: NDArray[Any]) -> tuple[int, int, int, int]:
-    x, y, w, h = cv2.boundingRect(contour)
-    return int(x), int(y), int(w), int(h)
-
-
-def _holds_two_cores(
-    mask: NDArray[np.uint8],
-    box: tuple[int, int, int, int],
-    depth: NDArray[Any],
-    valid: NDArray[np.bool_],
-    k: int,
-    split_m: float,
-    depth_scale: float = 1.0,
-) -> bool:
-    """Whether the mask inside ``box`` (``x, y, w, h``, one region's bounding box) falls into
-    two or more cores, computed in the box grown by the window, so exactly as on the whole
-    image. Other regions reaching into the box can only make the answer yes, never no."""
-    x, y, w, h = box
-    rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
-    cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
-    core = _core_of(mask[rows, cols] > 0, depth[rows, cols], valid[rows, cols], k, split_m,
-                    depth_scale)
-    return int(cv2.connectedComponents(core.view(np.uint8), connectivity=8)[0]) > 2
-
-
-def split_at_steps(
-    mask: NDArray[np.uint8],
-    depth: NDArray[Any],
-    valid: NDArray[np.bool_],
-    settings: LocalizationSettings,
-    focal_px: float,
-    marker_min_px: float,
-    height_m: NDArray[np.floating],
-    depth_scale: float = 1.0,
-    outlines: Sequence[NDArray[Any]] | None = None,
-) -> NDArray[np.uint8]:
-    """``mask`` with a seam cut between parts that meet at a depth step (see module docs);
-    ``D = depth·depth_scale`` (metres, or raw units with their scale). ``outlines``, the outer
-    contours of ``mask`` (:func:`outer_contours`), are found unless given."""
-    if settings.step_split_m <= 0:
-        return mask
-    x, y, w, h = cv2.boundingRect(mask)
-    if w == 0:
-        return mask
-    k = kernel_px(settings.step_window_px, focal_px, settings)
-    # Everything below happens in the mask's bounding box grown by the window: every window
-    # around a mask pixel lies inside it, so the result is the one on the whole image.
-    rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
-    cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
-    whole = mask
-    mask, depth = mask[rows, cols], depth[rows, cols]
-    valid, height_m = valid[rows, cols], height_m[rows, cols]
-    if outlines is None:
-        outlines = outer_contours(whole)
-    boxes = [_box(c) for c in outlines]  # (in the whole image)
-    if not any(
-        _holds_two_cores(
-            mask, (bx - cols.start, by - rows.start, bw, bh), depth, valid, k,
-            settings.step_split_m, depth_scale,
-        )
-        for bx, by, bw, bh in boxes
-    ):
-        return whole  # the common case, decided region by region in its own small box
-    n_regions, regions = cv2.connectedComponents(mask, connectivity=8)
-    core = _core_of(mask > 0, depth, valid, k, settings.step_split_m, depth_scale)
-    n, markers = cv2.connectedComponents(core.view(np.uint8), connectivity=8)
-    on = markers > 0
-    region_of_marker = np.zeros(n, dtype=np.int64)
-    region_of_marker[markers[on]] = regions[on]
-    if np.bincount(region_of_marker[1:], minlength=n_regions).max(initial=0) <= 1:
-        return whole  # no region holds two markers
-    inside = mask > 0
-    labels = np.where(inside, n + regions, 0)
-    for _ in range(3):  # grow the pieces back; pieces smaller than marker_min_px rejoin
-        kept = np.flatnonzero(np.bincount(markers.ravel(), minlength=n)[1:]) + 1
-        if np.bincount(region_of_marker[kept], minlength=n_regions).max(initial=0) <= 1:
-            return whole
-        _, (iy, ix) = ndimage.distance_transform_edt(markers == 0, return_indices=True)
-        nearest = markers[iy, ix]
-        labels = np.where(region_of_marker[nearest] == regions, nearest, n + regions)
-        labels[~inside] = 0
-        area = np.bincount(labels[inside], minlength=n + n_regions)[:n]
-        boxes = ndimage.find_objects(labels)
-        small = [
-            m
-            for m in kept[area[kept] < marker_min_px]
-            if not _stands_out(labels, int(m), height_m, boxes)
-        ]
-        if not small:
-            break
-        drop = np.zeros(n, dtype=bool)
-        drop[small] = True
-        markers[drop[markers]] = 0
-    ring = np.ones((3, 3), np.uint8)
-    hi = cv2.dilate(labels.astype(np.float32), ring)
-    lo = cv2.erode(np.where(labels > 0, labels, np.inf).astype(np.float32), ring)
-    seam = (labels > 0) & ((hi != labels) | (lo != labels))
-    out = whole.copy()
-    out[rows, cols][seam] = 0
-    return out
 
 
 def border_fraction(contour: NDArray[Any], roi: tuple[int, int, int, int]) -> float:

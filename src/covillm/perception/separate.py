@@ -1,7 +1,7 @@
 """Touching parts separated by shape: the passes of the distance transform of each region.
 
 Two parts of one height that touch (two pins side by side, a gear against a gear) leave no depth
-step between them (:func:`~covillm.perception.mask.split_at_steps` keeps them whole), but their
+step between them (:func:`~covillm.perception.steps.split_at_steps` keeps them whole), but their
 union has a *neck*, clearest in their top faces (a standing pin's side, seen at an angle,
 widens it). For each region ``R`` of the mask (its outer contour filled, so that a gear's bore
 or any other hole is no boundary), its top layer ``T = {p ∈ R : h(p) ≥ h_top − max(0.1·h_top,
