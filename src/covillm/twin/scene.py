@@ -7,11 +7,8 @@ rectangle, manufactured peg sizes) and the cell config (surface height, camera m
 Geometry:
 - the background surface (table top) is the plane z = ``robot.surface_z`` of the base frame,
   which is the MuJoCo world frame; the arm's base sits at the origin;
-- the board plate (384 × 384 × 9 mm) rests on a 16 mm riser; plate and riser are tiled with boxes
-  around each hole's cavity, so a hole is empty space with walls and a floor 23 mm below the plate
-  top. Rectangular holes are box cavities; round holes are 16-facet prisms (faces tangent to the
-  hole circle, so the cavity is never narrower than the hole);
-- the gear plate carries three capsule shafts (rounded tips guide the 10 mm bores);
+- the board (plate on its riser, hole cavities, gear plate and shafts) is built by
+  :mod:`covillm.twin.board_model`;
 - pegs are convex meshes with a chamfered tip; gears are rings of boxes (collision rim 1 mm inside
   the pitch circle, a visual rim at the outer diameter).
 
@@ -31,7 +28,6 @@ the lens, +x right, +y down). Geom groups: 0 cell and parts, 2 robot, 3 collisio
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -46,14 +42,15 @@ from covillm.board import (
     load_cell_layout,
     slot_pose_base,
 )
-from covillm.catalog import Catalog, Part, load_catalog
+from covillm.catalog import Part, load_catalog
 from covillm.config import CellConfig
 from covillm.errors import CovillmError
 from covillm.geometry.transforms import make_T, rotation_from_rpy
 from covillm.twin import xarm6
+from covillm.twin.board_model import ENV_CONAFFINITY, ENV_CONTYPE, add_board
 from covillm.twin.grasp import add_grasp_welds, body_name
+from covillm.twin.quat import mj_quat
 
-ENV_CONTYPE, ENV_CONAFFINITY = 1, 2 | 8
 PART_CONTYPE, PART_CONAFFINITY = 2, 1 | 2 | 4 | 8
 ROBOT_SITE_GROUP = 2
 DROP = 0.0005  # parts start this far above the surface and settle for SETTLE_S before use
@@ -65,113 +62,9 @@ class TwinError(CovillmError):
     """The twin could not build or run a scene as asked."""
 
 
-def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
-    return q
-
-
-def optical_to_camera_quat(R_base_optical: NDArray[np.float64]) -> NDArray[np.float64]:
+def optical_to_cameramj_quat(R_base_optical: NDArray[np.float64]) -> NDArray[np.float64]:
     """MuJoCo camera quaternion for an optical frame (MuJoCo cameras look along −z, y up)."""
-    return _quat(np.asarray(R_base_optical) @ np.diag([1.0, -1.0, -1.0]))
-
-
-# --------------------------------------------------------------------------- board
-
-
-def _tile(width: float, height: float,
-          holes: Sequence[tuple[float, float, float, float]]) -> list[tuple[float, ...]]:
-    """Cover [0,w]×[0,h] minus axis-aligned hole rectangles with boxes (x0, y0, x1, y1).
-
-    Grid decomposition on every hole edge, cells outside all holes, merged along x per row.
-    """
-    xs = sorted({0.0, width, *(v for r in holes for v in (r[0], r[2]))})
-    ys = sorted({0.0, height, *(v for r in holes for v in (r[1], r[3]))})
-    boxes: list[tuple[float, ...]] = []
-    for y0, y1 in itertools.pairwise(ys):
-        run: list[float] | None = None
-        for x0, x1 in itertools.pairwise(xs):
-            cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-            free = not any(r[0] < cx < r[2] and r[1] < cy < r[3] for r in holes)
-            if free and run is None:
-                run = [x0, x1]
-            elif free and run is not None:
-                run[1] = x1
-            elif run is not None:
-                boxes.append((run[0], y0, run[1], y1))
-                run = None
-        if run is not None:
-            boxes.append((run[0], y0, run[1], y1))
-    return boxes
-
-
-def _add_board(spec: mujoco.MjSpec, config: CellConfig, layout: CellLayout,
-               catalog: Catalog) -> None:
-    T = T_base_plate(config, layout, catalog)
-    board = spec.worldbody.add_body(name="task_board", pos=T[:3, 3], quat=_quat(T[:3, :3]))
-    w, h, t = catalog.board.size
-    riser = layout.board.riser
-    depth = catalog.board.hole_depth
-    env = {"contype": ENV_CONTYPE, "conaffinity": ENV_CONAFFINITY, "group": 0}
-    holes: list[tuple[float, float, float, float]] = []
-    for slot in catalog.slots:
-        x, y = slot.position
-        if slot.kind == "rectangular hole":
-            assert slot.section is not None
-            hx, hy = slot.section[0] / 2, slot.section[1] / 2
-        elif slot.kind == "round hole":
-            assert slot.diameter is not None
-            hx = hy = slot.diameter / 2
-        else:
-            continue
-        holes.append((x - hx, y - hy, x + hx, y + hy))
-    for layer, z0, z1, rgba in (("plate", -t, 0.0, [0.55, 0.6, 0.68, 1]),
-                                 ("riser", -t - riser, -t, [0.3, 0.3, 0.3, 1])):
-        for j, (x0, y0, x1, y1) in enumerate(_tile(w, h, holes)):
-            board.add_geom(name=f"board_{layer}_{j}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                           size=[(x1 - x0) / 2, (y1 - y0) / 2, (z1 - z0) / 2],
-                           pos=[(x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2], rgba=rgba, **env)
-    n = layout.board.round_hole_facets
-    for slot in catalog.slots:
-        x, y = slot.position
-        if slot.kind == "shaft":
-            continue
-        (x0, y0, x1, y1) = next(r for r in holes if abs((r[0] + r[2]) / 2 - x) < 1e-9
-                                and abs((r[1] + r[3]) / 2 - y) < 1e-9)
-        floor = -t - riser
-        board.add_geom(name=f"{slot.name}_floor", type=mujoco.mjtGeom.mjGEOM_BOX,
-                       size=[(x1 - x0) / 2, (y1 - y0) / 2, (-depth - floor) / 2],
-                       pos=[x, y, (floor - depth) / 2], rgba=[0.2, 0.2, 0.2, 1], **env)
-        if slot.kind == "round hole":
-            assert slot.diameter is not None
-            r = slot.diameter / 2
-            thick = 0.5 * r  # reaches the cutout's corners (r·√2) from the faces at r
-            half_len = 0.35 * r
-            for i in range(n):
-                a = 2 * np.pi * i / n
-                c = r + thick / 2
-                board.add_geom(name=f"{slot.name}_wall_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                               size=[thick / 2, half_len, depth / 2],
-                               pos=[x + c * np.cos(a), y + c * np.sin(a), -depth / 2],
-                               quat=_quat(rotation_from_rpy(0, 0, a)),
-                               rgba=[0.55, 0.6, 0.68, 1], **env)
-    # Gear plate and shafts.
-    b = layout.board
-    gx, gy = b.gear_plate_center
-    board.add_geom(name="gear_plate", type=mujoco.mjtGeom.mjGEOM_BOX,
-                        size=[b.gear_plate[0] / 2, b.gear_plate[1] / 2, b.gear_plate[2] / 2],
-                        pos=[gx, gy, b.gear_plate[2] / 2],
-                        quat=_quat(rotation_from_rpy(0, 0, b.gear_plate_yaw)),
-                   rgba=[0.7, 0.7, 0.72, 1], **env)
-    rs = b.shaft_diameter / 2
-    for slot in catalog.slots:
-        if slot.kind != "shaft":
-            continue
-        x, y = slot.position
-        board.add_geom(name=f"{slot.name}_shaft", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                       size=[rs, 0, 0],
-                       fromto=[x, y, b.gear_plate[2], x, y, b.gear_plate[2] + b.shaft_height - rs],
-                       rgba=[0.8, 0.8, 0.8, 1], **env)
+    return mj_quat(np.asarray(R_base_optical) @ np.diag([1.0, -1.0, -1.0]))
 
 
 # --------------------------------------------------------------------------- parts
@@ -213,7 +106,7 @@ def _add_gear(body: mujoco.MjsBody, part: Part, layout: CellLayout) -> None:
                 name=f"{body.name}_{kind}_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=[(ro - rb) / 2, ro * np.tan(np.pi / n), h / 2],
                 pos=[c * np.cos(a), c * np.sin(a), h / 2],
-                quat=_quat(rotation_from_rpy(0, 0, a)),
+                quat=mj_quat(rotation_from_rpy(0, 0, a)),
                 contype=PART_CONTYPE if collide else 0,
                 conaffinity=PART_CONAFFINITY if collide else 0,
                 group=3 if collide else 0,
@@ -332,11 +225,11 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
                             pos=[tl.center[0], tl.center[1], zs - tl.size[2] / 2],
                             contype=ENV_CONTYPE, conaffinity=ENV_CONAFFINITY, group=0,
                             friction=[0.8, 0.01, 0.001], rgba=[0.93, 0.93, 0.9, 1])
-    _add_board(spec, config, layout, catalog)
+    add_board(spec, config, layout, catalog)
     if extras is not None:
         extras(spec)
     if poses is None:
-        poses = [([x, y, zs], _quat(rotation_from_rpy(0, 0, yaw)).tolist())
+        poses = [([x, y, zs], mj_quat(rotation_from_rpy(0, 0, yaw)).tolist())
                  for x, y, yaw in _stage(chosen, seed, layout)]
     if len(poses) != len(chosen):
         raise TwinError(f"{len(poses)} poses given for {len(chosen)} parts")
@@ -359,14 +252,14 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
     add_grasp_welds(spec, [p.name for p in chosen])
     flange = spec.body("flange")
     T_fc = config.extrinsic.T_flange_camera
-    flange.add_site(name="camera_optical", pos=T_fc[:3, 3], quat=_quat(T_fc[:3, :3]),
+    flange.add_site(name="camera_optical", pos=T_fc[:3, 3], quat=mj_quat(T_fc[:3, :3]),
                     size=[0.005, 0, 0], group=ROBOT_SITE_GROUP)
     cam = config.camera
     fy = cam.intrinsics.fy if cam.intrinsics is not None else 384.0 * cam.height / 480.0
     spec.worldbody.add_camera(
         name="d435", mode=mujoco.mjtCamLight.mjCAMLIGHT_FIXED,
         pos=[config.robot.scan_xy[0], config.robot.scan_xy[1], zs + config.robot.camera_height],
-        quat=optical_to_camera_quat(np.diag([1.0, -1.0, -1.0])),
+        quat=optical_to_cameramj_quat(np.diag([1.0, -1.0, -1.0])),
         fovy=float(np.degrees(2 * np.arctan(cam.height / 2 / fy))),
     )
     return spec

@@ -33,7 +33,9 @@ from numpy.typing import NDArray
 from covillm.catalog import Part, load_catalog
 from covillm.config import CellConfig
 from covillm.geometry.transforms import rotation_from_rpy
-from covillm.twin.scene import ENV_CONAFFINITY, ENV_CONTYPE, PartPose, TwinError, TwinScene
+from covillm.twin.board_model import ENV_CONAFFINITY, ENV_CONTYPE
+from covillm.twin.quat import mj_quat
+from covillm.twin.scene import PartPose, TwinError, TwinScene
 from covillm.twin.scene import build_scene as _build_scene
 
 SceneKind = Literal["platform", "tray", "touching"]
@@ -90,7 +92,7 @@ class SupportSpec:
             centre = self.top_point((0.0, 0.0), surface_z) - self.R @ np.array([0, 0, depth / 2])
             spec.worldbody.add_geom(name="support_platform", type=mujoco.mjtGeom.mjGEOM_BOX,
                                     size=[sx / 2, sy / 2, depth / 2], pos=centre.tolist(),
-                                    quat=_quat(self.R).tolist(), **env)
+                                    quat=mj_quat(self.R).tolist(), **env)
             return
         cx, cy = self.center
         spec.worldbody.add_geom(name="support_tray_floor", type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -124,12 +126,6 @@ class SupportScene:
         extras = None if support is None else (
             lambda spec: support.add_to(spec, config.robot.surface_z))
         return _build_scene(self.parts, seed, config, poses=self.poses, fixtures=extras)
-
-
-def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
-    return q
 
 
 def _radius(part: Part) -> float:
@@ -182,10 +178,10 @@ def _on_and_beside(parts: Sequence[Part], support: SupportSpec, rng: np.random.G
     poses: dict[str, PartPose] = {}
     for part, xy in zip(on, local, strict=True):
         R = support.R @ rotation_from_rpy(0.0, 0.0, _yaw(part, rng))
-        poses[part.name] = (support.top_point(xy, surface_z).tolist(), _quat(R).tolist())
+        poses[part.name] = (support.top_point(xy, surface_z).tolist(), mj_quat(R).tolist())
     for part, (x, y) in zip(beside, _scatter(beside, BESIDE, rng, []), strict=True):
         R = rotation_from_rpy(0.0, 0.0, _yaw(part, rng))
-        poses[part.name] = ([x, y, surface_z], _quat(R).tolist())
+        poses[part.name] = ([x, y, surface_z], mj_quat(R).tolist())
     return [poses[p.name] for p in parts], frozenset(p.name for p in on)
 
 
@@ -226,9 +222,9 @@ def _touching(parts: Sequence[Part], rng: np.random.Generator, surface_z: float
             off = (d / 2) * sign
             x, y = cx + off * u[0], cy + off * u[1]
             R = rotation_from_rpy(0.0, 0.0, _yaw(part, rng))
-            poses[part.name] = ([float(x), float(y), surface_z], _quat(R).tolist())
+            poses[part.name] = ([float(x), float(y), surface_z], mj_quat(R).tolist())
     for part, (x, y) in zip(free, _scatter(free, box, rng, taken), strict=True):
-        poses[part.name] = ([x, y, surface_z], _quat(rotation_from_rpy(0, 0, _yaw(part, rng))
+        poses[part.name] = ([x, y, surface_z], mj_quat(rotation_from_rpy(0, 0, _yaw(part, rng))
                                                      ).tolist())
     return [poses[p.name] for p in parts], [(a.name, b.name) for a, b in pairs]
 
