@@ -109,3 +109,23 @@ def test_localize_on_raw_depth_splits_touching_parts_as_on_metres() -> None:
     raw_split = split_at_steps(mask, raw, valid, s, INTR.fx, 10, 0.4 - depth, INTR.depth_scale)
     assert np.array_equal(raw_split, metres_split)
     assert n_regions(raw_split) == 2
+
+
+def test_a_side_face_split_off_at_a_step_rejoins_its_part() -> None:
+    """A tall pin's side seen at an angle: a slope of 3.5 mm per row (gentle enough to pass the
+    3 px window test, so it is a core of its own) below a 50 mm top. It has no top face (its
+    top layer is two rows), so it is no part; a flat lower block beside a pin still is."""
+    height = np.zeros(SHAPE)
+    height[200:214, 300:314] = 0.050  # the pin's top, 14 x 14 px
+    for row in range(10):  # its side: 40 mm at the top, 3.5 mm lower each row
+        height[214 + row, 300:314] = 0.040 - 0.0035 * row
+    depth = 0.40 - height
+    valid = np.ones(SHAPE, bool)
+    mask = np.where(height > 0.008, 255, 0).astype(np.uint8)
+    s = LocalizationSettings()
+    assert n_regions(mask) == 1
+    out = split_at_steps(mask, depth, valid, s, INTR.fx, 10, height)
+    assert n_regions(out) == 1
+    assert np.count_nonzero(out) == np.count_nonzero(mask)
+    depth, valid, mask = _touching(0.050, 0.020)  # a flat lower part keeps its own top
+    assert n_regions(split_at_steps(mask, depth, valid, s, INTR.fx, 10, 0.40 - depth)) == 2

@@ -74,6 +74,21 @@ def test_a_tall_pin_overhanging_the_edge_is_a_part_not_a_rim() -> None:
     assert pin.height_m == pytest.approx(0.050, abs=0.004)
 
 
+def test_parts_standing_on_a_platform_count_as_its_top() -> None:
+    """Four gears hide ~30 % of a 0.027 m² platform, leaving 0.019 m² of flat top in view, under
+    ``support_min_area_m2``: the top's outline holds them, so its area is the platform's."""
+    c = Canvas(seed=5)
+    c.block((150, 120, 330, 300), 0.05)
+    for centre in ((195, 165), (285, 165), (195, 255), (285, 255)):
+        c.disc(centre, 28, 0.020)
+    loc = localize(c.frame(), LocalizationSettings())
+    assert [s.kind for s in loc.supports] == ["platform"]
+    assert loc.supports[0].area_m2 == pytest.approx(0.027, abs=0.002)
+    assert len(loc.detections) == 4
+    assert all(d.support == 1 for d in loc.detections)
+    assert all(d.height_m == pytest.approx(0.020, abs=0.004) for d in loc.detections)
+
+
 def test_small_regions_are_never_supports() -> None:
     c = Canvas(seed=3)
     c.block((300, 200, 370, 270), 0.02)  # ~70 x 70 mm: a big part, not a support

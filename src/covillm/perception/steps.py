@@ -7,7 +7,9 @@ its own region, so each part keeps its full outline and only a two-pixel seam be
 is removed. A piece smaller than ``split_min_px`` (at 640x480, scaled like the area gates)
 loses its marker and rejoins its neighbour, unless it stands more than 5 mm above every piece
 it touches: a pin against a gear stays a part, the lower lobes of one toy or tool (legs, a
-shaft) do not. Regions without a core stay whole. Whether any region holds two cores is first
+shaft) do not. So does a piece without a top face (:func:`_has_flat_top`: a tall part's side
+seen at an angle, a slope just gentle enough to pass the window test). Regions without a core
+stay whole. Whether any region holds two cores is first
 decided in each region's own bounding box (grown by the window, so exactly as on the whole
 image); only then is the image split.
 """
@@ -26,6 +28,9 @@ from scipy import ndimage
 from covillm.config import LocalizationSettings
 from covillm.perception.errors import PerceptionError
 from covillm.perception.mask import kernel_px, metres, outer_contours
+from covillm.perception.separate import top_layer
+
+_SQUARE = np.ones((3, 3), np.uint8)
 
 
 def _top(values: NDArray[np.float64]) -> float:
@@ -54,6 +59,26 @@ def _stands_out(
         if top <= _top(height_m[other_box][labels[other_box] == other]) + 0.005:
             return False
     return True
+
+
+def _has_flat_top(
+    labels: NDArray[np.int64],
+    label: int,
+    height_m: NDArray[np.floating],
+    boxes: list[tuple[slice, slice] | None],
+) -> bool:
+    """Whether piece ``label`` has a top face: its top layer (:func:`.separate.top_layer`,
+    ``h ≥ h_top − max(0.1·h_top, 4 mm)``, holes filled) is at least 3 px wide somewhere (it
+    survives a 3x3 erosion). A part's top is flat and as wide as the part (≥ 8 mm, ~10 px at
+    the scan pose); the side face of a tall part seen at an angle is a slope of ``g`` mm per
+    pixel whose top layer is a strip ``4 / g`` px wide, and with ``g`` near ``step_split_m / 2``
+    (the slope at which the window test stops cutting) it is one or two rows: such a core is
+    no part of its own, it is a side split off its part."""
+    box = boxes[label - 1]
+    assert box is not None
+    piece = (labels[box] == label).view(np.uint8)
+    top = top_layer(piece, height_m[box])
+    return bool(cv2.erode(top, _SQUARE, borderValue=0).any())
 
 
 def _core(
@@ -201,10 +226,13 @@ def split_at_steps(
         labels[~inside] = 0
         area = np.bincount(labels[inside], minlength=n + n_regions)[:n]
         boxes = ndimage.find_objects(labels)
+        shared = np.bincount(region_of_marker[kept], minlength=n_regions) > 1
         small = [
             m
-            for m in kept[area[kept] < marker_min_px]
-            if not _stands_out(labels, int(m), height_m, boxes)
+            for m in kept
+            if shared[region_of_marker[m]]
+            and (area[m] < marker_min_px or not _has_flat_top(labels, int(m), height_m, boxes))
+            and not _stands_out(labels, int(m), height_m, boxes)
         ]
         if not small:
             break

@@ -12,8 +12,10 @@ mask ``M_b`` (:func:`find_supports`):
    camera, ``c > 0``) is found by the table fit's RANSAC and least squares
    (:func:`~covillm.perception.planes.fit_plane`, inliers ``|n·P + c| < support_inlier_m``).
    It is a support when its normal is within ``support_max_tilt`` of the table's (the optical
-   axis for the mode surface) and its inliers cover ``support_min_area_m2``: every inlier pixel
-   of ``F`` (not only the grid's) times ``mean(z²) / (f_x f_y)`` over the sample's inliers.
+   axis for the mode surface) and its top covers ``support_min_area_m2``: every inlier pixel
+   of ``F`` (not only the grid's), the holes of the inlier pixels filled (parts standing on
+   the top hide it but lie inside its outline: five parts can hide a quarter of a platform),
+   times ``mean(z²) / (f_x f_y)`` over the sample's inliers.
    A tray's floor, even when lower than ``h_m`` and so outside ``M_b``, lies inside the walls'
    footprint and is found the same way.
 3. *Heights*: inside ``F`` a pixel's height becomes its height above the support plane,
@@ -84,7 +86,8 @@ class Support:
     tilt_rad: float
     """Angle between its normal and the table's."""
     area_m2: float
-    """Area of its flat top (inliers), on its own depth (m²)."""
+    """Area of its flat top (its inliers, what stands on them included), on its own depth
+    (m²)."""
     pixel: tuple[float, float]
     bbox_px: tuple[int, int, int, int]
     """``x, y, w, h`` of the footprint."""
@@ -195,10 +198,10 @@ def find_supports(
         box = np.s_[y : y + h, x : x + w]
         h_s = plane.height_m(depth[box], *_axes(xn_axis, yn_axis, box), depth_scale)
         h_s = h_s.astype(height_m.dtype, copy=False)
-        # its flat top: every inlier pixel of the footprint, each of about (z/f)² m² (the mean
-        # z² of the sample's inliers); counted on all pixels, not on the sample grid, whose
-        # phase alone moves the count by several per cent
-        n_top = int(np.count_nonzero(inside & (np.abs(h_s) < tol)))
+        # its top: the inlier pixels of the footprint with what stands on them (their holes
+        # filled), each of about (z/f)² m² (the mean z² of the sample's inliers); counted on all
+        # pixels, not on the sample grid, whose phase alone moves the count by several per cent
+        n_top = _filled_px(inside & (np.abs(h_s) < tol))
         area_m2 = n_top * float(np.mean(z_sel[inl] ** 2)) / (fx * fy)
         if area_m2 < settings.support_min_area_m2:
             continue
@@ -229,6 +232,16 @@ def find_supports(
     if not supports:
         return none
     return SupportResult(supports, out, _outlines_after(out, outlines, feet), support_of)
+
+
+def _filled_px(top: NDArray[np.bool_]) -> int:
+    """Pixels of ``top`` with every hole filled: a part standing on a support hides its top
+    but lies inside the top's outline, so the top is as large as the support however many
+    parts stand on it."""
+    pieces = cv2.findContours(top.view(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[0]
+    filled = np.zeros(top.shape, dtype=np.uint8)
+    cv2.drawContours(filled, pieces, -1, 1, cv2.FILLED)
+    return int(cv2.countNonZero(filled))
 
 
 def _median(values: NDArray[Any]) -> float:
