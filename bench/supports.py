@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import pickle
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +40,7 @@ for _p in (ROOT / "src", ROOT, ROOT / "bench"):
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
+from covillm.camera.base import DepthFrame  # noqa: E402
 from covillm.catalog import load_catalog  # noqa: E402
 from covillm.cell.simulated_operator import match_truth  # noqa: E402
 from covillm.config import CellConfig  # noqa: E402
@@ -46,18 +49,23 @@ from covillm.perception.denoise import FilterChain  # noqa: E402
 from covillm.perception.localize import Localization, localize  # noqa: E402
 from covillm.robot.skills import go_to_scan_pose  # noqa: E402
 from covillm.twin.cell import TwinCell  # noqa: E402
-from covillm.twin.supports import SceneKind, support_scene  # noqa: E402
+from covillm.twin.supports import SceneKind, SupportScene, support_scene  # noqa: E402
 
 MATCH_M = 0.015
 
 
-def scan(cell: TwinCell, config: CellConfig) -> Localization:
+def scan_frame(cell: TwinCell, config: CellConfig) -> DepthFrame:
+    """The filtered burst at the scan pose."""
     cell.robot.connect()
     go_to_scan_pose(cell.robot, config)
     T = cell.robot.flange_pose()
     with cell.camera:
-        frame = capture(cell.camera, FilterChain.from_settings(config.filters),
-                        config.camera.burst, T)
+        return capture(cell.camera, FilterChain.from_settings(config.filters),
+                       config.camera.burst, T)
+
+
+def scan(cell: TwinCell, config: CellConfig) -> Localization:
+    frame = scan_frame(cell, config)
     return localize(frame, config.localization, config.extrinsic.T_flange_camera)
 
 
@@ -72,11 +80,43 @@ def _in_contour(pixel: tuple[float, float], contour: np.ndarray) -> bool:
     return cv2.pointPolygonTest(c, (float(pixel[0]), float(pixel[1])), False) >= 0
 
 
-def support_seed(kind: SceneKind, seed: int, config: CellConfig) -> dict[str, object]:
+@dataclass
+class Staged:
+    """One rendered seed: the filtered frame and what the twin knows about it."""
+
+    kind: SceneKind
+    seed: int
+    frame: DepthFrame
+    truth: list[tuple[str, tuple[float, float, float]]]
+    scene: SupportScene
+    still: list[bool]
+    """Per touching pair, whether it still touches once settled (:func:`still_touching`)."""
+
+
+def stage(kind: SceneKind, seed: int, config: CellConfig, cache: Path | None) -> Staged:
+    """Render seed ``seed`` of ``kind`` (or load it from ``cache``, where it is kept: the
+    frame is the twin's, localization runs again on it)."""
+    path = None if cache is None else cache / f"{kind}_{seed}.pkl"
+    if path is not None and path.exists():
+        with path.open("rb") as f:
+            staged: Staged = pickle.load(f)
+        return staged
     scene = support_scene(kind, seed, config=config)
     with TwinCell(config, scene.parts, seed, scene=scene.build(seed, config)) as cell:
-        loc = scan(cell, config)
+        frame = scan_frame(cell, config)
         truth = truth_of(cell)
+        still = [still_touching(cell, a, b) for a, b in scene.touching]
+    staged = Staged(kind, seed, frame, truth, scene, still)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("wb") as f:
+            pickle.dump(staged, f)
+    return staged
+
+
+def support_seed(staged: Staged, config: CellConfig) -> dict[str, object]:
+    scene, kind, seed, truth = staged.scene, staged.kind, staged.seed, staged.truth
+    loc = localize(staged.frame, config.localization, config.extrinsic.T_flange_camera)
     data = loc.to_file()
     labels = match_truth(data, truth, MATCH_M)
     found = set(labels.values())
@@ -99,36 +139,33 @@ def support_seed(kind: SceneKind, seed: int, config: CellConfig) -> dict[str, ob
     return out
 
 
-def touching_seed(seed: int, config: CellConfig) -> dict[str, object]:
-    scene = support_scene("touching", seed, config=config)
+def touching_seed(staged: Staged, config: CellConfig) -> dict[str, object]:
+    """Both configurations (shape split on and off) localize the same frame."""
+    scene, seed, truth, still = staged.scene, staged.seed, staged.truth, staged.still
     catalog = load_catalog()
-    result: dict[str, object] = {"kind": "touching", "seed": seed, "pairs": len(scene.touching)}
+    result: dict[str, object] = {"kind": "touching", "seed": seed, "pairs": len(scene.touching),
+                                 "still_touching": sum(still)}
     off = config.model_copy(deep=True)
     off.localization.shape_split = False
-    with TwinCell(config, scene.parts, seed, scene=scene.build(seed, config)) as cell:
-        truth = truth_of(cell)
-        still = [still_touching(cell, a, b) for a, b in scene.touching]
-        result["still_touching"] = sum(still)
-        for name, cfg in (("shape", config), ("no_shape", off)):
-            loc = scan(cell, cfg)
-            data = loc.to_file()
-            labels = match_truth(data, truth, MATCH_M)
-            found = set(labels.values())
-            both = [a in found and b in found for a, b in scene.touching]
-            sep = sum(both)
-            splits = 0
-            for d in data.detections:
-                if d.id in labels or d.base_m is None:
-                    continue
-                for part, pos in truth:
-                    r = max(catalog.get(part).footprint) / 2 + 0.005
-                    if np.hypot(d.base_m[0] - pos[0], d.base_m[1] - pos[1]) < r:
-                        splits += 1
-                        break
-            result[name] = {"separated": sep, "found": len(found), "splits": splits,
-                            "separated_still_touching": sum(
-                                x and t for x, t in zip(both, still, strict=True)),
-                            "false": sum(d.id not in labels for d in data.detections)}
+    for name, cfg in (("shape", config), ("no_shape", off)):
+        loc = localize(staged.frame, cfg.localization, cfg.extrinsic.T_flange_camera)
+        data = loc.to_file()
+        labels = match_truth(data, truth, MATCH_M)
+        found = set(labels.values())
+        both = [a in found and b in found for a, b in scene.touching]
+        splits = 0
+        for d in data.detections:
+            if d.id in labels or d.base_m is None:
+                continue
+            for part, pos in truth:
+                r = max(catalog.get(part).footprint) / 2 + 0.005
+                if np.hypot(d.base_m[0] - pos[0], d.base_m[1] - pos[1]) < r:
+                    splits += 1
+                    break
+        result[name] = {"separated": sum(both), "found": len(found), "splits": splits,
+                        "separated_still_touching": sum(
+                            x and t for x, t in zip(both, still, strict=True)),
+                        "false": sum(d.id not in labels for d in data.detections)}
     return result
 
 
@@ -154,6 +191,9 @@ def main() -> None:
     ap.add_argument("--kinds", default="platform,tray,touching")
     ap.add_argument("--memory", action="store_true")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--cache", type=Path, default=None,
+                    help="keep each seed's rendered frame here and reuse it (dev work: "
+                         "localization runs again, the twin does not)")
     args = ap.parse_args()
     config = CellConfig()
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
@@ -163,8 +203,9 @@ def main() -> None:
     for kind in [k for k in args.kinds.split(",") if k]:
         rows = []
         for seed in track(seeds, description=kind):
-            rows.append(touching_seed(seed, config) if kind == "touching"
-                        else support_seed(kind, seed, config))  # type: ignore[arg-type]
+            staged = stage(kind, seed, config, args.cache)  # type: ignore[arg-type]
+            rows.append(touching_seed(staged, config) if kind == "touching"
+                        else support_seed(staged, config))
         results[kind] = rows
         table = Table(title=f"{kind}: {len(rows)} seeds")
         if kind == "touching":
