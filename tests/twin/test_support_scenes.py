@@ -48,3 +48,18 @@ def test_platform_scene_compiles_and_parts_rest_on_it() -> None:
     for name, (pos, _) in zip(sc.parts, sc.poses, strict=True):
         z = scene.part_pose(name)[2, 3]
         assert z == pytest.approx(pos[2], abs=0.003)
+
+
+@pytest.mark.parametrize("seed", [5002, 5004])
+def test_touching_pairs_still_touch_once_settled(seed: int) -> None:
+    """Dev seeds where, dropped from 0.5 mm, the small gear walked 6 mm off its pin and the
+    medium gear 3 mm off the big one; resting on the table from the start, every pair is
+    upright and its centres stay within the outer radii + 2 mm."""
+    catalog = load_catalog()
+    sc = support_scene("touching", seed)
+    scene = sc.build(seed, CellConfig())
+    for a, b in sc.touching:
+        Ta, Tb = scene.part_pose(a), scene.part_pose(b)
+        assert min(Ta[2, 2], Tb[2, 2]) > np.cos(np.radians(15.0))
+        reach = sum(max(catalog.get(n).footprint) / 2 for n in (a, b))
+        assert np.hypot(*(Ta[:2, 3] - Tb[:2, 3])) <= reach + 0.002, (a, b)

@@ -188,9 +188,11 @@ PartPose = tuple[Sequence[float], Sequence[float]]
 
 def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None,
                poses: Sequence[PartPose] | None = None,
-               extras: Callable[[mujoco.MjSpec], None] | None = None) -> mujoco.MjSpec:
+               extras: Callable[[mujoco.MjSpec], None] | None = None,
+               drop: float = DROP) -> mujoco.MjSpec:
     """The uncompiled scene (see :func:`build_scene`); ``poses`` (one per part) replace the
-    staging drawn from ``seed``, ``extras`` adds fixtures (a platform, a tray) to the spec."""
+    staging drawn from ``seed``, ``extras`` adds fixtures (a platform, a tray) to the spec;
+    each part starts ``drop`` above its pose."""
     config = config or CellConfig()
     catalog = load_catalog()
     layout = load_cell_layout()
@@ -236,7 +238,7 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
 
     for part, (pos, quat) in zip(chosen, poses, strict=True):
         body = spec.worldbody.add_body(name=body_name(part.name),
-                                       pos=[pos[0], pos[1], pos[2] + DROP], quat=list(quat))
+                                       pos=[pos[0], pos[1], pos[2] + drop], quat=list(quat))
         body.add_freejoint(name=f"{body_name(part.name)}_free")
         if part.category == "gear":
             _add_gear(body, part, layout)
@@ -268,12 +270,14 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
 def build_scene(parts: Sequence[str], seed: int, config: CellConfig | None = None,
                 poses: Sequence[PartPose] | None = None,
                 fixtures: Callable[[mujoco.MjSpec], None] | None = None,
-                extras: Sequence[Callable[[mujoco.MjSpec], None]] = ()) -> TwinScene:
+                extras: Sequence[Callable[[mujoco.MjSpec], None]] = (),
+                drop: float = DROP) -> TwinScene:
     """Compile the cell with ``parts`` staged from ``seed`` (or at ``poses``, with ``fixtures``
-    such as a platform or tray, see :func:`build_spec`); the arm starts at :data:`HOME_Q`.
-    Each of ``extras`` may add to the spec before it is compiled (e.g. a calibration target)."""
+    such as a platform or tray, see :func:`build_spec`, each ``drop`` above its pose); the arm
+    starts at :data:`HOME_Q`. Each of ``extras`` may add to the spec before it is compiled
+    (e.g. a calibration target)."""
     config = config or CellConfig()
-    spec = build_spec(parts, seed, config, poses, fixtures)
+    spec = build_spec(parts, seed, config, poses, fixtures, drop)
     for extra in extras:
         extra(spec)
     try:

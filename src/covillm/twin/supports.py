@@ -13,7 +13,8 @@ Three scene kinds for benches and tests (:func:`support_scene`), each drawn from
 ``touching``
     the bare table with parts in touching pairs: a gear against a pin, two pins side by side, a
     gear against a gear (their visible outlines 0.3 mm apart; the collision rims of the gears
-    are 1 mm inside the pitch circle, so nothing is pushed apart).
+    are 1 mm inside the pitch circle, so nothing is pushed apart), each part resting on the
+    table from the start (:data:`TOUCH_DROP_M`), so that the pairs still touch once settled.
 
 A part's start pose is its bottom-face centre and orientation; the support is a static fixture
 (``extras`` of :func:`~covillm.twin.scene.build_scene`) that collides with the parts only.
@@ -35,7 +36,7 @@ from covillm.config import CellConfig
 from covillm.geometry.transforms import rotation_from_rpy
 from covillm.twin.board_model import ENV_CONAFFINITY, ENV_CONTYPE
 from covillm.twin.quat import mj_quat
-from covillm.twin.scene import PartPose, TwinError, TwinScene
+from covillm.twin.scene import DROP, PartPose, TwinError, TwinScene
 from covillm.twin.scene import build_scene as _build_scene
 
 SceneKind = Literal["platform", "tray", "touching"]
@@ -46,6 +47,10 @@ GAP_M = 0.012
 """Free gap between parts that are not meant to touch (m)."""
 TOUCH_GAP_M = 0.0003
 """Gap between the visible outlines of a touching pair (m)."""
+TOUCH_DROP_M = 0.0
+"""Touching pairs start resting on the table, not :data:`~covillm.twin.scene.DROP` above it:
+landing from 0.5 mm, a gear's 12-box rim tips and walks (a lone small gear by 6.3 mm at some
+yaws, none from 0 mm), off the part it was staged against."""
 CENTER = (0.36, 0.13)
 """Support centre in the base frame (m), inside the scan view and clear of the board."""
 BESIDE = ((0.20, 0.56), (0.235, 0.40))
@@ -125,7 +130,9 @@ class SupportScene:
         support = self.support
         extras = None if support is None else (
             lambda spec: support.add_to(spec, config.robot.surface_z))
-        return _build_scene(self.parts, seed, config, poses=self.poses, fixtures=extras)
+        drop = TOUCH_DROP_M if self.kind == "touching" else DROP
+        return _build_scene(self.parts, seed, config, poses=self.poses, fixtures=extras,
+                            drop=drop)
 
 
 def _radius(part: Part) -> float:
