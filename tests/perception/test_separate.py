@@ -8,8 +8,12 @@ import pytest
 
 from covillm.config import LocalizationSettings
 from covillm.perception.localize import localize
-from covillm.perception.separate import basins, top_layer
+from covillm.perception.separate import basins, separate_touching, top_layer
 from tests.perception.scenes_flat import Canvas
+
+
+def n_regions(mask: np.ndarray) -> int:
+    return len(cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0])
 
 
 def _filled(draw) -> np.ndarray:
@@ -78,3 +82,25 @@ def test_two_tall_pins_with_their_sides_in_view_are_two_parts() -> None:
     filled = (h > 0).astype(np.uint8)
     lab = basins(top_layer(filled, h), 0.8, 30.0, filled > 0)
     assert lab.max() == 2
+
+
+def _gear_and_leaning_pin() -> tuple[np.ndarray, np.ndarray]:
+    """A gear (20 mm, r 18 px) and, tangent to it, a standing pin seen at an angle: its side a
+    slope from 22 mm at the gear up to its 50 mm top (r 6 px): no depth step where they meet,
+    and the top layer holds the pin's top only."""
+    h = np.zeros((80, 120), np.float32)
+    cv2.circle(h, (40, 40), 18, 0.020, -1)
+    for x in range(64, 81):  # the side, rising along +x
+        cv2.circle(h, (x, 40), 6, 0.022 + (0.050 - 0.022) * (x - 64) / 16, -1)
+    mask = np.where(h > 0.008, 255, 0).astype(np.uint8)
+    return mask, h
+
+
+def test_a_gear_under_a_leaning_pin_is_split_by_the_whole_region() -> None:
+    mask, h = _gear_and_leaning_pin()
+    assert basins(top_layer((mask > 0).astype(np.uint8), h), 0.8, 30.0).max() == 1
+    out, _ = separate_touching(mask, h, LocalizationSettings(), 1.0)
+    assert n_regions(out) == 2
+    off, _ = separate_touching(mask, h, LocalizationSettings(shape_split=False), 1.0)
+    assert n_regions(off) == 1
+

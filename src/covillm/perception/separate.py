@@ -19,8 +19,11 @@ so a single part is never split; two discs that touch meet at a pass far below e
 Basins left with less than ``area_min_px`` (scaled) rejoin their neighbour (with no pass to it,
 the largest). A pixel of ``R`` goes to the group with the least ``|p − M_m| − r_m`` over its
 peaks ``m`` (distance to a peak's pixels less its radius: for touching discs the tangency).
-The split is kept only when every piece is convex, as catalog parts are (pixel area over hull
-area ≥ 0.9): a toy's leg and body are no two parts. Between the groups that remain a seam is
+When the top layer holds a single part (a gear against a tall pin whose side, seen at an
+angle, slopes down onto the gear: no depth step, and only the pin's top in the layer), the
+same is done on the whole filled region ``R``. The split is kept only when every piece is
+convex, as catalog parts are (pixel area over hull area ≥ 0.9): a toy's
+leg and body are no two parts. Between the groups that remain a seam is
 cut from the mask, so each part keeps its own outline.
 ``r_min`` is 1.5 px: smaller peaks are outline noise.
 
@@ -224,6 +227,8 @@ def separate_touching(
         cv2.drawContours(filled, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
         top = top_layer(filled, height_m[y : y + h, x : x + w])
         lab = basins(top, settings.shape_neck_ratio, a_min, filled > 0)
+        if lab.max() <= 1:  # one top: a lower part against a taller one, or no two parts
+            lab = basins(filled, settings.shape_neck_ratio, a_min)
         if lab.max() <= 1 or not _all_convex(lab):
             continue
         ring = np.ones((3, 3), np.uint8)
