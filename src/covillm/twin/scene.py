@@ -62,7 +62,7 @@ class TwinError(CovillmError):
     """The twin could not build or run a scene as asked."""
 
 
-def optical_to_cameramj_quat(R_base_optical: NDArray[np.float64]) -> NDArray[np.float64]:
+def optical_to_camera_quat(R_base_optical: NDArray[np.float64]) -> NDArray[np.float64]:
     """MuJoCo camera quaternion for an optical frame (MuJoCo cameras look along −z, y up)."""
     return mj_quat(np.asarray(R_base_optical) @ np.diag([1.0, -1.0, -1.0]))
 
@@ -261,7 +261,7 @@ def build_spec(parts: Sequence[str], seed: int, config: CellConfig | None = None
     spec.worldbody.add_camera(
         name="d435", mode=mujoco.mjtCamLight.mjCAMLIGHT_FIXED,
         pos=[config.robot.scan_xy[0], config.robot.scan_xy[1], zs + config.robot.camera_height],
-        quat=optical_to_cameramj_quat(np.diag([1.0, -1.0, -1.0])),
+        quat=optical_to_camera_quat(np.diag([1.0, -1.0, -1.0])),
         fovy=float(np.degrees(2 * np.arctan(cam.height / 2 / fy))),
     )
     return spec
