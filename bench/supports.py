@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/supports.py [--seeds 20] [--first-seed 0]
         [--kinds platform,tray,touching] [--memory] [--json docs/bench/supports.json]
+        [--cache DIR]
 
 Every seed builds a fresh twin scene of the nine catalog parts (:mod:`covillm.twin.supports`),
 moves the arm to the scan pose, takes an 8-frame burst through the librealsense filter chain and
@@ -15,6 +16,8 @@ within 15 mm in the base frame, to the part's top-face centre (one detection per
   a part's footprint radius + 5 mm of its centre); pairs are counted as staged, and again among
   those that still touch once the twin has settled (:func:`still_touching`: a settling gear can
   push a tall pin over, and a lying 8 mm pin is no higher than ``h_m``);
+- ``--cache DIR``: each seed's rendered, filtered frame (and its ground truth) is kept in
+  ``DIR`` and reused, so that dev work re-localizes without the twin (pickles: dev use only);
 - ``--memory``: the memory of components on the same seeds (``bench/memory.py``: top-1
   suggestions on fresh nine-part layouts after one named run per product, parts never named,
   and the operator's words on a repeat product).
