@@ -129,3 +129,30 @@ def test_a_side_face_split_off_at_a_step_rejoins_its_part() -> None:
     assert np.count_nonzero(out) == np.count_nonzero(mask)
     depth, valid, mask = _touching(0.050, 0.020)  # a flat lower part keeps its own top
     assert n_regions(split_at_steps(mask, depth, valid, s, INTR.fx, 10, 0.40 - depth)) == 2
+
+
+def _pin_with_side(side_top: float, rows: int, fall: float) -> np.ndarray:
+    """Heights: a 50 mm pin's top (14 x 14 px) and below it in the image its side, split off at
+    a depth step: three near-flat rows at ``side_top`` (a top layer 3 px wide), then ``rows``
+    rows falling by ``fall`` each."""
+    height = np.zeros(SHAPE)
+    height[200:214, 300:314] = 0.050
+    for row in range(3):
+        height[214 + row, 300:314] = side_top - 0.001 * row
+    for row in range(rows):
+        height[217 + row, 300:314] = side_top - 0.002 - fall * (row + 1)
+    return height
+
+
+def test_a_sloping_side_that_rises_to_a_taller_top_rejoins_it() -> None:
+    """The side passes the flat-top test (its top layer is 3 rows), but it is a slope (median
+    far below its top) whose top layer lines the taller pin: it is the pin's side."""
+    s = LocalizationSettings()
+    height = _pin_with_side(0.036, 8, 0.003)
+    mask = np.where(height > 0.008, 255, 0).astype(np.uint8)
+    out = split_at_steps(mask, 0.40 - height, np.ones(SHAPE, bool), s, INTR.fx, 10, height)
+    assert n_regions(out) == 1
+    flat = _pin_with_side(0.036, 8, 0.0)  # the same piece, flat: a lower part of its own
+    mask = np.where(flat > 0.008, 255, 0).astype(np.uint8)
+    out = split_at_steps(mask, 0.40 - flat, np.ones(SHAPE, bool), s, INTR.fx, 10, flat)
+    assert n_regions(out) == 2

@@ -8,7 +8,8 @@ is removed. A piece smaller than ``split_min_px`` (at 640x480, scaled like the a
 loses its marker and rejoins its neighbour, unless it stands more than 5 mm above every piece
 it touches: a pin against a gear stays a part, the lower lobes of one toy or tool (legs, a
 shaft) do not. So does a piece without a top face (:func:`_has_flat_top`: a tall part's side
-seen at an angle, a slope just gentle enough to pass the window test). Regions without a core
+seen at an angle, a slope just gentle enough to pass the window test) and a slope that rises
+to a taller piece it touches (:func:`_leans_on_taller`: that piece's side). Regions without a core
 stay whole. Whether any region holds two cores is first
 decided in each region's own bounding box (grown by the window, so exactly as on the whole
 image); only then is the image split.
@@ -31,6 +32,9 @@ from covillm.perception.mask import kernel_px, metres, outer_contours
 from covillm.perception.separate import top_layer
 
 _SQUARE = np.ones((3, 3), np.uint8)
+_SIDE_DROP = 0.25
+"""A side face is a slope: its median height lies more than a quarter of its top's height below
+its top (dev seeds: sides 0.59–0.69 of their top, a gear's crescent beside a pin 0.78–0.96)."""
 
 
 def _top(values: NDArray[np.float64]) -> float:
@@ -79,6 +83,47 @@ def _has_flat_top(
     piece = (labels[box] == label).view(np.uint8)
     top = top_layer(piece, height_m[box])
     return bool(cv2.erode(top, _SQUARE, borderValue=0).any())
+
+
+def _leans_on_taller(
+    labels: NDArray[np.int64],
+    label: int,
+    height_m: NDArray[np.floating],
+    boxes: list[tuple[slice, slice] | None],
+) -> bool:
+    """Whether piece ``label`` is the side of a taller piece it touches: a slope (its median
+    height below ``(1 − _SIDE_DROP)`` of its 95th percentile ``h_top``) of which at least half
+    the top layer (:func:`.separate.top_layer`) lies within 2 px of a piece whose top is more
+    than 5 mm higher. A side face rises to the top it belongs to, so its highest pixels line
+    the border with it; a lower part against a taller one (a gear against a pin, even half
+    hidden by it) is flat, its median at its top."""
+    box = boxes[label - 1]
+    assert box is not None
+    ys, xs = box
+    y0, x0 = max(ys.start - 3, 0), max(xs.start - 3, 0)
+    rows, cols = slice(y0, ys.stop + 3), slice(x0, xs.stop + 3)
+    crop = labels[rows, cols]
+    piece = (crop == label).view(np.uint8)
+    heights = height_m[rows, cols]
+    top = top_layer(piece, heights) > 0
+    n_top = int(np.count_nonzero(top))
+    if n_top == 0:
+        return False
+    own_h = heights[piece > 0]
+    own = _top(own_h)
+    if float(np.median(own_h)) > (1.0 - _SIDE_DROP) * own:
+        return False  # mostly as high as its top: a top face, not a slope
+    ring = cv2.dilate(piece, np.ones((5, 5), np.uint8)) > 0
+    taller = np.zeros(crop.shape, dtype=np.uint8)
+    for other in np.unique(crop[ring & (piece == 0) & (crop > 0)]):
+        other_box = boxes[int(other) - 1]
+        assert other_box is not None
+        if _top(height_m[other_box][labels[other_box] == other]) > own + 0.005:
+            taller[crop == other] = 1
+    if not taller.any():
+        return False
+    near = cv2.dilate(taller, np.ones((5, 5), np.uint8)) > 0
+    return int(np.count_nonzero(top & near)) >= 0.5 * n_top
 
 
 def _core(
@@ -231,7 +276,8 @@ def split_at_steps(
             m
             for m in kept
             if shared[region_of_marker[m]]
-            and (area[m] < marker_min_px or not _has_flat_top(labels, int(m), height_m, boxes))
+            and (area[m] < marker_min_px or not _has_flat_top(labels, int(m), height_m, boxes)
+                 or _leans_on_taller(labels, int(m), height_m, boxes))
             and not _stands_out(labels, int(m), height_m, boxes)
         ]
         if not small:
