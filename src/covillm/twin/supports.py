@@ -13,7 +13,8 @@ Three scene kinds for benches and tests (:func:`support_scene`), each drawn from
 ``touching``
     the bare table with parts in touching pairs: a gear against a pin, two pins side by side, a
     gear against a gear (their visible outlines 0.3 mm apart; the collision rims of the gears
-    are 1 mm inside the pitch circle, so nothing is pushed apart).
+    are 1 mm inside the pitch circle, so nothing is pushed apart), each part resting on the
+    table from the start (:data:`TOUCH_DROP_M`), so that the pairs still touch once settled.
 
 A part's start pose is its bottom-face centre and orientation; the support is a static fixture
 (``extras`` of :func:`~covillm.twin.scene.build_scene`) that collides with the parts only.
@@ -33,7 +34,9 @@ from numpy.typing import NDArray
 from covillm.catalog import Part, load_catalog
 from covillm.config import CellConfig
 from covillm.geometry.transforms import rotation_from_rpy
-from covillm.twin.scene import ENV_CONAFFINITY, ENV_CONTYPE, PartPose, TwinError, TwinScene
+from covillm.twin.board_model import ENV_CONAFFINITY, ENV_CONTYPE
+from covillm.twin.quat import mj_quat
+from covillm.twin.scene import DROP, PartPose, TwinError, TwinScene
 from covillm.twin.scene import build_scene as _build_scene
 
 SceneKind = Literal["platform", "tray", "touching"]
@@ -44,6 +47,10 @@ GAP_M = 0.012
 """Free gap between parts that are not meant to touch (m)."""
 TOUCH_GAP_M = 0.0003
 """Gap between the visible outlines of a touching pair (m)."""
+TOUCH_DROP_M = 0.0
+"""Touching pairs start resting on the table, not :data:`~covillm.twin.scene.DROP` above it:
+landing from 0.5 mm, a gear's 12-box rim tips and walks (a lone small gear by 6.3 mm at some
+yaws, none from 0 mm), off the part it was staged against."""
 CENTER = (0.36, 0.13)
 """Support centre in the base frame (m), inside the scan view and clear of the board."""
 BESIDE = ((0.20, 0.56), (0.235, 0.40))
@@ -90,7 +97,7 @@ class SupportSpec:
             centre = self.top_point((0.0, 0.0), surface_z) - self.R @ np.array([0, 0, depth / 2])
             spec.worldbody.add_geom(name="support_platform", type=mujoco.mjtGeom.mjGEOM_BOX,
                                     size=[sx / 2, sy / 2, depth / 2], pos=centre.tolist(),
-                                    quat=_quat(self.R).tolist(), **env)
+                                    quat=mj_quat(self.R).tolist(), **env)
             return
         cx, cy = self.center
         spec.worldbody.add_geom(name="support_tray_floor", type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -123,13 +130,9 @@ class SupportScene:
         support = self.support
         extras = None if support is None else (
             lambda spec: support.add_to(spec, config.robot.surface_z))
-        return _build_scene(self.parts, seed, config, poses=self.poses, fixtures=extras)
-
-
-def _quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
-    return q
+        drop = TOUCH_DROP_M if self.kind == "touching" else DROP
+        return _build_scene(self.parts, seed, config, poses=self.poses, fixtures=extras,
+                            drop=drop)
 
 
 def _radius(part: Part) -> float:
@@ -182,10 +185,10 @@ def _on_and_beside(parts: Sequence[Part], support: SupportSpec, rng: np.random.G
     poses: dict[str, PartPose] = {}
     for part, xy in zip(on, local, strict=True):
         R = support.R @ rotation_from_rpy(0.0, 0.0, _yaw(part, rng))
-        poses[part.name] = (support.top_point(xy, surface_z).tolist(), _quat(R).tolist())
+        poses[part.name] = (support.top_point(xy, surface_z).tolist(), mj_quat(R).tolist())
     for part, (x, y) in zip(beside, _scatter(beside, BESIDE, rng, []), strict=True):
         R = rotation_from_rpy(0.0, 0.0, _yaw(part, rng))
-        poses[part.name] = ([x, y, surface_z], _quat(R).tolist())
+        poses[part.name] = ([x, y, surface_z], mj_quat(R).tolist())
     return [poses[p.name] for p in parts], frozenset(p.name for p in on)
 
 
@@ -226,9 +229,9 @@ def _touching(parts: Sequence[Part], rng: np.random.Generator, surface_z: float
             off = (d / 2) * sign
             x, y = cx + off * u[0], cy + off * u[1]
             R = rotation_from_rpy(0.0, 0.0, _yaw(part, rng))
-            poses[part.name] = ([float(x), float(y), surface_z], _quat(R).tolist())
+            poses[part.name] = ([float(x), float(y), surface_z], mj_quat(R).tolist())
     for part, (x, y) in zip(free, _scatter(free, box, rng, taken), strict=True):
-        poses[part.name] = ([x, y, surface_z], _quat(rotation_from_rpy(0, 0, _yaw(part, rng))
+        poses[part.name] = ([x, y, surface_z], mj_quat(rotation_from_rpy(0, 0, _yaw(part, rng))
                                                      ).tolist())
     return [poses[p.name] for p in parts], [(a.name, b.name) for a, b in pairs]
 
