@@ -52,3 +52,31 @@ def test_next_to_it_on_the_right_is_right_of_it() -> None:
     said = ("The medium gear is in the top left. Next to it, on the right, is the small "
             "rectangular pin. Assemble the pin.")
     assert steps(GRID, said) == [("small rectangular pin", 2)]
+
+
+PAIR = scene((1, "small gear", 150, 240), (2, "big circular pin", 480, 250))
+
+
+def test_the_smaller_and_the_bigger_of_two_named_parts() -> None:
+    said = ("The medium gear is top left and the small gear is bottom right. Assemble the smaller "
+            "gear first, then the bigger one.")
+    diag = scene((1, "medium gear", 120, 110), (2, "small circular pin", 500, 120),
+                 (3, "small gear", 480, 380))
+    assert steps(diag, said) == [("small gear", 3), ("medium gear", 1)]
+    three = ("The medium gear is top left, the small gear bottom right and the small circular pin "
+             "top right. Assemble the smaller one.")
+    assert steps(diag, three) is None  # three named parts fit "one": no comparison of two
+
+
+def test_is_the_larger_part_is_a_place_by_size() -> None:
+    said = "The small gear is the larger part. Assemble it."
+    assert steps(PAIR, said) == [("small gear", 1)]
+
+
+def test_a_sort_in_a_description_is_no_instruction() -> None:
+    diag = scene((1, "small gear", 120, 110), (2, "big circular pin", 500, 120),
+                 (3, "medium gear", 480, 380))
+    said = ("The two gears are on the diagonal from top left to bottom right: the small one top "
+            "left, the medium one bottom right. Assemble the bigger of the two first, then the "
+            "smaller of the two.")
+    assert steps(diag, said) == [("medium gear", 3), ("small gear", 1)]

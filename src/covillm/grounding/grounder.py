@@ -44,7 +44,7 @@ from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pendin
 from covillm.grounding.resolve import Fact
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.vocabulary import vocabulary_for
+from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
 _SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
@@ -74,6 +74,24 @@ class Grounder(Instructing):
         tokens = list_markers(counting_scope(complete_kinds(tokenize(message, self.vocab))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
+    def _compared(self, m: Mention, full: list[str]) -> tuple[str | None, Issue | None]:
+        """ "The smaller gear", "the bigger of the two": of exactly two named parts of that kind,
+        the one with the smaller (bigger) top face in the catalog."""
+        kind = Mention(shape=m.shape, noun=m.noun)
+        fits = [n for n in full if self._fits(kind, n)]
+        if len(fits) != 2:
+            return None, Issue(
+                IssueCode.AMBIGUOUS_REFERENCE,
+                f"'the {'smaller' if m.size == 'small' else 'bigger'} {kind.text}' compares two "
+                f"parts, but you named {len(fits)} that fit. Which one do you mean?")
+        area = {n: self.catalog.get(n).footprint[0] * self.catalog.get(n).footprint[1]
+                for n in fits}
+        a, b = sorted(fits, key=lambda n: area[n])
+        if area[a] == area[b]:
+            return None, Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                               f"The {a} and the {b} are the same size. Which one do you mean?")
+        return (a if m.size == "small" else b), None
+
     # ---------------------------------------------------------------- main
     def ground(self, detections: DetectionsFile, messages: Sequence[str]) -> Grounding:
         if isinstance(messages, str):
@@ -101,6 +119,8 @@ class Grounder(Instructing):
                     IssueCode.UNKNOWN_PART,
                     f"I do not know a part called '{m.unknown}'. The parts I know are: "
                     f"{', '.join(self.catalog.names())}. Which one did you mean?")
+            if isinstance(m.size, Comparative):
+                return self._compared(m, full)
             name = self._canonical(m)
             if name:
                 return name, None

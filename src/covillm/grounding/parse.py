@@ -29,6 +29,7 @@ from covillm.grounding.vocabulary import (
     UNKNOWN_SHAPE_WORDS,
     UNKNOWN_SIZE_WORDS,
     VERBS,
+    Comparative,
 )
 
 DIRS = {"left", "right", "top", "bottom", "middle"}
@@ -121,6 +122,10 @@ class ClauseParser:
         if (m.noun is None and m.unknown is None and not unknown and (m.size or m.shape)
                 and (j == len(self.t) or self.t[j] in ORDINALS or self.t[j] == "last")):
             m.noun = "*"  # "... then rectangular": the adjective closes the clause
+        if (m.noun is None and isinstance(m.size, Comparative) and self.t[j:j + 2] == ["of", "the"]
+                and j + 2 < len(self.t) and self.t[j + 2] in ("two", "both")):
+            m.noun = "*"  # "the bigger of the two"
+            j += 3
         if m.noun is None and m.unknown is None:
             return None
         if unknown and m.unknown is None:
@@ -247,6 +252,10 @@ class ClauseParser:
                 and self.position is None and not set(self.t) & (VERBS | _ORDER_WORDS)):
             self.instr = False  # "2. The big gear is the rightmost part.": a numbered description
         loc.rank_within_side()
+        if (self.sort and self.linker and self.position is None and self.list_marker is None
+                and not set(self.t) & (VERBS | _ORDER_WORDS | {"first", "last"})):
+            self.instr = False  # "the two gears are on the diagonal from top left to ...:" says
+            # how the parts lie, not what to do
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
                       self.asides, self.numbers, self.last, negated, self.sort,

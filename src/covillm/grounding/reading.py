@@ -13,7 +13,7 @@ from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST
 from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import Vocabulary
+from covillm.grounding.vocabulary import Comparative, Vocabulary
 
 
 class Reading(Ordering):
@@ -25,8 +25,8 @@ class Reading(Ordering):
     _attrs: dict[str, tuple[str, str | None, str]]
 
     def _canonical(self, m: Mention) -> str | None:
-        if m.unknown or m.noun is None or m.size is None:
-            return None
+        if m.unknown or m.noun is None or m.size is None or isinstance(m.size, Comparative):
+            return None  # "the smaller gear" compares two named parts (Grounder._compared)
         if m.noun == "pin" and m.shape is None:
             return None
         # "the big circular one": only pins have a shape
@@ -102,6 +102,15 @@ class Reading(Ordering):
             topic = bool(c.mentions) and all(m.size is None and m.noun in NOUNS
                                               for m in c.mentions[:1]) and any(
                 t in QUANTIFIERS for t in c.tokens)
+            compared = [m for m in c.mentions if isinstance(m.size, Comparative)
+                        and m.noun == "*"]
+            if (len(c.mentions) == 2 and c.linker and len(compared) == 1 and c.locator.empty
+                    and not instr_words(c)):
+                # "the big gear is the larger part": a place by size, not a second name
+                c.locator.size = (compared[0].size == "big", 1)
+                c.locator.words.append(f"the {'bigger' if c.locator.size[0] else 'smaller'}")
+                c.mentions = [m for m in c.mentions if m is not compared[0]]
+                c.last = c.mentions[0] if c.last is compared[0] else c.last
             # "the pin at the top right is the small circular one": one part, two names
             if (len(c.mentions) == 2 and c.linker and "before" not in c.tokens
                     and "after" not in c.tokens and not any(m.unknown for m in c.mentions)):
@@ -269,6 +278,11 @@ class Reading(Ordering):
             ):
                 unparsed.append(" ".join(c.tokens))
 
+
+
+def instr_words(c: Clause) -> bool:
+    """Whether the clause says to do something (a verb or an ordering word)."""
+    return c.instr or c.position is not None
 
 
 def _completed(m: Mention, facts: list[Fact], k: int) -> Fact | None:

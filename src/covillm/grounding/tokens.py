@@ -23,6 +23,7 @@ from covillm.grounding.language import (
 )
 from covillm.grounding.vocabulary import (
     ARRANGEMENT,
+    COMPARATIVES,
     DESTINATIONS,
     DIR_WORDS,
     HYPHEN_WORDS,
@@ -34,6 +35,7 @@ from covillm.grounding.vocabulary import (
     SIZE_WORDS,
     SUPERLATIVES,
     TOKEN,
+    Comparative,
     PluralNoun,
     Vocabulary,
     phrase_re,
@@ -214,7 +216,7 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         elif t in DIR_WORDS:
             out.append(DIR_WORDS[t])
         elif t in SIZE_WORDS:
-            out.append(SIZE_WORDS[t])
+            out.append(Comparative(SIZE_WORDS[t]) if t in COMPARATIVES else SIZE_WORDS[t])
         elif t in SHAPE_WORDS:
             out.append(SHAPE_WORDS[t])
         elif t in NOUN_WORDS:

@@ -38,9 +38,11 @@ from covillm.grounding.language import (
 
 SIZE_WORDS = {
     "small": "small", "little": "small", "tiny": "small", "mini": "small", "smaller": "small",
+    "littler": "small", "tinier": "small",
     "medium": "medium", "mid": "medium", "midsize": "medium", "midsized": "medium",
     "intermediate": "medium", "moderate": "medium",
     "big": "big", "large": "big", "bigger": "big", "larger": "big",
+    "greater": "big",
 }
 SHAPE_WORDS = {
     "circular": "circular", "round": "circular", "cylindrical": "circular", "circle": "circular",
@@ -231,6 +233,17 @@ ARRANGEMENT = re.compile(
 def phrase_re(phrases: tuple[tuple[str, str], ...]) -> re.Pattern[str]:
     alternatives = "|".join(re.escape(p) for p, _ in phrases)  # longest first
     return re.compile(rf"(?<![\w-])(?:{alternatives})(?![\w-])")
+
+
+class Comparative(str):
+    """A size said as a comparison ("the smaller one" → ``Comparative("small")``): equal to the
+    size token, but it picks the smaller (or bigger) of two named parts rather than naming a
+    catalog size."""
+
+    __slots__ = ()
+
+
+COMPARATIVES = frozenset({"smaller", "littler", "tinier", "bigger", "larger", "greater"})
 
 
 class PluralNoun(str):
