@@ -49,6 +49,19 @@ class Instructing(Reading, Resolving):
             (repeated if name in instructed else instructed).append(name)
 
         for c, it in seq:
+            if isinstance(it, Mention) and c.place_negated:
+                # "the gear that is not on the left": of the named parts of that kind, the one
+                # that is not there
+                there, _problem = self._locate(Fact(Mention(), c.locator, 0, component="?"),
+                                               points, by_id, assign, resolve)
+                rest = [n for n in full if self._fits(it, n) and n in assign
+                        and assign[n] not in (there or [])]
+                if there and len(rest) == 1:
+                    add(rest[0])
+                else:
+                    issues.append(Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                                        f"Which part is '{' '.join(c.tokens)}'? Please name it."))
+                continue
             if isinstance(it, Mention):
                 item_name, iss = resolve(it)
                 fits = [n for n in full if self._fits(it, n)]

@@ -42,9 +42,13 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             c.mentions = list(nxt.mentions)
             listed.add(id(nxt))
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
-        # "gear then pin": a bare name right before a "then" clause is instructed too
-        if (nopener == "then" and c.mentions and c.locator.empty and not c.linker
-                and nxt.instr):
+        # "gear then pin": a bare name right before a "then" clause is instructed too;
+        # "#1 (the small gear) and #3 (the pin) please": so is the first of a pair
+        before_then = (nopener == "then" and c.mentions and c.locator.empty and not c.linker
+                       and nxt.instr)
+        pair = (nopener == "and" and c.mentions and not c.linker and not c.instr and nxt.instr
+                and nxt.mentions and not nxt.linker)
+        if before_then or pair:
             c.instr = True
     for c, _ in clauses:
         near_side(c.locator)

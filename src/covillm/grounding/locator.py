@@ -92,6 +92,34 @@ class Locator:
     def text(self) -> str:
         return describe_all(self.selectors) or ", ".join(self.words)
 
+    def add_direction(self, t: str, nxt: str) -> int:
+        """A side word ``t`` (followed by ``nxt``) said of this place, in place; the tokens read.
+
+        "left row"/"top column" name a line; "left"/"right" set the horizontal side, "top"/"bottom"
+        the vertical one; "middle" is the middle of the axis no other word names ("middle left"
+        → vertical middle, "top middle" → horizontal middle)."""
+        if nxt in ("row", "column"):
+            self.line = (nxt, t)
+            self.words.append(f"{t} {nxt}")
+            return 2
+        self.words.append(t)
+        if t in ("left", "right"):
+            self.h = t
+        elif t in ("top", "bottom"):
+            self.v = t
+        elif self.h is None and nxt in ("left", "right"):
+            self.v = "middle"
+        elif self.v is None and nxt in ("top", "bottom"):
+            self.h = "middle"
+        elif self.h is not None and self.v is None:
+            self.v = "middle"
+        elif self.v is not None and self.h is None:
+            self.h = "middle"
+        else:
+            self.h = self.h or "middle"
+            self.v = self.v or "middle"
+        return 1
+
     def rank_within_side(self) -> None:
         """ "The second part from the top on the left side": a rank along one axis and a side
         on the other is the rank within that side's column (or row), in place."""

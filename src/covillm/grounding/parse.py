@@ -62,6 +62,7 @@ class Clause:
     negated: bool = False
     sort: str | None = None  # "(from) right to left", "big to small": the side or size it starts
     ranks: tuple[int, ...] = ()  # every ordering word in turn: "the third one first" → (3, 1)
+    place_negated: bool = False  # "the gear that is not on the left": the place is excluded
 
 
 class ClauseParser:
@@ -85,6 +86,7 @@ class ClauseParser:
         self.sort: str | None = None
         self._quantified = False  # an instruction so far only by "all"/"everything"
         self.ranks: list[int] = []
+        self.place_negated = False
 
     def at(self, k: int = 0) -> str:
         j = self.i + k
@@ -230,6 +232,9 @@ class ClauseParser:
                 self.position = "last"
                 self.instr = True
                 self.i += 1
+            elif t in ("not", "never") and self.i > 0 and self._place_follows():
+                self.place_negated = True  # "the gear that is not on the left"
+                self.i += 1
             elif t in ("all", "everything") and not self.instr:
                 self.instr = self._quantified = True
                 self.i += 1
@@ -259,7 +264,14 @@ class ClauseParser:
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
                       self.asides, self.numbers, self.last, negated, self.sort,
-                      tuple(self.ranks))
+                      tuple(self.ranks), self.place_negated)
+
+    def _place_follows(self) -> bool:
+        """Whether a place comes right after the cursor's "not" ("not on the left")."""
+        j = self.i + 1
+        while self.at(j - self.i) in ("on", "at", "in", "the", "to"):
+            j += 1
+        return self.at(j - self.i) in DIRS or self.at(j - self.i) in RELS
 
     def _selector(self) -> bool:
         """A selector phrase the grammar (:mod:`covillm.grounding.grammar`) reads at the cursor."""
@@ -297,6 +309,11 @@ class ClauseParser:
             refs.append(self.ref())
         loc.refs = [r for r in refs if r is not None]
         self.last = next((r for r in reversed(loc.refs) if isinstance(r, Mention)), self.last)
+        if (t in ("above", "below") and loc.refs and self.at() == "to" and self.at(1) == "the"
+                and self.at(2) in ("left", "right")):
+            loc.relation = f"{t}{self.at(2)}"  # "below it to the left": below and left of it
+            loc.words[-1] = REL_TEXT[loc.relation]
+            self.i += 3
         if not loc.refs and t in ("above", "below"):
             loc.relation = None  # "the pin below": at the bottom
             loc.v = "top" if t == "above" else "bottom"
@@ -380,28 +397,4 @@ class ClauseParser:
         self.i += 1
 
     def _direction(self) -> None:
-        t = self.at()
-        loc = self.loc
-        if self.at(1) in ("row", "column"):
-            loc.line = (self.at(1), t)
-            loc.words.append(f"{t} {self.at(1)}")
-            self.i += 2
-            return
-        loc.words.append(t)
-        if t in ("left", "right"):
-            loc.h = t
-        elif t in ("top", "bottom"):
-            loc.v = t
-        elif loc.h is None and self.at(1) in ("left", "right"):
-            loc.v = "middle"
-        elif loc.v is None and self.at(1) in ("top", "bottom"):
-            loc.h = "middle"
-        elif loc.h is not None and loc.v is None:
-            loc.v = "middle"
-        elif loc.v is not None and loc.h is None:
-            loc.h = "middle"
-        else:
-            loc.h = loc.h or "middle"
-            loc.v = loc.v or "middle"
-        self.i += 1
-
+        self.i += self.loc.add_direction(self.at(), self.at(1))

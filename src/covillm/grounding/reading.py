@@ -173,7 +173,10 @@ class Reading(Ordering):
             # "assemble the pin on the right first and the other pin then": an item, no fact
             other_kind = (instr and c.locator.selectors == (Remaining(),) and len(targets) == 1
                           and targets[0].size is None)
-            if located and len(targets) == 1 and not group_item and not other_kind:
+            if c.place_negated and located:
+                if not instr:  # "the gear that is not on the left is ...": no place to read
+                    unparsed.append(" ".join(c.tokens))
+            elif located and len(targets) == 1 and not group_item and not other_kind:
                 facts.append(Fact(targets[0], c.locator, k))  # not "then the two pins in the row"
             elif located and len(targets) > 1:
                 unparsed.append(" ".join(c.tokens))
