@@ -30,3 +30,17 @@ def test_below_it_to_the_left_is_one_diagonal_relation() -> None:
     said = ("The medium rectangular pin is the third from the left. Assemble it, then the part "
             "just below it to the left, the small gear.")
     assert steps(RISE, said) == [("medium rectangular pin", 3), ("small gear", 2)]
+
+
+def test_them_with_a_sort_means_the_parts_named() -> None:
+    col = scene((1, "small gear", 320, 80), (2, "medium gear", 320, 240),
+                (3, "big circular pin", 330, 400), (4, "small circular pin", 560, 250))
+    said = ("The topmost part is the small gear, the part under it the medium "
+            "gear, and the part under that the big circular pin. Assemble them from the bottom "
+            "up.")
+    assert steps(col, said) == [("big circular pin", 3), ("medium gear", 2), ("small gear", 1)]
+
+
+def test_a_kind_then_only() -> None:
+    said = "medium gear on the left, big gear on the right. gears only, big first."
+    assert steps(ROW, said) == [("big gear", 3), ("medium gear", 1)]

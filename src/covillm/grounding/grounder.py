@@ -184,8 +184,9 @@ class Grounder(Instructing):
             quantified = bool(ORDER_ALL.search(text) or ORDER_NAMED.search(text)
                               or ORDER_REST.search(text)) and not scoped_kind(text.split())
             if (not seq and sort and not ORDER_ALL.search(text)
-                    and names_a_group(text.split())):
-                named_in_order = True  # "both rectangular pins ... big to small": that group
+                    and (names_a_group(text.split()) or ORDER_NAMED.search(text))):
+                named_in_order = True  # "both rectangular pins ... big to small", "assemble them
+                # from the bottom up": that group, the parts named
                 ordered = not ANY_ORDER.search(text)
             elif not seq and (ORDER_ALL.search(text) or sort):
                 all_parts = True

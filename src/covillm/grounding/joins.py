@@ -63,9 +63,9 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
         if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}
                 and set(words) & {"that", "this", "it"}):
             c.instr = True
-        elif (c.tokens[0] in ("just", "only") and c.mentions and c.locator.empty
-              and not c.linker):
-            c.instr = True  # "Just the small one."
+        elif ((c.tokens[0] in ("just", "only") or c.tokens[-1] == "only") and c.mentions
+              and c.locator.empty and not c.linker):
+            c.instr = True  # "Just the small one.", "gears only, medium first"
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "the small gear is the other gear, top left": the place said beats "the other"
         if (nopener == "," and c.mentions and c.locator.selectors == (Remaining(),)

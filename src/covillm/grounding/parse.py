@@ -136,6 +136,10 @@ class ClauseParser:
         return m
 
     def ref(self) -> Mention | int | None:
+        if self.at() in ("that", "this") and (self.at(1) in ("the", "a", "an", "", ",")
+                                              or self.at(1) in LINKERS):
+            self.i += 1  # "the part above that is ...", "the part under that the big pin"
+            return Mention(noun="it")
         demonstrative = False
         while self.at() in _ARTICLES or self.at() == "of":
             demonstrative = demonstrative or self.at() in ("that", "this")
@@ -149,8 +153,6 @@ class ClauseParser:
         if demonstrative and t in ("one", "part", "piece"):
             self.i += 1
             return Mention(noun="it")  # "left of that one": the part named just before
-        if demonstrative and (t in LINKERS or t in ("", ",")):
-            return Mention(noun="it")  # "the part above that is ...": "that" alone
         if t in ("them", "those", "these", "both"):
             self.i += 1
             return Mention(noun="them")
