@@ -13,7 +13,10 @@ The GGUF adapter is exported first when it is missing or older than the adapter.
 imports, model load, the request; wall seconds) on the first K requests, with the system
 prompt's saved keys/values removed before the first call (cold) and kept for the rest (warm).
 
-    python bench/local_ft_speed.py --adapter adapters/smollm2-lora --n 8 --threads 2
+    python bench/local_ft_speed.py --adapter adapters/smollm2-lora --n 8 --threads 2 \
+        --gguf-only --serve adapter,merged
+
+``--serve`` times each GGUF serving mode (:data:`SERVE`) on the same requests in one run.
 """
 
 from __future__ import annotations
@@ -49,8 +52,12 @@ def cases(n: int, seed: int, parts: int) -> list[tuple[Scene, Request]]:
     return out
 
 
+SERVE = {"adapter": "Q4_1 base + adapter loaded, one forward pass per token",
+         "merged": "adapter merged into the F16 base, forced text drafted in batches"}
+
+
 def gguf_backend(adapter: Path, threads: int, settings: PlannerSettings,
-                 base_format: str | None = None) -> Any:
+                 base_format: str | None = None, serve: str = "merged") -> Any:
     from covillm.finetune.gguf_export import export_adapter
     from covillm.planning.llm.gguf_ft import GgufFtBackend, adapter_gguf
 
@@ -58,8 +65,10 @@ def gguf_backend(adapter: Path, threads: int, settings: PlannerSettings,
     src = adapter / "adapter_model.safetensors"
     if not path.is_file() or path.stat().st_mtime < src.stat().st_mtime:
         export_adapter(adapter)
+    merged = serve == "merged"
     return GgufFtBackend(path, n_threads=threads, timeout_s=settings.timeout_s,
-                         clarify_margin=settings.clarify_margin, base_format=base_format)
+                         clarify_margin=settings.clarify_margin, base_format=base_format,
+                         merged=merged, draft=merged)
 
 
 def hf_backend(adapter: Path, threads: int, settings: PlannerSettings) -> Any:
@@ -146,7 +155,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="planner retries (default: the config's); 0 times one call per plan")
     ap.add_argument("--timeout", type=float, default=None, help="seconds per call (config's)")
     ap.add_argument("--base-format", default=None, choices=["q8_0", "f16"],
-                    help="serve the base re-encoded (default: the Q4_1 file as shipped)")
+                    help="serve the base re-encoded (--serve adapter only; default: the Q4_1 "
+                         "file as shipped)")
+    ap.add_argument("--serve", default="merged", help="comma-separated GGUF serving modes, "
+                    "each timed on the same requests in this run: " +
+                    "; ".join(f"{k}: {v}" for k, v in SERVE.items()))
     ap.add_argument("--cli", type=int, default=0, metavar="K",
                     help="also time `covillm plan` end to end on K requests")
     args = ap.parse_args(argv)
@@ -158,8 +171,12 @@ def main(argv: list[str] | None = None) -> int:
     todo = cases(args.n, args.seed, args.parts)
     rows = []
     try:
-        rows.append(run("local-ft-gguf", lambda: gguf_backend(
-            args.adapter, args.threads, settings, args.base_format), todo, settings))
+        for serve in args.serve.split(","):
+            if serve not in SERVE:
+                raise CovillmError(f"unknown --serve {serve!r}; known: {', '.join(SERVE)}")
+            rows.append(run(f"gguf {serve}", lambda serve=serve: gguf_backend(
+                args.adapter, args.threads, settings,
+                args.base_format if serve == "adapter" else None, serve), todo, settings))
         if not args.gguf_only:
             rows.append(run("local-ft", lambda: hf_backend(args.adapter, args.threads,
                                                            settings), todo, settings))
@@ -179,8 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     if cli:
         warm = f", warm median {statistics.median(cli[1:]):.2f} s" if len(cli) > 1 else ""
         print(f"covillm plan end to end: cold {cli[0]:.2f} s{warm}")
-    if len(rows) == 2:
-        print(f"median ratio transformers / gguf: {rows[1]['median'] / rows[0]['median']:.1f}x")
+    for r in rows[1:]:
+        print(f"median ratio {r['name']} / {rows[0]['name']}: "
+              f"{r['median'] / rows[0]['median']:.2f}x")
     return 0
 
 

@@ -47,6 +47,8 @@ from covillm.planning.llm.base import (
     LLMUnavailableError,
 )
 from covillm.planning.llm.embedded import _import_llama, chat_formatter, default_model_path
+from covillm.planning.llm.gguf_decode import DecodeStats, GrammarState, decode, vocab_pieces
+from covillm.planning.llm.gguf_merge import merged_model
 from covillm.planning.llm.reply_gbnf import OPENINGS, allowed_openings, reply_gbnf
 from covillm.planning.prompt import places_in, words_in
 
@@ -121,6 +123,8 @@ class GgufFtBackend(LLMBackend):
         clarify_margin: float = 2.5,
         state_dir: str | Path | None = None,
         base_format: str | None = None,
+        merged: bool = False,
+        draft: bool = True,
     ) -> None:
         llama_cpp = _import_llama()
         self.adapter = Path(adapter)
@@ -131,38 +135,50 @@ class GgufFtBackend(LLMBackend):
         self.state_dir = Path(state_dir) if state_dir is not None else default_state_dir()
         self.source = Path(base) if base is not None else default_model_path()
         t0 = time.perf_counter()
-        self.base = served_base(self.source, base_format, self.state_dir)
+        if merged and base_format not in (None, "f16"):
+            raise LLMUnavailableError("a merged adapter is served on the F16 base only")
+        self.merged = merged
+        self.base = served_base(self.source, "f16" if merged else base_format, self.state_dir)
+        self._params = dict(n_ctx=n_ctx, n_threads=n_threads, n_threads_batch=n_threads,
+                            verbose=False)
         try:
-            self.llm = llama_cpp.Llama(
-                model_path=str(self.base), lora_path=str(self.adapter), n_ctx=n_ctx,
-                n_threads=n_threads, n_threads_batch=n_threads, verbose=False,
-            )
+            if merged:  # W + s·B·A in one F16 file; the system prompt's KV comes from the base
+                self.served = merged_model(self.base, self.adapter, self.state_dir)
+                self.llm = llama_cpp.Llama(model_path=str(self.served), **self._params)
+            else:
+                self.served = self.base
+                self.llm = llama_cpp.Llama(model_path=str(self.base),
+                                           lora_path=str(self.adapter), **self._params)
         except (ValueError, RuntimeError, OSError) as exc:
             raise LLMUnavailableError(f"cannot load {self.base} + {self.adapter}: {exc}") from exc
         self.load_s = time.perf_counter() - t0
         self.model = f"{self.source.stem}+{self.adapter.parent.name}" + (
-            f" ({base_format})" if self.base != self.source else "")
+            " (merged, f16)" if merged else f" ({base_format})" if self.base != self.source
+            else "")
         self.timeout_s = timeout_s
         self.max_tokens = max_tokens
         self.clarify_margin = clarify_margin
         self.formatter = chat_formatter(self.llm)
         self._system_fmt = copy.copy(self.formatter)
         self._system_fmt.add_generation_prompt = False
-        self._adapters = (llama_cpp.llama_adapter_lora_p_ctypes * 1)(self.llm._lora_adapter)
+        self._adapters = None if merged else (
+            (llama_cpp.llama_adapter_lora_p_ctypes * 1)(self.llm._lora_adapter))
         self._scale_on: bool | None = None
         self.system_from_disk: bool | None = None  # last system prompt: loaded (True) or evaluated
         self.openings: dict[str, float] = {}  # ℓ(o) of the last request (diagnostics)
+        self.draft = draft  # check the grammar's forced text in batches (gguf_decode)
+        self.stats: DecodeStats | None = None  # of the last drafted decode
+        self._pieces: list[bytes] | None = None
 
     # -- llama.cpp plumbing ------------------------------------------------------------------
     def tokens(self, text: str) -> list[int]:
         return list(self.llm.tokenize(text.encode("utf-8"), add_bos=False, special=True))
 
     def adapter_on(self, on: bool) -> None:
-        """Scale the adapter to 1 (``on``) or 0 for the tokens evaluated next."""
-        if on == self._scale_on:
+        """Scale the adapter to 1 (``on``) or 0 for the tokens evaluated next (merged: always
+        on; the system prompt then comes from the base, :meth:`system_from_base`)."""
+        if on == self._scale_on or self._adapters is None:
             return
-        import ctypes
-
         llama_cpp = _import_llama()
         scales = (ctypes.c_float * 1)(1.0 if on else 0.0)
         llama_cpp.llama_set_adapters_lora(self.llm.ctx, self._adapters, 1, scales)
@@ -194,7 +210,9 @@ class GgufFtBackend(LLMBackend):
         if keep < n_system:  # the system prompt changed: load it, or evaluate it adapter off
             llm.n_tokens = 0
             self.system_from_disk = self.load_system(ids[:n_system])
-            if not self.system_from_disk:
+            if not self.system_from_disk and self.merged:
+                self.system_from_base(ids[:n_system])
+            elif not self.system_from_disk:
                 self.adapter_on(False)
                 llm.eval(ids[:n_system])
                 self.save_system(ids[:n_system])
@@ -215,6 +233,20 @@ class GgufFtBackend(LLMBackend):
         key.update(b",".join(str(t).encode() for t in system))
         return self.state_dir / f"{key.hexdigest()[:32]}.kv"
 
+    def system_from_base(self, system: list[int]) -> None:
+        """Merged weights cannot switch the adapter off: evaluate ``system`` in a context of the
+        base model, save its keys/values (:meth:`save_system`) and load them here."""
+        llama_cpp = _import_llama()
+        base = llama_cpp.Llama(model_path=str(self.base), **self._params)
+        try:
+            base.eval(system)
+            self.save_system(system, base)
+        finally:
+            base.close()
+        if not self.load_system(system):
+            raise LLMError(f"{self.model}: the base's keys/values of the system prompt could "
+                           f"not be saved to {self.state_dir} and loaded back")
+
     def load_system(self, system: list[int]) -> bool:
         """Fill the cache with ``system``'s saved keys/values; ``False`` when there are none
         (or they are unreadable or for other tokens: then the cache is left empty)."""
@@ -234,16 +266,17 @@ class GgufFtBackend(LLMBackend):
         llm.n_tokens = len(system)
         return True
 
-    def save_system(self, system: list[int]) -> None:
-        """Save the cache's keys/values of ``system`` (best effort: a cache that cannot be
-        written only costs the next process one evaluation)."""
+    def save_system(self, system: list[int], llm: Any = None) -> None:
+        """Save the cache's keys/values of ``system`` (``llm``'s, default this backend's; best
+        effort: a cache that cannot be written only costs the next process one evaluation)."""
         llama_cpp = _import_llama()
+        llm = llm or self.llm
         path = self.state_file(system)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             toks = (llama_cpp.llama_token * len(system))(*system)
-            if llama_cpp.llama_state_seq_save_file(self.llm.ctx, str(tmp).encode(), 0, toks,
+            if llama_cpp.llama_state_seq_save_file(llm.ctx, str(tmp).encode(), 0, toks,
                                                    len(system)):
                 tmp.replace(path)
         except OSError:
@@ -287,21 +320,45 @@ class GgufFtBackend(LLMBackend):
                    key=lambda o: self.openings[o] - (self.clarify_margin if o == "ask" else 0.0))
         head = opening_ids[best]
         written = self.llm.detokenize(head).decode("utf-8")
-        grammar = compile_grammar(self.llm, reply_gbnf(schema, places, words, best, written))
+        gbnf = reply_gbnf(schema, places, words, best, written)
         eos = self.llm.token_eos()
-        new: list[int] = []
-        for token in self.llm.generate(ids + head, temp=0.0, repeat_penalty=1.0,
-                                       grammar=grammar):
-            if token == eos or len(new) >= self.max_tokens:
-                break
-            new.append(token)
-            if time.perf_counter() - t0 > self.timeout_s:
-                raise LLMTimeoutError(f"{self.model} did not finish within {self.timeout_s:g} s")
+        deadline = t0 + self.timeout_s
+        if self.draft:
+            state = GrammarState(_import_llama(), self.llm._model.vocab, self.llm.n_vocab(), gbnf)
+            try:
+                new, self.stats = decode(self.llm, state, self.pieces(), head, eos,
+                                         self.max_tokens, deadline)
+            except LLMTimeoutError as exc:
+                raise LLMTimeoutError(f"{self.model} did not finish within "
+                                      f"{self.timeout_s:g} s") from exc
+            finally:
+                state.free()
+        else:
+            new = self.plain_decode(ids + head, compile_grammar(self.llm, gbnf), eos, deadline)
         text = self.llm.detokenize(head + new).decode("utf-8", errors="replace")
         return LLMCall.from_text(
             text, latency_s=time.perf_counter() - t0, prompt_tokens=len(ids),
             completion_tokens=len(head) + len(new), model=self.model, mode="grammar",
         )
+
+    def plain_decode(self, prefix: list[int], grammar: Any, eos: int, deadline: float
+                     ) -> list[int]:
+        """Greedy tokens after ``prefix`` one forward pass each (llama-cpp-python's
+        ``generate`` under ``grammar``): the reference for :func:`~.gguf_decode.decode`."""
+        new: list[int] = []
+        for token in self.llm.generate(prefix, temp=0.0, repeat_penalty=1.0, grammar=grammar):
+            if token == eos or len(new) >= self.max_tokens:
+                break
+            new.append(token)
+            if time.perf_counter() > deadline:
+                raise LLMTimeoutError(f"{self.model} did not finish within {self.timeout_s:g} s")
+        return new
+
+    def pieces(self) -> list[bytes]:
+        """Every token's text, read once (for the draft of forced text)."""
+        if self._pieces is None:
+            self._pieces = vocab_pieces(_import_llama(), self.llm)
+        return self._pieces
 
     def close(self) -> None:
         self.llm.close()
@@ -327,11 +384,13 @@ def _log_softmax(x: Any) -> Any:
 
 
 def make_gguf_ft_planner(settings: Any, catalog: Any) -> Any:
-    """Planner ``local-ft-gguf``: LLMPlanner over the base GGUF + the GGUF of
-    ``settings.finetuned_adapter`` (default :data:`covillm.config.DEFAULT_ADAPTER_DIR`)."""
+    """Planner ``local-ft-gguf``: LLMPlanner over the GGUF of ``settings.finetuned_adapter``
+    (default :data:`covillm.config.DEFAULT_ADAPTER_DIR`) merged into the F16 base, decoded with
+    drafts of the grammar's forced text (:mod:`~covillm.planning.llm.gguf_decode`)."""
     from covillm.config import DEFAULT_ADAPTER_DIR
     from covillm.planning.llm_planner import LLMPlanner
 
     backend = GgufFtBackend(adapter_gguf(settings.finetuned_adapter or DEFAULT_ADAPTER_DIR),
-                            timeout_s=settings.timeout_s, clarify_margin=settings.clarify_margin)
+                            timeout_s=settings.timeout_s, clarify_margin=settings.clarify_margin,
+                            merged=True)
     return LLMPlanner(backend, catalog, retries=settings.retries, name="local-ft-gguf")
