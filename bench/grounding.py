@@ -201,6 +201,10 @@ def main() -> None:
     ap.add_argument("--lofo-n", type=int, default=30, help="held-out requests per family")
     ap.add_argument("--adapter", type=Path, default=None,
                     help="LoRA adapter dir for local-ft / local-ft-gguf (default: the config's)")
+    ap.add_argument("--timeout", type=float, default=None,
+                    help="seconds per LLM call (default: the config's)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="llama.cpp threads of local-ft-gguf (default: the config's)")
     ap.add_argument("--retries", type=int, default=None,
                     help="LLM planner retries after a rejected reply (default: the config's)")
     args = ap.parse_args()
@@ -213,6 +217,10 @@ def main() -> None:
         settings = settings.model_copy(update={"finetuned_adapter": str(args.adapter)})
     if args.retries is not None:
         settings = settings.model_copy(update={"retries": args.retries})
+    if args.timeout is not None:
+        settings = settings.model_copy(update={"timeout_s": args.timeout})
+    if args.threads is not None:
+        settings = settings.model_copy(update={"threads": args.threads})
     print("| planner | set | n | accuracy | questions asked / needed | wrong plans "
           "| median ms | p95 ms | CPU p95 ms |\n|---|---|---|---|---|---|---|---|---|")
     for name in args.planners.split(","):

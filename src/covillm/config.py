@@ -245,6 +245,7 @@ class PlannerSettings(_Section):
         None, description="LoRA adapter dir for planner local-ft; None = adapters/smollm2-lora"
     )
     timeout_s: float = Field(30.0, gt=0, le=600)
+    threads: int = Field(2, ge=1, le=64, description="llama.cpp threads of local-ft-gguf")
     retries: int = Field(2, ge=0, le=10)
     clarify_margin: float = Field(
         2.5, ge=0, le=50,

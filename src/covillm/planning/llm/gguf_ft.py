@@ -392,5 +392,5 @@ def make_gguf_ft_planner(settings: Any, catalog: Any) -> Any:
 
     backend = GgufFtBackend(adapter_gguf(settings.finetuned_adapter or DEFAULT_ADAPTER_DIR),
                             timeout_s=settings.timeout_s, clarify_margin=settings.clarify_margin,
-                            merged=True)
+                            n_threads=settings.threads, merged=True)
     return LLMPlanner(backend, catalog, retries=settings.retries, name="local-ft-gguf")
