@@ -145,3 +145,21 @@ def test_an_adapter_of_other_tensors_is_refused(tmp_path: Path, state_dir: Path)
     with pytest.raises(LLMUnavailableError, match="lacks"):
         merge_into(base, bad, tmp_path / "out.gguf")
     assert not (tmp_path / "out.gguf").exists()
+
+
+def test_the_planner_serves_the_merged_adapter_with_the_configured_threads(
+        adapter: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import shutil
+
+    from covillm.catalog import load_catalog
+    from covillm.config import PlannerSettings
+    from covillm.planning.llm.gguf_ft import make_gguf_ft_planner
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    shutil.copy(adapter, tmp_path / "adapter.gguf")
+    settings = PlannerSettings(finetuned_adapter=str(tmp_path), threads=1)
+    planner = make_gguf_ft_planner(settings, load_catalog())
+    backend = planner.backend
+    assert backend.merged and backend.draft and backend.llm.n_threads == 1
+    assert backend.served.parent == tmp_path / "cache" / "covillm" / "llama-state"
+    backend.close()
