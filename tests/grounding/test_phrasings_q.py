@@ -3,6 +3,7 @@ three were wrong plans at first contact)."""
 
 from __future__ import annotations
 
+from covillm.grounding.ellipsis import distribute_pairs
 from tests.grounding.grounding_helpers import run, scene, steps
 
 ROW = scene((1, "medium gear", 100, 250), (2, "small circular pin", 320, 240),
@@ -43,4 +44,15 @@ def test_them_with_a_sort_means_the_parts_named() -> None:
 
 def test_a_kind_then_only() -> None:
     said = "medium gear on the left, big gear on the right. gears only, big first."
+    assert steps(ROW, said) == [("big gear", 3), ("medium gear", 1)]
+
+
+def test_two_ranks_said_with_two_names_in_turn() -> None:
+    toks = ["the", "first", "and", "third", "from", "the", "left", "are", "the", "big", "gear",
+            "and", "the", "medium", "gear", "."]
+    assert distribute_pairs(toks) == [
+        "the", "first", "from", "the", "left", "is", "the", "big", "gear", ",", "the", "third",
+        "from", "the", "left", "is", "the", "medium", "gear", "."]
+    said = ("The first and third from the left are the medium gear and the big gear. Assemble "
+            "the third, then the first.")
     assert steps(ROW, said) == [("big gear", 3), ("medium gear", 1)]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from covillm.grounding.language import Mention
 from covillm.grounding.parse import NOUNS, SHAPES, SIZES
-from covillm.grounding.vocabulary import PluralNoun
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, PluralNoun
 
 QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})
 """Words that make a kind phrase speak of several parts."""
@@ -101,3 +101,49 @@ def plural_kinds(tokens: list[str]) -> list[Mention]:
 
 
 _COUNTS = frozenset({"other", "remaining", "rest"})
+
+
+_ENDS = frozenset({".", ",", ";", "!", "?", "\n", "and", "then"})
+
+
+def distribute_pairs(tokens: list[str]) -> list[str]:
+    """ "The third and fourth from the left are A and B" → "the third from the left is A , the
+    fourth from the left is B": two ranks that share their side, said with two names in turn
+    (a rank and a name each, the shared words said once)."""
+    out: list[str] = []
+    i, n = 0, len(tokens)
+    while i < n:
+        t = tokens[i]
+        j = i + 2 if i + 1 < n and tokens[i + 1] == "and" else -1
+        if j > 0 and j < n and tokens[j] == "the":
+            j += 1
+        if t in ORDINALS and j > 0 and j < n and tokens[j] in ORDINALS:
+            k = j + 1
+            while k < n and tokens[k] not in LINKERS and tokens[k] not in _ENDS:
+                k += 1  # the shared words: "from the left", "part in the top row"
+            shared = tokens[j + 1:k]
+            names = _two_names(tokens, k + 1) if k < n and tokens[k] in ("are", ":") else None
+            if shared and names is not None:
+                (a, b), end = names
+                out += [t, *shared, "is", *a, ",", "the", tokens[j], *shared, "is", *b]
+                i = end
+                continue
+        out.append(t)
+        i += 1
+    return out
+
+
+def _two_names(tokens: list[str], i: int) -> tuple[tuple[list[str], list[str]], int] | None:
+    """Two part names joined by "and" from ``tokens[i]``, and where they end."""
+    a_end = i
+    while a_end < len(tokens) and tokens[a_end] not in _ENDS:
+        a_end += 1
+    if a_end >= len(tokens) or tokens[a_end] != "and":
+        return None
+    b_end = a_end + 1
+    while b_end < len(tokens) and tokens[b_end] not in _ENDS:
+        b_end += 1
+    a, b = tokens[i:a_end], tokens[a_end + 1:b_end]
+    if not (set(a) & NOUNS and set(b) & NOUNS):
+        return None
+    return (a, b), b_end

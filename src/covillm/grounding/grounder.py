@@ -24,7 +24,13 @@ from collections.abc import Sequence
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
-from covillm.grounding.ellipsis import complete_kinds, names_a_group, plural_kinds, scoped_kind
+from covillm.grounding.ellipsis import (
+    complete_kinds,
+    distribute_pairs,
+    names_a_group,
+    plural_kinds,
+    scoped_kind,
+)
 from covillm.grounding.instructed import Instructing
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
@@ -71,7 +77,8 @@ class Grounder(Instructing):
 
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
-        tokens = list_markers(counting_scope(complete_kinds(tokenize(message, self.vocab))))
+        tokens = list_markers(counting_scope(complete_kinds(distribute_pairs(
+            tokenize(message, self.vocab)))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     def _compared(self, m: Mention, full: list[str]) -> tuple[str | None, Issue | None]:

@@ -208,7 +208,8 @@ class Reading(Ordering):
                 rank = c.ranks[0] if c.ranks else None
                 told = (_told_by_ordinal(rank, facts)
                         if rank is not None and rank > 0 and not c.mentions and not located
-                        and not c.numbers and {"one", "part", "piece"} & set(c.tokens) else None)
+                        and not c.numbers and ({"one", "part", "piece"} & set(c.tokens)
+                                               or c.tokens[-2:-1] == ["the"]) else None)
                 if told is not None:
                     # "the third part of the top row is X ... assemble the third one": the part
                     # that rank named, not the third step; "the third one first": then the
