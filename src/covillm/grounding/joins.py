@@ -27,6 +27,20 @@ def near_side(loc: Locator) -> None:
         loc.relation, loc.h = f"{loc.h}of", None
 
 
+_ORDER_WORDS = frozenset({"then", "before", "after", "finally", "order", "first", "last"})
+
+
+def describes(c: Clause) -> bool:
+    """Whether a clause that reads as an instruction only describes: a numbered step that places a
+    part ("2. The big gear is the rightmost part.") or a sort said of how parts lie ("the two gears
+    are on the diagonal from top left to bottom right: ...")."""
+    if not c.linker or c.position is not None or set(c.tokens) & (VERBS | _ORDER_WORDS):
+        return False
+    if c.list_marker is not None:
+        return bool(c.mentions) and not c.locator.empty
+    return c.sort is not None
+
+
 def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     """Join the clauses of one message that describe one part (module docstring), in place."""
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
@@ -52,6 +66,8 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             c.instr = True
     for c, _ in clauses:
         near_side(c.locator)
+        if describes(c):
+            c.instr = False
         if (c.instr and c.tokens[0] == "then" and ":" in c.tokens and c.linker
                 and not c.locator.empty and c.mentions and c.position is None
                 and not set(c.tokens) & VERBS and not {"before", "after"} & set(c.tokens)):

@@ -21,7 +21,7 @@ from covillm.grounding.language import (
     Superlative,
 )
 from covillm.grounding.locator import Locator
-from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at
+from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at, start_side_at
 from covillm.grounding.vocabulary import (
     LINKERS,
     ORDINALS,
@@ -41,7 +41,6 @@ _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
-_ORDER_WORDS = frozenset({"then", "before", "after", "finally", "order"})
 
 
 @dataclass
@@ -222,6 +221,12 @@ class ClauseParser:
                 else:
                     self.mentions.append(m)
                     self.last = m
+            elif t == "after" and self.at(-1) in ("part", "one", "piece") and self.at(1) in (
+                    "it", "that", "this"):
+                self.unknown.append("the part after it")  # a place the words do not fix
+                self.i += 2
+            elif t == "from" and self._sort_from_side():
+                pass
             elif t in ("before", "after"):
                 # "X after Y": Y first; "after X, Y" keeps the text order; "before X, Y": Y first
                 if self.mentions or self.loc.remaining:
@@ -255,18 +260,20 @@ class ClauseParser:
                 self.i += 1
             else:
                 self.i += 1
-        if (self.list_marker is not None and self.linker and self.mentions and not loc.empty
-                and self.position is None and not set(self.t) & (VERBS | _ORDER_WORDS)):
-            self.instr = False  # "2. The big gear is the rightmost part.": a numbered description
         loc.rank_within_side()
-        if (self.sort and self.linker and self.position is None and self.list_marker is None
-                and not set(self.t) & (VERBS | _ORDER_WORDS | {"first", "last"})):
-            self.instr = False  # "the two gears are on the diagonal from top left to ...:" says
-            # how the parts lie, not what to do
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
                       self.asides, self.numbers, self.last, negated, self.sort,
                       tuple(self.ranks), self.place_negated)
+
+    def _sort_from_side(self) -> bool:
+        """A group's start said alone (:func:`~covillm.grounding.sorts.start_side_at`)."""
+        got = start_side_at(self.t, self.i)
+        if got is None:
+            return False
+        self.instr, self.sort = True, got[0]
+        self.i += got[1]
+        return True
 
     def _place_follows(self) -> bool:
         """Whether a place comes right after the cursor's "not" ("not on the left")."""

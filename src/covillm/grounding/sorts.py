@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from covillm.grounding.vocabulary import PluralNoun
+
 SIDES = frozenset({"left", "right", "top", "bottom", "middle"})
 SIZE_ENDS = frozenset({"biggest", "smallest", "big", "small"})
 _TO = ("to", "->", "towards", "through")
@@ -44,3 +46,18 @@ def sort_phrase_at(t: Sequence[str], i: int) -> tuple[str, int] | None:
     if at(j) not in ends or (at(0) in ("small", "medium", "big") and at(j + 1) in _NOUNS):
         return None
     return at(0), j + 1
+
+
+_GROUPS = frozenset({"them", "all", "both", "everything"})
+
+
+def start_side_at(t: Sequence[str], i: int) -> tuple[str, int] | None:
+    """ "Assemble the gears from the right": "from (the) <side>" at ``t[i]`` that ends the clause,
+    after a group (a plural kind, "them", "all", "both"), is where the order starts; the side and
+    the tokens it spans, or ``None``."""
+    j = 2 if i + 1 < len(t) and t[i + 1] == "the" else 1
+    if i + j >= len(t) or t[i + j] not in ("left", "right", "top", "bottom") or i + j + 1 != len(t):
+        return None
+    if not any(isinstance(x, PluralNoun) or x in _GROUPS for x in t[:i]):
+        return None
+    return t[i + j], j + 1

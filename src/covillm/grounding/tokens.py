@@ -114,6 +114,18 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append(at(i + 2) + "of")
             i += 4 if at(i + 3) == "of" else 5
             continue
+        if (t in ("on", "to", "at") and at(i + 1) == "its"
+                and at(i + 2) in ("lower", "bottom", "upper", "top")
+                and at(i + 3) in ("left", "right")):
+            up = "above" if at(i + 2) in ("upper", "top") else "below"
+            out.extend([up + at(i + 3), "it"])  # "to its lower right": below and right of it
+            i += 4
+            continue
+        if at(i) == "its" and at(i + 1) in ("neighbour", "neighbor") and at(i + 2) == "on" and (
+                at(i + 3) == "the" and at(i + 4) in ("left", "right")):
+            out.extend([at(i + 4) + "of", "it"])  # "its neighbour on the left": left of it
+            i += 5
+            continue
         if t in ("on", "to") and at(i + 1) == "its" and at(i + 2) in ("right", "left"):
             out.extend([at(i + 2) + "of", "it"])  # "on its right": right of the part just named
             i += 4 if at(i + 3) == "side" else 3
