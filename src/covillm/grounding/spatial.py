@@ -134,21 +134,27 @@ def _best(scored: list[tuple[float, int]], margin: float) -> list[int]:
     return [i for s, i in scored if s - scored[0][0] <= margin]
 
 
+def anchor(points: Sequence[Point], horizontal: str | None, vertical: str | None
+           ) -> tuple[float, float]:
+    """The anchor a place names on the parts' bounding box: a side's edge on each axis it names,
+    the box centre on an axis it does not; "the middle" (neither) is the parts' mean, which a lone
+    outlier (one part above a row) moves less than it moves the box centre."""
+    if horizontal is None and vertical is None:
+        return sum(p.u for p in points) / len(points), sum(p.v for p in points) / len(points)
+    u0, u1 = min(p.u for p in points), max(p.u for p in points)
+    v0, v1 = min(p.v for p in points), max(p.v for p in points)
+    return ({"left": u0, "right": u1}.get(horizontal or "middle", (u0 + u1) / 2),
+            {"top": v0, "bottom": v1}.get(vertical or "middle", (v0 + v1) / 2))
+
+
 def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | None,
              margin: float = MARGIN_PX) -> list[int]:
     """Nearest to an anchor on the parts' bounding box (see module docstring)."""
     if not points:
         return []
-    u0, u1 = min(p.u for p in points), max(p.u for p in points)
-    v0, v1 = min(p.v for p in points), max(p.v for p in points)
-    au = {"left": u0, "right": u1}.get(horizontal or "middle", (u0 + u1) / 2)
-    av = {"top": v0, "bottom": v1}.get(vertical or "middle", (v0 + v1) / 2)
-    cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
-    if horizontal is None and vertical is None:
-        # "the middle one": nearest the parts' mean, which a lone outlier (one part above a
-        # row) moves less than it moves the box centre
-        au = sum(p.u for p in points) / len(points)
-        av = sum(p.v for p in points) / len(points)
+    au, av = anchor(points, horizontal, vertical)
+    cu = (min(p.u for p in points) + max(p.u for p in points)) / 2
+    cv = (min(p.v for p in points) + max(p.v for p in points)) / 2
     # a corner holds only parts on its side of the middle on both axes: an empty corner of an
     # L-shaped layout is no part's place
     inside = [p for p in points
@@ -160,14 +166,11 @@ def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | No
 
 def nearest_to_anchor(points: Sequence[Point], horizontal: str | None, vertical: str | None,
                       n: int) -> list[int]:
-    """The ``n`` parts nearest the anchor :func:`anchored` uses ("the two in the middle"), or
-    none when the ``n``-th and the next are level (within ``TOL_PX``)."""
+    """The ``n`` parts nearest the :func:`anchor` ("the two in the middle"), or none when the
+    ``n``-th and the next are level (within ``TOL_PX``)."""
     if not points or n <= 0 or n > len(points):
         return []
-    u0, u1 = min(p.u for p in points), max(p.u for p in points)
-    v0, v1 = min(p.v for p in points), max(p.v for p in points)
-    au = {"left": u0, "right": u1}.get(horizontal or "", sum(p.u for p in points) / len(points))
-    av = {"top": v0, "bottom": v1}.get(vertical or "", sum(p.v for p in points) / len(points))
+    au, av = anchor(points, horizontal, vertical)
     ranked = sorted(points, key=lambda p: math.hypot(p.u - au, p.v - av))
     dist = [math.hypot(p.u - au, p.v - av) for p in ranked]
     if n < len(ranked) and dist[n] - dist[n - 1] <= TOL_PX:
