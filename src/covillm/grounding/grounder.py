@@ -91,8 +91,7 @@ class Grounder(Instructing):
                 IssueCode.AMBIGUOUS_REFERENCE,
                 f"'the {'smaller' if m.size == 'small' else 'bigger'} {kind.text}' compares two "
                 f"parts, but you named {len(fits)} that fit. Which one do you mean?")
-        area = {n: self.catalog.get(n).footprint[0] * self.catalog.get(n).footprint[1]
-                for n in fits}
+        area = {n: self._footprint(n) for n in fits}
         a, b = sorted(fits, key=lambda n: area[n])
         if area[a] == area[b]:
             return None, Issue(IssueCode.AMBIGUOUS_REFERENCE,

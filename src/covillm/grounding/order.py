@@ -232,6 +232,11 @@ class Ordering:
         order = sorted(pts, key=key)
         return order, any(abs(key(b) - key(a)) <= self.tol for a, b in itertools.pairwise(order))
 
+    def _footprint(self, name: str) -> float:
+        """The catalog footprint ``w·h`` (m²) that orders parts by size."""
+        w, h = self.catalog.get(name).footprint
+        return w * h
+
     def _mention_rank(self, name: str, facts: list[Fact]) -> tuple[int, int]:
         for i, f in enumerate(facts):
             if f.component == name:
@@ -257,8 +262,7 @@ class Ordering:
             sign = -1.0 if start in ("biggest", "big") else 1.0
             key = {}
             for n in names:
-                w, h = self.catalog.get(n).footprint
-                key[n] = sign * w * h
+                key[n] = sign * self._footprint(n)
         return sorted(names, key=lambda n: key[n])
 
     def _around(self, names: list[str], assign: dict[str, int],
