@@ -81,3 +81,12 @@ def test_the_middle_is_nearest_the_parts_mean() -> None:
     pts = [Point(1, 100, 300, 1.0), Point(2, 320, 290, 1.0), Point(3, 540, 305, 1.0),
            Point(4, 320, 60, 1.0)]
     assert spatial.anchored(pts, None, None) == [2]
+
+
+def test_isolated_is_the_part_farthest_from_its_nearest_neighbour() -> None:
+    pts = [Point(1, 100, 200, 1.0), Point(2, 180, 260, 1.0), Point(3, 120, 330, 1.0),
+           Point(4, 560, 250, 1.0)]
+    assert spatial.isolated(pts) == [4]
+    row = [Point(i, 100.0 * i, 240, 1.0) for i in range(1, 5)]
+    assert spatial.isolated(row) == [1, 2, 3, 4]  # evenly spaced: none stands apart
+    assert spatial.isolated(pts[:2]) == [1, 2]

@@ -197,9 +197,11 @@ class Grounder(Instructing):
             elif not seq and (ORDER_ALL.search(text) or sort):
                 all_parts = True
                 ordered = bool(IN_ORDER.search(text) or sort) and not ANY_ORDER.search(text)
-            elif not seq and (IN_ORDER.search(text) or ORDER_NAMED.search(text)):
+            elif not seq and (IN_ORDER.search(text) or ORDER_NAMED.search(text)
+                              or REVERSED.search(text)):
                 named_in_order = True  # "assemble them in that order": what was named, as named
-                ordered = bool(IN_ORDER.search(text)) and not ANY_ORDER.search(text)
+                ordered = bool(IN_ORDER.search(text) or REVERSED.search(text)) and (
+                    not ANY_ORDER.search(text))
 
         # bare answers ("part 4") bind to the first instructed part not yet placed
         names_in_items: list[str] = []
@@ -278,6 +280,8 @@ class Grounder(Instructing):
             instructed = sorted(assign, key=lambda c: self._mention_rank(c, facts))
             if named_in_order and sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)
+            elif named_in_order and REVERSED.search(order_text):
+                instructed = instructed[::-1]  # "assemble in reverse order": as named, reversed
         elif quantified and seq:
             # "assemble both, gear first": the items only order some of the named parts
             named = sorted(assign, key=lambda c: self._mention_rank(c, facts))

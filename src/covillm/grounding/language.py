@@ -28,7 +28,9 @@ several = ambiguous):
   (``measure="height"``: an :class:`Extreme` towards the top or bottom); ``within`` limits it to
   one kind of part ("the largest pin");
 - :class:`Remaining`: the set complement, "the remaining one" / "the other one": the one
-  detection no other reference of the request takes.
+  detection no other reference of the request takes;
+- :class:`Isolated`: the part by itself, "the one on its own", "the part farthest from the
+  others": the one whose nearest neighbour is farthest.
 
 Orders: :class:`ExplicitOrder` (a list, "in that order", numbered lists, first/then/finally),
 :class:`SortOrder` (by a side: "from left to right"; by size: "from big to small"),
@@ -204,7 +206,14 @@ class Remaining:
     """"The remaining one", "the other one": the detection no other reference takes."""
 
 
-Selector = ExplicitId | Extreme | Ordinal | Region | RowMember | Relation | Superlative | Remaining
+@dataclass(frozen=True)
+class Isolated:
+    """"The one by itself": the part whose nearest neighbour is farthest,
+    :math:`\\arg\\max_i \\min_{j \\ne i} \\lVert p_i - p_j \\rVert` (a margin to the runner-up)."""
+
+
+Selector = (ExplicitId | Extreme | Ordinal | Region | RowMember | Relation | Superlative
+            | Remaining | Isolated)
 
 
 @dataclass(frozen=True)
@@ -212,7 +221,7 @@ class Reference:
     """A part as the operator points at it: an optional mention and selectors that all hold.
 
     At most one *pick* (:class:`Extreme`, :class:`Ordinal`, :class:`Region`,
-    :class:`Superlative`) per reference; :class:`RowMember` and a directional
+    :class:`Superlative`, :class:`Isolated`) per reference; :class:`RowMember` and a directional
     :class:`Relation` narrow the candidates it picks from.
     """
 
@@ -220,7 +229,7 @@ class Reference:
     selectors: tuple[Selector, ...] = field(default_factory=tuple)
 
 
-PICKS = (Extreme, Ordinal, Region, Superlative)
+PICKS = (Extreme, Ordinal, Region, Superlative, Isolated)
 
 
 # ---------------------------------------------------------------- orders
@@ -291,6 +300,8 @@ def describe(sel: Selector) -> str:
         nth = "" if sel.k == 1 else f"{ordinal_word(sel.k)} "
         kind = f" {sel.within}" if sel.within else ""
         return nth + ("biggest" if sel.largest else "smallest") + kind
+    if isinstance(sel, Isolated):
+        return "the part by itself"
     return "the remaining one"
 
 

@@ -1,8 +1,9 @@
 """Every spatial constraint one clause puts on a part, and how later words refine it.
 
 A :class:`Locator` holds what the words said (an id, sides, an ordinal, a row or column, a
-relation to other parts, a size rank, "the remaining one"); :attr:`Locator.selectors` turns it
-into the typed selectors of :mod:`covillm.grounding.language` that the resolver reads.
+relation to other parts, a size rank, "the remaining one", "the one by itself");
+:attr:`Locator.selectors` turns it into the typed selectors of
+:mod:`covillm.grounding.language` that the resolver reads.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import dataclass, field
 from covillm.grounding.language import (
     ExplicitId,
     Extreme,
+    Isolated,
     Mention,
     Ordinal,
     Reference,
@@ -42,12 +44,13 @@ class Locator:
     refs: list[Mention | int] = field(default_factory=list)
     size: tuple[bool, int] | None = None
     remaining: bool = False
+    isolated: bool = False
 
     @property
     def empty(self) -> bool:
         return (self.id is None and self.h is None and self.v is None and self.ordinal is None
                 and self.line is None and self.relation is None and self.size is None
-                and not self.remaining)
+                and not self.remaining and not self.isolated)
 
     @property
     def selectors(self) -> tuple[Selector, ...]:
@@ -82,6 +85,8 @@ class Locator:
             return Extreme(Side(side))
         if self.size is not None:
             return Superlative(self.size[0], self.size[1])
+        if self.isolated:
+            return Isolated()
         return None
 
     @property

@@ -22,6 +22,7 @@ from covillm.grounding.language import (
 )
 from covillm.grounding.locator import Locator
 from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at, start_side_at
+from covillm.grounding.tokens import ALONE
 from covillm.grounding.vocabulary import (
     LINKERS,
     ORDINALS,
@@ -195,6 +196,10 @@ class ClauseParser:
                     self.i += 1
             elif t in ORDINALS or t == "last":
                 self._ordinal()
+            elif t == ALONE:
+                loc.isolated = True
+                loc.words.append("by itself")
+                self.i += 1
             elif t in ("biggest", "smallest"):
                 loc.size = (t == "biggest", 1)
                 loc.words.append(t)

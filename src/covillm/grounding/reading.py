@@ -9,7 +9,14 @@ from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.joins import join_clauses
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
-from covillm.grounding.order import IN_ORDER, ORDER_ALL, ORDER_NAMED, ORDER_REST, Ordering
+from covillm.grounding.order import (
+    IN_ORDER,
+    ORDER_ALL,
+    ORDER_NAMED,
+    ORDER_REST,
+    REVERSED,
+    Ordering,
+)
 from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
@@ -70,6 +77,7 @@ class Reading(Ordering):
         prev_locator: Locator | None = None  # the place the clause before said
         prev_sentence = sentence_no = 0
         prev_clause: Clause | None = None
+        layout = False
         for c, opener in clauses:
             if opener in SENTENCE:
                 sentence_no += 1
@@ -77,6 +85,9 @@ class Reading(Ordering):
                 continue  # "..., not part 1": the correction itself says where it is
             if opener in SENTENCE:
                 scope = None
+                # "There is a cluster of three on the left and one part by itself on the right.":
+                # how the parts lie, no part's name
+                layout = c.tokens[0] == "there" and c.tokens[1:2] in (["is"], ["are"])
             for m in c.mentions:
                 if m.unknown:
                     _, iss = resolve(m)
@@ -191,7 +202,7 @@ class Reading(Ordering):
                   and facts[-1].msg == k and facts[-1].locator is prev_locator
                   and c.locator.relation is None and c.locator.id is None):
                 facts[-1].locator = facts[-1].locator.refined_by(c.locator)  # "top, in the middle"
-            elif located and not c.mentions and not instr:
+            elif located and not c.mentions and not instr and not layout:
                 bare.append((k, c.locator))
             elif (len(targets) == 1 and c.linker and not located and not instr
                   and (earlier := _completed(targets[0], facts, k)) is not None):
@@ -273,7 +284,7 @@ class Reading(Ordering):
         whole = " ".join(" ".join(c.tokens) for c, _ in clauses)
         sorted_by = any(c.sort and id(c) not in listed for c, _ in clauses)
         if items or sorted_by or ((ORDER_ALL.search(whole) or IN_ORDER.search(whole)
-                                   or ORDER_NAMED.search(whole))
+                                   or ORDER_NAMED.search(whole) or REVERSED.search(whole))
                                   and any(c.instr for c, _ in clauses)):
             instr_msgs.append((k, items))
         for c, _ in clauses:
@@ -360,11 +371,11 @@ def _along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
 
 def _group_line(c: Clause) -> tuple[str, str] | None:
     """The row or column a clause names as a group by one side only: "the two parts in the
-    back" (the top row), "the two on the left" (the left column)."""
+    back" (the top row), "the two on the left", "the left-hand pair" (the left column)."""
     loc = c.locator
     if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
         return None
-    if not (c.asides or any(t in ("two", "three", "both") for t in c.tokens)):
+    if not (c.asides or any(t in ("two", "three", "both", "pair") for t in c.tokens)):
         return None
     if loc.v in ("top", "bottom") and loc.h is None:
         return ("row", loc.v)

@@ -17,6 +17,7 @@ from covillm.grounding.language import (
     PICKS,
     ExplicitId,
     Extreme,
+    Isolated,
     Mention,
     Ordinal,
     Region,
@@ -261,6 +262,8 @@ def _pick(sel: Selector, cands: list[spatial.Point], tol: float, margin: float) 
         return spatial.extreme(cands, sel.side, tol)
     if isinstance(sel, Superlative):
         return spatial.by_size(cands, sel.largest, min(sel.k, len(cands)))
+    if isinstance(sel, Isolated):
+        return spatial.isolated(cands, margin)
     return [p.id for p in cands]
 
 

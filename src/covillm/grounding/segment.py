@@ -3,12 +3,12 @@
 A clause ends at ``. ; ! ? , / |``, a line break, "and", "then", "finally" or "except" (outside
 brackets);
 "between A and B" keeps its "and" as ``&``. A numbered item ("1.", "2)", "step 3:") opens a
-clause of its own.
+clause of its own; a heading that names one side ("On the left:") becomes that side's line.
 """
 
 from __future__ import annotations
 
-from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, PluralNoun
 
 SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&", "except"}
 SENTENCE = {".", ";", "!", "?", "\n"}
@@ -46,6 +46,13 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             out.append((cur, opener))
             cur, opener = [], ","
             continue
+        side = _side_heading(cur, tokens[i + 1:]) if t == ":" and depth <= 0 else None
+        if side is not None:
+            # "On the left there are three parts stacked: A at the top, ...", "The gears are on
+            # the left: ...": the line on that side, for the rest of the sentence
+            out.append((["the", side, "column" if side in ("left", "right") else "row"], opener))
+            cur, opener = [], ","
+            continue
         if t in SEP and depth <= 0:
             if cur:
                 out.append((cur, opener))
@@ -60,6 +67,35 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
     if cur:
         out.append((cur, opener))
     return out
+
+
+_HEADING_SIDES = frozenset({"left", "right", "top", "bottom"})
+_NOT_HEADING = frozenset({"row", "column", "from", "to", "middle", "everything", "all", "small",
+                          "medium", "big", "biggest", "smallest", "rightof", "leftof", "above",
+                          "below", "near", "between", "opposite", "last", "alone", "except"})
+
+
+def _side_heading(cur: list[str], after: list[str]) -> str | None:
+    """The side a heading before ":" names alone ("on the left there are three parts", "the gears
+    are at the back"), or ``None``. The heading has exactly one side, no verb, ordinal, size,
+    relation, line or part named in the singular (a kind said in the plural is its topic, but
+    "the two at the top are pins:" is a group with its kind, read as such), and the first item
+    ``after`` it places its part of its own ("Left: the big pin." and "The lowest part: the
+    medium gear, ..." are a place and its part)."""
+    sides = [t for t in cur if t in _HEADING_SIDES]
+    if len(sides) != 1 or set(cur) & (VERBS | _NOT_HEADING) or any(t in ORDINALS for t in cur):
+        return None
+    kinds = [t for t in cur if t in _NOUN]
+    if any(not isinstance(t, PluralNoun) for t in kinds) or (
+            kinds and set(cur) & {"two", "three", "four", "both", "pair"}):
+        return None
+    end = next((j for j, t in enumerate(after) if t in SEP), len(after))
+    if not set(after[:end]) & _PLACED:
+        return None
+    return sides[0]
+
+
+_PLACED = _HEADING_SIDES | {"middle", "rightof", "leftof", "above", "below", "near", "between"}
 
 
 _ASSEMBLE = frozenset({"assemble", "install", "insert", "put", "mount", "do", "start", "begin"})

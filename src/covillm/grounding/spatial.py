@@ -19,7 +19,8 @@ Selectors:
   reference), with a margin to the runner-up;
 - ``nearest``: next to / beside / closest to a reference;
 - ``between``: a part whose projection on the segment A-B falls inside it, nearest the segment;
-- ``by_size``: biggest or smallest image area (k-th), areas within 10 % count as equal.
+- ``by_size``: biggest or smallest image area (k-th), areas within 10 % count as equal;
+- ``isolated``: the part by itself, farthest from its nearest neighbour, clearly so.
 """
 
 from __future__ import annotations
@@ -223,6 +224,22 @@ def relation(points: Sequence[Point], ref: Point, direction: str, tol: float = T
         if across <= along:
             cone.append((score, p.id))
     return _best(cone or half, margin)
+
+
+ISOLATION_RATIO = 1.5
+"""How much farther the lone part's nearest neighbour must be than any other part's."""
+
+
+def isolated(points: Sequence[Point], margin: float = MARGIN_PX) -> list[int]:
+    """The part by itself: with :math:`d_i = \\min_{j \\ne i} \\lVert p_i - p_j \\rVert`, the
+    part of largest :math:`d_i`, and with it every part whose :math:`d_i` is within ``margin`` or
+    :data:`ISOLATION_RATIO` of it (then the place is ambiguous: no part stands clearly apart)."""
+    if len(points) < 3:
+        return [p.id for p in points]  # one part is trivially alone; two are alone together
+    d = {p.id: min(math.hypot(p.u - q.u, p.v - q.v) for q in points if q.id != p.id)
+         for p in points}
+    best = max(d.values())
+    return sorted(i for i, di in d.items() if best - di <= margin or di * ISOLATION_RATIO > best)
 
 
 def nearest(points: Sequence[Point], ref: Point, margin: float = MARGIN_PX) -> list[int]:

@@ -80,6 +80,47 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     return _phrases(words, vocab)
 
 
+ALONE = "alone"
+"""The token of a part said to stand by itself (:class:`~covillm.grounding.language.Isolated`)."""
+
+_ALONE_WORDS = frozenset({"alone", "lone", "isolated", "solitary", "standalone"})
+_AWAY_WORDS = frozenset({"farthest", "furthest", "far", "farther", "further", "away", "apart",
+                         "separate", "separated"})
+
+
+def _isolation(w: list[str], i: int) -> int:
+    """How many tokens at ``w[i]`` say that a part stands by itself (0: none): "by itself", "on
+    its own", "all alone", "lone", "(the one) farthest / away / apart from the others (rest)"."""
+    def at(k: int) -> str:
+        return w[k] if 0 <= k < len(w) else ""
+
+    if w[i] in _ALONE_WORDS:
+        return 1
+    if w[i] == "all" and at(i + 1) == "alone":
+        return 2
+    if w[i] in ("by", "near") and at(i + 1) == "itself":
+        return 2
+    if w[i] in ("on", "of") and at(i + 1) == "its" and at(i + 2) == "own":
+        return 3
+    if w[i] not in _AWAY_WORDS:
+        return 0
+    j = i + 1
+    if at(j) == "away":
+        j += 1
+    if at(j) != "from":
+        return 0
+    j += 1
+    if at(j) == "all":
+        j += 1
+    if at(j) != "the":
+        return 0
+    if at(j + 1) in ("others", "rest"):
+        return j + 2 - i
+    if at(j + 1) == "other" and at(j + 2) in ("part", "one", "piece"):
+        return j + 3 - i
+    return 0
+
+
 def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
     out: list[str] = []
     i = 0
@@ -90,6 +131,11 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
 
     while i < n:
         t = w[i]
+        lone = _isolation(w, i)
+        if lone:  # "by itself", "on its own", "farthest from the others": one token
+            out.append(ALONE)
+            i += lone
+            continue
         # depth: the operator stands at the bottom edge (covillm.grounding.language)
         depth = _depth(w, i)
         if depth is not None:
