@@ -32,6 +32,7 @@ from covillm.grounding.ellipsis import (
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
+from covillm.grounding.joins import the_line_again
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
 from covillm.grounding.order import (
@@ -109,6 +110,7 @@ class Grounder(Instructing):
         by_id = {p.id: p for p in points}
         issues: list[Issue] = []
         parsed = [self.clauses(m) for m in messages]
+        the_line_again(parsed)
 
         # every fully named part, for the short mentions
         full: list[str] = []
@@ -353,8 +355,11 @@ class Grounder(Instructing):
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
         # parts placed but left out of ``assign`` were contradicted: that question is asked already
-        contradicted = {f.component for f in facts
-                        if f.component and f.ids and len(f.ids) == 1 and f.component not in assign}
+        # (a fact a later message superseded is no contradiction: "wait no, the middle one is the
+        # pin" takes the gear's place back, and the gear is then unplaced)
+        contradicted = {f.component for idx, f in enumerate(facts)
+                        if f.component and f.ids and len(f.ids) == 1 and f.component not in assign
+                        and idx not in superseded}
         for want in instructed:
             if want not in assign and want not in contradicted and not any(
                 f.component == want and f.pending for f in facts
@@ -393,6 +398,8 @@ class Grounder(Instructing):
                 IssueCode.NO_INSTRUCTION,
                 f"Which parts should I assemble, and in which order? So far you named "
                 f"{named_text}."))
+        issues.extend(Issue(IssueCode.UNNAMED_INSTRUCTED, f"Which part is the {n}?")
+                      for n in instructed if n not in assign and not issues)  # never unplaced
         issues = dedupe(issues)
         cues = Cues(assignments=dict(assign), instructed=tuple(instructed), ordered=ordered,
                     all_parts=all_parts, issues=tuple(issues), left_out=tuple(sorted(left_out)))

@@ -117,3 +117,25 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                                       for r in c.locator.refs]
                 nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"
                 near_side(nxt.locator)  # "next to it, on the right, is Y": right of it
+
+
+_THE = frozenset({"the", "that", "this", "same"})
+
+
+def the_line_again(parsed: list[list[tuple[Clause, str]]]) -> None:
+    """ "Left column, from far to near: A, B, C." … "Assemble the column from near to far": a row
+    or column said with no side or number is the last line of that kind named before, in this
+    message or an earlier one (in place; nothing changes when none was)."""
+    said: dict[str, tuple[str, str | int]] = {}
+    for clauses in parsed:
+        for c, _ in clauses:
+            line = c.locator.line
+            if line is not None:
+                said[line[0]] = line
+                continue
+            for a, b in itertools.pairwise(c.tokens):
+                if a in _THE and b in ("row", "column") and b in said and (
+                        c.instr and not c.mentions and c.locator.empty):
+                    c.locator.line = said[b]
+                    c.locator.words.append(f"the {said[b][1]} {b}")
+                    break

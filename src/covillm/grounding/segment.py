@@ -50,7 +50,11 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
         if side is not None:
             # "On the left there are three parts stacked: A at the top, ...", "The gears are on
             # the left: ...": the line on that side, for the rest of the sentence
-            out.append((["the", side, "column" if side in ("left", "right") else "row"], opener))
+            if any(w in _NOUN for w in cur) and set(cur) & _GROUP:
+                out.append((cur, opener))  # "the pair at the top are both round pins:": a group
+            else:
+                out.append((["the", side, "column" if side in ("left", "right") else "row"],
+                            opener))
             cur, opener = [], ","
             continue
         if t in SEP and depth <= 0:
@@ -78,23 +82,25 @@ _NOT_HEADING = frozenset({"row", "column", "from", "to", "middle", "everything",
 def _side_heading(cur: list[str], after: list[str]) -> str | None:
     """The side a heading before ":" names alone ("on the left there are three parts", "the gears
     are at the back"), or ``None``. The heading has exactly one side, no verb, ordinal, size,
-    relation, line or part named in the singular (a kind said in the plural is its topic, but
-    "the two at the top are pins:" is a group with its kind, read as such), and the first item
-    ``after`` it places its part of its own ("Left: the big pin." and "The lowest part: the
-    medium gear, ..." are a place and its part)."""
+    relation, line or part named in the singular (a kind said in the plural is its topic, and
+    then the items name their parts with a noun of their own), and the first item ``after`` it
+    places its part of its own ("Left: the big pin." and "The lowest part: the medium gear, ..."
+    are a place and its part)."""
     sides = [t for t in cur if t in _HEADING_SIDES]
     if len(sides) != 1 or set(cur) & (VERBS | _NOT_HEADING) or any(t in ORDINALS for t in cur):
         return None
     kinds = [t for t in cur if t in _NOUN]
-    if any(not isinstance(t, PluralNoun) for t in kinds) or (
-            kinds and set(cur) & {"two", "three", "four", "both", "pair"}):
+    if any(not isinstance(t, PluralNoun) for t in kinds):
         return None
     end = next((j for j, t in enumerate(after) if t in SEP), len(after))
     if not set(after[:end]) & _PLACED:
         return None
+    if kinds and not set(after[:end]) & (_NOUN | {"one", "part"}):
+        return None  # "the two at the top are pins: big circular on the left": the kind ends it
     return sides[0]
 
 
+_GROUP = frozenset({"two", "three", "four", "both", "pair"})
 _PLACED = _HEADING_SIDES | {"middle", "rightof", "leftof", "above", "below", "near", "between"}
 
 

@@ -143,10 +143,10 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += depth[1]
             continue
         # "right next to", "just above", "directly below": intensifiers of a relation
-        if t in ("right", "just", "directly", "immediately", "straight") and at(i + 1) in (
+        if t in ("right", "just", "directly", "immediately", "straight") and (at(i + 1) in (
             "next", "above", "below", "under", "beneath", "underneath", "beside", "over", "by",
-            "near", "adjacent",
-        ):
+            "near", "adjacent", "behind",
+        ) or (at(i + 1), at(i + 2)) == ("in", "front")):
             i += 1
             continue
         # the board's destinations are not parts: "the big shaft", "its hole"
@@ -344,6 +344,8 @@ def _depth(w: list[str], i: int) -> tuple[str, int] | None:
             return None
         return Side.TOP.value, 2 if nxt in ("away", "end", "side", "edge") else 1
     if t in NEAR_WORDS:
+        if nxt in ("to", "towards", "toward") and after in FAR_WORDS:
+            return Side.BOTTOM.value, 1  # "from near to far": from the front
         if nxt in OPERATOR_WORDS:
             return Side.BOTTOM.value, 2
         if nxt == "to" and after in OPERATOR_WORDS:

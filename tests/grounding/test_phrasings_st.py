@@ -1,0 +1,52 @@
+"""Phrasings met at first contact with sets S and T (written by a session that never saw the
+grounder), each fixed as a general rule; the first four were wrong plans at first contact."""
+
+from __future__ import annotations
+
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import vocabulary_for
+from tests.grounding.grounding_helpers import CATALOG, scene, steps
+
+COLUMN3 = scene((1, "medium gear", 320, 100), (2, "big circular pin", 330, 240),
+                (3, "small gear", 315, 380))
+GRID = scene((1, "big gear", 130, 120), (2, "small rectangular pin", 320, 125),
+             (3, "medium circular pin", 510, 115), (4, "medium gear", 140, 350),
+             (5, "small circular pin", 320, 355), (6, "big rectangular pin", 500, 345))
+LEFT_COLUMN = scene((1, "small gear", 150, 100), (2, "medium circular pin", 155, 240),
+                    (3, "big rectangular pin", 145, 380), (4, "big gear", 480, 240))
+SCATTER = scene((1, "small circular pin", 280, 80), (2, "medium circular pin", 400, 90),
+                (3, "big gear", 120, 330), (4, "small gear", 330, 300),
+                (5, "big rectangular pin", 540, 400))
+
+
+def _tokens(text: str) -> list[str]:
+    return tokenize(text, vocabulary_for(CATALOG))
+
+
+def test_a_correction_in_a_later_message_takes_the_place_back() -> None:
+    assert _tokens("wait no")[0] == "wait"  # not "repaired" into the verb "want"
+    first = ("the medium gear is at the top and the small gear uh that's the one in the middle, "
+             "assemble the small gear then the medium gear")
+    assert steps(COLUMN3, first) == [("small gear", 2), ("medium gear", 1)]
+    # the middle one is now the pin: the small gear has no place left, so ask (never crash)
+    assert steps(COLUMN3, first, "wait no the middle one is the round pin the big one") is None
+
+
+def test_right_behind_is_an_intensified_relation() -> None:
+    assert "right" not in _tokens("the one right behind it")
+    said = ("the one in the middle of the front row is the small round pin and the one right "
+            "behind it is the small square pin yeah do the square one first")
+    assert steps(GRID, said) == [("small rectangular pin", 2), ("small circular pin", 5)]
+
+
+def test_the_column_said_again_is_the_column_named_before() -> None:
+    assert _tokens("from near to far")[:4] == ["from", "bottom", "to", "top"]
+    listing = "Left column, from far to near: small gear, medium round pin, big rectangular pin."
+    assert steps(LEFT_COLUMN, listing, "Assemble the column from near to far.") == [
+        ("big rectangular pin", 3), ("medium circular pin", 2), ("small gear", 1)]
+
+
+def test_a_group_heading_with_its_kind_scopes_its_items() -> None:
+    said = ("The pair at the top are both round pins: the small one is on the left, the medium "
+            "one on the right. Assemble the medium round pin, then the small one.")
+    assert steps(SCATTER, said) == [("medium circular pin", 2), ("small circular pin", 1)]
