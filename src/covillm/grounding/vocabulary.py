@@ -118,7 +118,7 @@ COMMON = {
     "looking", "look", "camera", "view", "robot", "arm", "assembled", "installed",
     "line", "lined", "diagonal", "diagonally", "across", "stacked", "whole", "entire", "sized",
     "along", "apart", "except", "excluding", "besides",
-    "wait", "hold", "uh", "um", "uhm", "erm", "hmm", "oops", "yeah", "yep", "alright", "right",
+    "wait", "hold", "uh", "um", "uhm", "erm", "hmm", "oops", "yeah", "yep", "alright",
 }
 
 
