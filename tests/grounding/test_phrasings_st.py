@@ -50,3 +50,36 @@ def test_a_group_heading_with_its_kind_scopes_its_items() -> None:
     said = ("The pair at the top are both round pins: the small one is on the left, the medium "
             "one on the right. Assemble the medium round pin, then the small one.")
     assert steps(SCATTER, said) == [("medium circular pin", 2), ("small circular pin", 1)]
+
+
+LONE = scene((1, "big rectangular pin", 300, 250))
+PAIR = scene((1, "medium gear", 220, 260), (2, "small rectangular pin", 420, 260))
+TRIANGLE = scene((1, "medium gear", 320, 110), (2, "big circular pin", 180, 360),
+                 (3, "small rectangular pin", 460, 360))
+
+
+def test_one_part_in_view_and_one_name_said_is_that_part() -> None:
+    said = "there's just one thing there it's the big rectangular pin go ahead and put it in"
+    assert steps(LONE, said) == [("big rectangular pin", 1)]
+    assert steps(LONE, "A single part is on the table: the big rectangular pin. Assemble it.") == [
+        ("big rectangular pin", 1)]
+    # two names for one part in view: which is it?
+    assert steps(LONE, "Assemble the big rectangular pin and the small gear.") is None
+    assert steps(PAIR, "Assemble the medium gear.") is None  # two parts: where is it?
+
+
+def test_a_message_that_goes_on_adds_to_the_instruction_before() -> None:
+    first = "the one on the left is the medium gear put that in"
+    assert steps(PAIR, first, "and then the pin too it's the small square pin on the right") == [
+        ("medium gear", 1), ("small rectangular pin", 2)]
+    # a new instruction replaces the one before
+    assert steps(PAIR, first, "The small rectangular pin is on the right. Assemble it.") == [
+        ("small rectangular pin", 2)]
+
+
+def test_two_places_then_the_name_describe_one_part() -> None:
+    said = ("The part at the back, on its own, is the medium gear. Of the two parts in front, the "
+            "left one is the big circular pin and the right one is the small rectangular pin. "
+            "Assemble in reverse of the order I listed them.")
+    assert steps(TRIANGLE, said) == [("small rectangular pin", 3), ("big circular pin", 2),
+                                     ("medium gear", 1)]

@@ -32,9 +32,10 @@ from covillm.grounding.ellipsis import (
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
-from covillm.grounding.joins import the_line_again
+from covillm.grounding.joins import adds_to, the_line_again
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
+from covillm.grounding.naming import names_in
 from covillm.grounding.order import (
     ANY_ORDER,
     BY_SIZE,
@@ -48,7 +49,7 @@ from covillm.grounding.order import (
 )
 from covillm.grounding.parse import Clause, ClauseParser
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
-from covillm.grounding.resolve import Fact
+from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
@@ -159,6 +160,12 @@ class Grounder(Instructing):
             name = self._canonical(f.mention)
             if name and name not in full:
                 full.append(name)
+        lone = only_part(points, full, facts)
+        if lone is not None:  # one part in view and one name said: that part is it
+            facts.append(lone)
+            only = frozenset({lone.component})
+            unparsed[:] = [u for u in unparsed  # and words that only named it are understood
+                           if set(names_in(u.split(), self.vocab, self.catalog)) != {only}]
 
         # components of facts ("the pin on the left" with two pins named: settled by its place)
         deferred: list[tuple[Fact, Issue]] = []
@@ -182,6 +189,8 @@ class Grounder(Instructing):
         quantified = False
         if instr_msgs:
             k, items = instr_msgs[-1]
+            if len(instr_msgs) > 1 and adds_to(parsed[k]):
+                items = [*instr_msgs[-2][1], *items]  # "... // and then the pin too"
             text = " ".join(" ".join(c.tokens) for c, _ in parsed[k])
             seq = self._order(items)
             ordered = len(seq) >= 2 and not ANY_ORDER.search(text)

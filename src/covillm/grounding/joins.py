@@ -117,6 +117,11 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                                       for r in c.locator.refs]
                 nxt.locator = before.locator.refined_by(c.locator)  # "right of it, at the top"
                 near_side(nxt.locator)  # "next to it, on the right, is Y": right of it
+            elif (before is not None and clauses[j][1] == "," and not before.mentions
+                  and not before.instr and not before.locator.empty
+                  and before.locator.relation is None and id(before) not in listed):
+                listed.add(id(before))  # "the part at the back, on its own, is the medium gear"
+                nxt.locator = before.locator.refined_by(c.locator)
 
 
 _THE = frozenset({"the", "that", "this", "same"})
@@ -139,3 +144,18 @@ def the_line_again(parsed: list[list[tuple[Clause, str]]]) -> None:
                     c.locator.line = said[b]
                     c.locator.words.append(f"the {said[b][1]} {b}")
                     break
+
+
+_GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next"})
+
+
+def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
+    """Whether a message's instruction goes on from the one before rather than replacing it: it
+    opens with "and" / "then" / "also" / "afterwards" ("and then the pin too", "Afterwards also
+    the other one") or says "too" / "as well" after naming a part."""
+    if not clauses:
+        return False
+    first = clauses[0][0].tokens
+    tokens = [t for c, _ in clauses for t in c.tokens]
+    return first[0] in _GOES_ON or bool(set(tokens) & {"too"}) or (
+        "as" in tokens and "well" in tokens)

@@ -31,8 +31,10 @@ ORDER_REST = re.compile(r"\b(rest|others|everything else|all else"
                         r"|(?:the )?other (?:two|three|four|five|ones))\b")
 """The parts not yet ordered: "the gear first, then the rest"."""
 REVERSED = re.compile(r"\b(?:in (?:the )?)?(?:reverse|reversed|opposite|backwards?) order\b"
-                      r"|\bthe other way (?:round|around)\b")
-"""The order said, reversed: "A and B, in reverse order" is B then A."""
+                      r"|\b(?:the )?(?:reverse|opposite) of (?:the|that|this|my) (?:order|listing"
+                      r"|list|sequence)\b|\bthe other way (?:round|around)\b")
+"""The order said, reversed: "A and B, in reverse order" is B then A; "in the reverse of that
+listing", "in reverse of the order I listed them"."""
 ANY_ORDER = re.compile(r"\b(any|whatever|whichever|no particular) order\b")
 _SORT = re.compile(
     r"\b(?:from )?(the )?(left|right|top|bottom|biggest|smallest|big|small)( one| part)?"

@@ -272,3 +272,15 @@ def _halfplane(points: list[spatial.Point], ref: spatial.Point, direction: str,
     du, dv = spatial.DIRECTIONS[direction]
     return {p.id for p in points
             if p.id != ref.id and (p.u - ref.u) * du + (p.v - ref.v) * dv > tol}
+
+
+def only_part(points: list[spatial.Point], named: list[str], facts: list[Fact]) -> Fact | None:
+    """ "There's just one thing there, it's the big rectangular pin": with one detection in view
+    and one catalog part named in all the words, that detection is that part, said or not
+    where (a fact of its own, unless a fact already places the part)."""
+    if len(points) != 1 or len(named) != 1:
+        return None
+    if any(f.component == named[0] or (f.ids and len(f.ids) == 1) for f in facts):
+        return None
+    return Fact(Mention(), Locator(words=["the only part in view"], id=points[0].id), msg=0,
+                component=named[0], ids=[points[0].id])
