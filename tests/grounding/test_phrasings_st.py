@@ -83,3 +83,22 @@ def test_two_places_then_the_name_describe_one_part() -> None:
             "Assemble in reverse of the order I listed them.")
     assert steps(TRIANGLE, said) == [("small rectangular pin", 3), ("big circular pin", 2),
                                      ("medium gear", 1)]
+
+
+ROW3 = scene((1, "big gear", 150, 240), (2, "small circular pin", 320, 235),
+             (3, "medium rectangular pin", 490, 245))
+SQUARE = scene((1, "big gear", 200, 150), (2, "medium gear", 440, 150),
+               (3, "small circular pin", 200, 340), (4, "medium rectangular pin", 440, 340))
+
+
+def test_speech_without_punctuation_starts_a_clause_after_a_name() -> None:
+    said = ("left one big gear middle one small round pin right one medium square pin do them "
+            "right to left")
+    assert steps(ROW3, said) == [("medium rectangular pin", 3), ("small circular pin", 2),
+                                 ("big gear", 1)]
+    said = ("top left is the big gear top right is the medium gear do the medium one first then "
+            "the big one")
+    assert steps(SQUARE, said) == [("medium gear", 2), ("big gear", 1)]
+    # a place that ends an item belongs to the name before it
+    said = "big gear top left, medium gear top right. assemble the medium gear."
+    assert steps(SQUARE, said) == [("medium gear", 2)]

@@ -110,15 +110,35 @@ _PLACES = frozenset({"left", "right", "top", "bottom", "middle"})
 
 def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     """Whether a new clause starts at ``tokens[i]`` though nothing marks it, in a clause that
-    already named a part after a linker ("left one is a medium rectangular pin middle one is the
-    big gear ... assemble left to right"): at a place that opens "<place> one is", or at an
-    assembly verb right after a part noun."""
-    if not (set(cur) & LINKERS and set(cur) & _NOUN):
+    already named a part: right after a part noun, at an assembly verb or a place that opens a
+    description; after a linker too ("left one is a medium rectangular pin middle one is the big
+    gear ... assemble left to right"), at a place that opens "<place> one is"."""
+    if not set(cur) & _NOUN:
         return False
-    at = tokens[i:i + 3]
-    if len(at) == 3 and at[0] in _PLACES and at[1] in ("one", "part") and at[2] in LINKERS:
+    at = [*tokens[i:i + 3], "", ""]
+    if cur[-1] in _NOUN:
+        # right after a part's name: an assembly verb ("... medium square pin do them right to
+        # left") or a place that opens a description ("... big gear top right is the medium
+        # gear", "... pin third from the left is the big gear", "... gear middle one ...")
+        if at[0] in _ASSEMBLE:
+            return True
+        if at[0] in _PLACES and at[1] in _PLACE_GOES_ON:
+            j = i
+            while j < len(tokens) and tokens[j] in _PLACE_GOES_ON | _PLACES and tokens[j] != "is":
+                j += 1
+            # "..., small circular pin top left, ...": the place ends the item, it is the name's
+            return j < len(tokens) and tokens[j] not in SEP
+        if at[0] in ORDINALS and at[0] != "first" and at[1] in ("from", "one", "part"):
+            return True
+    if not set(cur) & LINKERS:
+        return False
+    if at[0] in _PLACES and at[1] in ("one", "part") and at[2] in LINKERS:
         return True
     return at[0] in _ASSEMBLE and cur[-1] in _NOUN | {"one"}
+
+
+_PLACE_GOES_ON = frozenset({"one", "part", "is", "left", "right", "top", "bottom", "middle",
+                            "row", "column", "corner"})
 
 
 def list_markers(tokens: list[str]) -> list[str]:
