@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from covillm.grounding.tokens import tokenize
 from covillm.grounding.vocabulary import vocabulary_for
-from tests.grounding.grounding_helpers import CATALOG, scene, steps
+from tests.grounding.grounding_helpers import CATALOG, run, scene, steps
 
 COLUMN3 = scene((1, "medium gear", 320, 100), (2, "big circular pin", 330, 240),
                 (3, "small gear", 315, 380))
@@ -102,3 +102,20 @@ def test_speech_without_punctuation_starts_a_clause_after_a_name() -> None:
     # a place that ends an item belongs to the name before it
     said = "big gear top left, medium gear top right. assemble the medium gear."
     assert steps(SQUARE, said) == [("medium gear", 2)]
+
+
+CLUSTERS = scene((1, "big gear", 110, 150), (2, "small circular pin", 200, 250),
+                 (3, "medium rectangular pin", 100, 340), (4, "medium gear", 470, 200),
+                 (5, "small rectangular pin", 540, 300))
+
+
+def test_a_counted_group_by_a_side_scopes_the_places_after_it() -> None:
+    said = ("Of the three parts on the left, the top one is the big gear, the one furthest right "
+            "is the small circular pin and the bottom one is the medium rectangular pin. "
+            "Assemble the pin on the right of that group first, then the gear.")
+    got = run(CLUSTERS, said)
+    assert got.cues.assignments == {"big gear": 1, "small circular pin": 2,
+                                    "medium rectangular pin": 3}
+    said = ("The pair on the right side: the upper one is the medium gear, the lower one is the "
+            "small rectangular pin. Install the pin first, then the gear.")
+    assert steps(CLUSTERS, said) == [("small rectangular pin", 5), ("medium gear", 4)]

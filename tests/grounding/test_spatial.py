@@ -90,3 +90,12 @@ def test_isolated_is_the_part_farthest_from_its_nearest_neighbour() -> None:
     row = [Point(i, 100.0 * i, 240, 1.0) for i in range(1, 5)]
     assert spatial.isolated(row) == [1, 2, 3, 4]  # evenly spaced: none stands apart
     assert spatial.isolated(pts[:2]) == [1, 2]
+
+
+def test_group_is_the_k_parts_nearest_a_side_set_apart_by_a_gap() -> None:
+    pts = [Point(1, 110, 150, 1.0), Point(2, 200, 250, 1.0), Point(3, 100, 340, 1.0),
+           Point(4, 470, 200, 1.0), Point(5, 540, 300, 1.0)]
+    assert sorted(spatial.group(pts, "left", 3)) == [1, 2, 3]
+    assert sorted(spatial.group(pts, "right", 2)) == [4, 5]
+    assert spatial.group(pts, "left", 1) == []  # 100 and 110: no gap sets one apart
+    assert spatial.group(pts, "left", 6) == []

@@ -29,6 +29,8 @@ several = ambiguous):
   one kind of part ("the largest pin");
 - :class:`Remaining`: the set complement, "the remaining one" / "the other one": the one
   detection no other reference of the request takes;
+- :class:`Group`: the ``k`` parts nearest one side ("the three on the left", "the pair at the
+  back"); combined with a pick, the pick chooses within the group;
 - :class:`Isolated`: the part by itself, "the one on its own", "the part farthest from the
   others": the one whose nearest neighbour is farthest.
 
@@ -207,13 +209,21 @@ class Remaining:
 
 
 @dataclass(frozen=True)
+class Group:
+    """The ``k`` parts nearest ``side``, set apart from the rest by a gap along that axis."""
+
+    side: Side
+    k: int
+
+
+@dataclass(frozen=True)
 class Isolated:
     """"The one by itself": the part whose nearest neighbour is farthest,
     :math:`\\arg\\max_i \\min_{j \\ne i} \\lVert p_i - p_j \\rVert` (a margin to the runner-up)."""
 
 
 Selector = (ExplicitId | Extreme | Ordinal | Region | RowMember | Relation | Superlative
-            | Remaining | Isolated)
+            | Remaining | Isolated | Group)
 
 
 @dataclass(frozen=True)
@@ -221,8 +231,8 @@ class Reference:
     """A part as the operator points at it: an optional mention and selectors that all hold.
 
     At most one *pick* (:class:`Extreme`, :class:`Ordinal`, :class:`Region`,
-    :class:`Superlative`, :class:`Isolated`) per reference; :class:`RowMember` and a directional
-    :class:`Relation` narrow the candidates it picks from.
+    :class:`Superlative`, :class:`Isolated`) per reference; :class:`RowMember`, :class:`Group`
+    and a directional :class:`Relation` narrow the candidates it picks from.
     """
 
     mention: Mention | None
@@ -302,6 +312,8 @@ def describe(sel: Selector) -> str:
         return nth + ("biggest" if sel.largest else "smallest") + kind
     if isinstance(sel, Isolated):
         return "the part by itself"
+    if isinstance(sel, Group):
+        return f"the {sel.k} parts on the {sel.side}"
     return "the remaining one"
 
 

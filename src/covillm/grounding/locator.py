@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from covillm.grounding.language import (
     ExplicitId,
     Extreme,
+    Group,
     Isolated,
     Mention,
     Ordinal,
@@ -45,12 +46,13 @@ class Locator:
     size: tuple[bool, int] | None = None
     remaining: bool = False
     isolated: bool = False
+    group: tuple[str, int] | None = None  # the k parts nearest a side: (side, k)
 
     @property
     def empty(self) -> bool:
         return (self.id is None and self.h is None and self.v is None and self.ordinal is None
                 and self.line is None and self.relation is None and self.size is None
-                and not self.remaining and not self.isolated)
+                and not self.remaining and not self.isolated and self.group is None)
 
     @property
     def selectors(self) -> tuple[Selector, ...]:
@@ -61,6 +63,8 @@ class Locator:
         if self.line is not None:
             axis, sel = self.line
             out.append(RowMember("row" if axis == "row" else "column", sel))
+        if self.group is not None:
+            out.append(Group(Side(self.group[0]), self.group[1]))
         pick = self._pick()
         if pick is not None and not isinstance(pick, Superlative):
             out.append(pick)

@@ -160,15 +160,15 @@ class Reading(Ordering):
             if group is not None and (c.asides or (not c.mentions and not instr)
                                       or (topic and len(c.mentions) == 1)):
                 # "the two on the left are A (top) and B (bottom)", "of the two upper parts, ..."
-                scope = Locator(words=list(c.locator.words), line=group)
+                scope = _group_scope(c, group)
                 if not c.asides:
                     prev_instr = instr
                     continue
                 located = False
             if scope is not None:
                 for loc in [c.locator, *(a for _, a in c.asides)]:
-                    if not loc.empty and loc.line is None:
-                        loc.line = scope.line
+                    if not loc.empty and loc.line is None and loc.group is None:
+                        loc.line, loc.group = scope.line, scope.group
             elif (carry is not None and (opener == "and" or heading) and c.locator.line is None
                   and _along(c.locator, carry)):
                 c.locator.line = carry  # "the big pin on the left and the small pin on the right"
@@ -367,6 +367,20 @@ def _along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
     if axis[0] == "column":
         return only and loc.v in ("top", "bottom") and loc.h is None
     return False
+
+
+_COUNTS = {"two": 2, "pair": 2, "both": 2, "three": 3, "four": 4, "five": 5}
+
+
+def _group_scope(c: Clause, line: tuple[str, str]) -> Locator:
+    """The place of a group a clause names by one side ("the two on the left", "the pair at the
+    back"): with a count, the ``k`` parts nearest that side (:class:`~.language.Group`), else the
+    line on that side."""
+    k = next((_COUNTS[t] for t in c.tokens if t in _COUNTS), None)
+    words = list(c.locator.words)
+    if k is None:
+        return Locator(words=words, line=line)
+    return Locator(words=words, group=(line[1], k))
 
 
 def _group_line(c: Clause) -> tuple[str, str] | None:

@@ -17,6 +17,7 @@ from covillm.grounding.language import (
     PICKS,
     ExplicitId,
     Extreme,
+    Group,
     Isolated,
     Mention,
     Ordinal,
@@ -171,6 +172,10 @@ class Resolving:
                 if group is None:
                     return [], None
                 cands = group
+                constrained = True
+            elif isinstance(sel, Group):
+                members = spatial.group(cands, sel.side, sel.k, self.tol)
+                cands = [p for p in cands if p.id in members]
                 constrained = True
             elif isinstance(sel, Relation):
                 refs: list[spatial.Point] = []

@@ -50,7 +50,7 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
         if side is not None:
             # "On the left there are three parts stacked: A at the top, ...", "The gears are on
             # the left: ...": the line on that side, for the rest of the sentence
-            if any(w in _NOUN for w in cur) and set(cur) & _GROUP:
+            if set(cur) & _GROUP:
                 out.append((cur, opener))  # "the pair at the top are both round pins:": a group
             else:
                 out.append((["the", side, "column" if side in ("left", "right") else "row"],

@@ -20,7 +20,8 @@ Selectors:
 - ``nearest``: next to / beside / closest to a reference;
 - ``between``: a part whose projection on the segment A-B falls inside it, nearest the segment;
 - ``by_size``: biggest or smallest image area (k-th), areas within 10 % count as equal;
-- ``isolated``: the part by itself, farthest from its nearest neighbour, clearly so.
+- ``isolated``: the part by itself, farthest from its nearest neighbour, clearly so;
+- ``group``: the k parts nearest a side, when a gap above ``tol`` sets them apart.
 """
 
 from __future__ import annotations
@@ -224,6 +225,18 @@ def relation(points: Sequence[Point], ref: Point, direction: str, tol: float = T
         if across <= along:
             cone.append((score, p.id))
     return _best(cone or half, margin)
+
+
+def group(points: Sequence[Point], side: str, k: int, tol: float = TOL_PX) -> list[int]:
+    """The ``k`` parts nearest ``side`` ("the three on the left"), or none when there are fewer
+    than ``k`` or the ``k``-th and the next are within ``tol`` along that axis (no gap sets the
+    group apart)."""
+    if k < 1 or k > len(points):
+        return []
+    order = sorted(points, key=lambda p: -_coord(p, side))
+    if k < len(order) and _coord(order[k - 1], side) - _coord(order[k], side) <= tol:
+        return []
+    return [p.id for p in order[:k]]
 
 
 ISOLATION_RATIO = 1.5
