@@ -119,3 +119,17 @@ def test_a_counted_group_by_a_side_scopes_the_places_after_it() -> None:
     said = ("The pair on the right side: the upper one is the medium gear, the lower one is the "
             "small rectangular pin. Install the pin first, then the gear.")
     assert steps(CLUSTERS, said) == [("small rectangular pin", 5), ("medium gear", 4)]
+
+
+def test_a_row_listed_then_same_order_keeps_the_order_named() -> None:
+    first = "back row left to right is big gear little square pin medium round pin"
+    assert steps(GRID, first, "do just the back row, same order") == [
+        ("big gear", 1), ("small rectangular pin", 2), ("medium circular pin", 3)]
+    assert steps(GRID, first, "do just the back row") is None  # which order?
+
+
+def test_a_row_said_first_carries_to_the_items_after_it() -> None:
+    said = ("front row uh left one medium gear, middle one small round pin, right one big square "
+            "pin")
+    assert steps(GRID, said, "assemble the front row right to left") == [
+        ("big rectangular pin", 6), ("small circular pin", 5), ("medium gear", 4)]

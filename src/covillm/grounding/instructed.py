@@ -14,7 +14,7 @@ from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.language import Extreme, Mention, Remaining, RowMember, Side, describe
 from covillm.grounding.locator import Locator
-from covillm.grounding.order import find_sort
+from covillm.grounding.order import IN_ORDER, find_sort
 from covillm.grounding.parse import Clause
 from covillm.grounding.questions import ids_phrase
 from covillm.grounding.reading import Reading
@@ -118,7 +118,7 @@ class Instructing(Reading, Resolving):
                 add(told)  # "... small circular pin below it. Start with the one below."
                 continue
             if len(sels) == 1 and isinstance(sels[0], RowMember):
-                for n in self._line_order(c, sels[0], clauses, points, owner, issues):
+                for n in self._line_order(c, sels[0], clauses, points, owner, issues, facts):
                     add(n)
                 continue
             ids, _problem = self._locate(Fact(Mention(), it, 0, component="?"), points,
@@ -167,16 +167,22 @@ class Instructing(Reading, Resolving):
         return out
 
     def _line_order(self, c: Clause, sel: RowMember, clauses: list[tuple[Clause, str]],
-                    points: list[spatial.Point], owner: dict[int, str], issues: list[Issue]
-                    ) -> list[str]:
+                    points: list[spatial.Point], owner: dict[int, str], issues: list[Issue],
+                    facts: list[Fact]) -> list[str]:
         """ "the bottom row first, right to left": the row's parts from the side said for it (in
-        its clause or the clause right after), every one of them named."""
+        its clause or the clause right after), every one of them named; "do the top row, same
+        order": in the order they were named."""
         group = line_of(points, sel)
         if group is None:
             issues.append(Issue(IssueCode.NO_MATCH, f"I see no {describe(sel)[4:]}."))
             return []
         start = c.sort
         at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
+        said = [c, *(x for x, _ in clauses[at + 1:at + 2] if at is not None)]
+        if start is None and all(p.id in owner for p in group) and any(
+                IN_ORDER.search(" ".join(x.tokens)) for x in said):
+            return sorted((owner[p.id] for p in group),
+                          key=lambda n: self._mention_rank(n, facts))
         for j in range(at + 1 if at is not None else len(clauses), len(clauses)):
             nxt, opener = clauses[j]
             if start is not None or (opener in SENTENCE and j > (at or 0) + 1):

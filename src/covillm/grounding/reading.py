@@ -173,7 +173,8 @@ class Reading(Ordering):
                   and _along(c.locator, carry)):
                 c.locator.line = carry  # "the big pin on the left and the small pin on the right"
             if opener in SENTENCE:
-                heading = c.locator.line is not None and ":" in c.tokens[:4]
+                heading = c.locator.line is not None and (":" in c.tokens[:4] or any(
+                    t in ("row", "column") for t in c.tokens[:3]))  # "bottom row uh left one A,"
             if not heading or opener in SENTENCE:
                 carry = (c.locator.line if not instr and located and c.locator.relation is None
                          and _along(c.locator, c.locator) else None)
@@ -362,10 +363,11 @@ def _along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
     axis = (line.line if isinstance(line, Locator) else line) or ("", "")
     only = (loc.id is None and loc.ordinal is None and loc.relation is None and loc.size is None
             and not loc.remaining)
+    middle = loc.h == "middle" and loc.v == "middle"  # "the middle one": the line's middle
     if axis[0] == "row":
-        return only and loc.h in ("left", "right") and loc.v is None
+        return only and (middle or (loc.h in ("left", "right") and loc.v is None))
     if axis[0] == "column":
-        return only and loc.v in ("top", "bottom") and loc.h is None
+        return only and (middle or (loc.v in ("top", "bottom") and loc.h is None))
     return False
 
 
