@@ -178,7 +178,7 @@ class Instructing(Reading, Resolving):
             return []
         start = c.sort
         at = next((i for i, (x, _) in enumerate(clauses) if x is c), None)
-        said = [c, *(x for x, _ in clauses[at + 1:at + 2] if at is not None)]
+        said = [c, *(x for x, _ in (clauses[at + 1:at + 2] if at is not None else []))]
         if start is None and all(p.id in owner for p in group) and any(
                 IN_ORDER.search(" ".join(x.tokens)) for x in said):
             return sorted((owner[p.id] for p in group),
