@@ -133,3 +133,27 @@ def test_a_row_said_first_carries_to_the_items_after_it() -> None:
             "pin")
     assert steps(GRID, said, "assemble the front row right to left") == [
         ("big rectangular pin", 6), ("small circular pin", 5), ("medium gear", 4)]
+
+
+ROWS2 = scene((1, "big gear", 150, 140), (2, "medium gear", 320, 140), (3, "small gear", 490, 140),
+              (4, "big circular pin", 150, 340), (5, "medium circular pin", 320, 340),
+              (6, "small circular pin", 490, 340))
+
+
+def test_sizes_listed_before_a_kind_in_the_plural_take_that_kind() -> None:
+    from covillm.grounding.ellipsis import sizes_of_a_kind
+
+    assert sizes_of_a_kind(_tokens("big, medium and small circular pins")) == [
+        "big", "circular", "pin", ",", "medium", "circular", "pin", "and", "small", "circular",
+        "pin"]
+    said = ("Back row, left to right: big gear, medium gear, small gear. Front row, left to "
+            "right: big, medium and small circular pins. Assemble the front row from the left.")
+    assert steps(ROWS2, said) == [("big circular pin", 4), ("medium circular pin", 5),
+                                  ("small circular pin", 6)]
+
+
+def test_the_column_on_a_side_is_that_sides_column() -> None:
+    assert _tokens("in the column on the left")[-2:] == ["left", "column"]
+    said = ("The part standing alone on the right is the big gear. In the column on the left, "
+            "the middle part is the medium circular pin. Mount the pin, then the gear.")
+    assert steps(LEFT_COLUMN, said) == [("medium circular pin", 2), ("big gear", 4)]

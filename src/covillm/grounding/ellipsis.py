@@ -33,8 +33,29 @@ def _topic_at(tokens: list[str], i: int) -> list[str] | None:
     return tokens[j:i + 1] if plural else None
 
 
+def sizes_of_a_kind(tokens: list[str]) -> list[str]:
+    """ "big, medium and small circular pins" → "big circular pin , medium circular pin and small
+    circular pin": bare sizes listed before a sized kind in the plural take its kind."""
+    out = list(tokens)
+    for i in range(len(tokens) - 1, 0, -1):
+        if not isinstance(tokens[i], PluralNoun):
+            continue
+        j = i - 1 if tokens[i - 1] in SHAPES else i
+        if j < 1 or tokens[j - 1] not in SIZES:
+            continue
+        kind = [*tokens[j:i], str(tokens[i])]
+        k = j - 2  # the separator before the sized kind
+        if k >= 1 and tokens[k] in (",", "and") and tokens[k - 1] in SIZES:
+            out[i] = str(tokens[i])  # each item is one part now
+        while k >= 1 and tokens[k] in (",", "and") and tokens[k - 1] in SIZES:
+            out[k:k] = kind  # after the bare size at k - 1 (right to left: indexes hold)
+            k -= 2
+    return out
+
+
 def complete_kinds(tokens: list[str]) -> list[str]:
     """``tokens`` with every bare size word completed by the topic's kind (module docstring)."""
+    tokens = sizes_of_a_kind(tokens)
     out: list[str] = []
     topic: list[str] | None = None
     n = len(tokens)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from covillm.grounding.vocabulary import PluralNoun
+from covillm.grounding.vocabulary import ORDINALS, PluralNoun
 
 SIDES = frozenset({"left", "right", "top", "bottom", "middle"})
 SIZE_ENDS = frozenset({"biggest", "smallest", "big", "small"})
@@ -53,11 +53,15 @@ _GROUPS = frozenset({"them", "all", "both", "everything"})
 
 def start_side_at(t: Sequence[str], i: int) -> tuple[str, int] | None:
     """ "Assemble the gears from the right": "from (the) <side>" at ``t[i]`` that ends the clause,
-    after a group (a plural kind, "them", "all", "both"), is where the order starts; the side and
+    after a group (a plural kind, "them", "all", "both", a row or column), is where the order starts; the side and
     the tokens it spans, or ``None``."""
     j = 2 if i + 1 < len(t) and t[i + 1] == "the" else 1
     if i + j >= len(t) or t[i + j] not in ("left", "right", "top", "bottom") or i + j + 1 != len(t):
         return None
-    if not any(isinstance(x, PluralNoun) or x in _GROUPS for x in t[:i]):
-        return None
+    if not any(isinstance(x, PluralNoun) or x in _GROUPS for x in t[:i]) and not (
+            _LINES & set(t[:i]) and not ORDINALS.keys() & set(t[:i])):
+        return None  # (a row or column is a group too: "assemble the front row from the left")
     return t[i + j], j + 1
+
+
+_LINES = frozenset({"row", "column"})

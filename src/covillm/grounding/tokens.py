@@ -131,6 +131,11 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
 
     while i < n:
         t = w[i]
+        if (t in ("row", "column") and at(i + 1) in ("on", "at", "in") and at(i + 2) == "the"
+                and at(i + 3) in (("left", "right") if t == "column" else ("top", "bottom"))):
+            out.extend([at(i + 3), t])  # "the column on the left": the left column
+            i += 4
+            continue
         lone = _isolation(w, i)
         if lone:  # "by itself", "on its own", "farthest from the others": one token
             out.append(ALONE)
