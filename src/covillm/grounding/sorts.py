@@ -53,8 +53,8 @@ _GROUPS = frozenset({"them", "all", "both", "everything"})
 
 def start_side_at(t: Sequence[str], i: int) -> tuple[str, int] | None:
     """ "Assemble the gears from the right": "from (the) <side>" at ``t[i]`` that ends the clause,
-    after a group (a plural kind, "them", "all", "both", a row or column), is where the order starts; the side and
-    the tokens it spans, or ``None``."""
+    after a group (a plural kind, "them", "all", "both", a row or column), is where the order
+    starts; the side and the tokens it spans, or ``None``."""
     j = 2 if i + 1 < len(t) and t[i + 1] == "the" else 1
     if i + j >= len(t) or t[i + j] not in ("left", "right", "top", "bottom") or i + j + 1 != len(t):
         return None
