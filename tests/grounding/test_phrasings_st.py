@@ -157,3 +157,17 @@ def test_the_column_on_a_side_is_that_sides_column() -> None:
     said = ("The part standing alone on the right is the big gear. In the column on the left, "
             "the middle part is the medium circular pin. Mount the pin, then the gear.")
     assert steps(LEFT_COLUMN, said) == [("medium circular pin", 2), ("big gear", 4)]
+
+
+ROW5 = scene((1, "big gear", 80, 240), (2, "medium circular pin", 200, 230),
+             (3, "small gear", 320, 245), (4, "small rectangular pin", 440, 235),
+             (5, "medium gear", 560, 240))
+
+
+def test_counting_from_a_side_then_names_is_a_listing_and_by_size_is_an_order() -> None:
+    assert "near" not in _tokens("assemble the gears by size")
+    said = ("The five parts are in one row. Counting from the left: big gear, medium circular "
+            "pin, small gear, small rectangular pin, medium gear. Assemble the gears by size, "
+            "largest first, then the pins in the order listed.")
+    assert steps(ROW5, said) == [("big gear", 1), ("medium gear", 5), ("small gear", 3),
+                                 ("medium circular pin", 2), ("small rectangular pin", 4)]

@@ -171,6 +171,7 @@ def list_markers(tokens: list[str]) -> list[str]:
 
 _COUNTING = {"counting", "count", "counted", "numbering", "numbered", "going"}
 _SIDES = {"left", "right", "top", "bottom"}
+_OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
 _FILLERS = {"one", "part", "piece"}
 _NOT_BARE = {"from", "row", "column", "to", "in", "on", "at", "biggest", "smallest", "near",
              *_SIDES, "middle"}
@@ -191,6 +192,13 @@ def counting_scope(tokens: list[str]) -> list[str]:
             if rest and rest[0] in _SIDES:
                 side = rest[0]
                 i += 2 + (nxt[1:2] == ["the"]) + 1
+                if (i + 1 < len(tokens) and tokens[i] == ":" and tokens[i + 1] not in ORDINALS
+                        and tokens[i + 1] != "the"):
+                    # "Counting from the left: A, B, C": a listing from that side
+                    out += ["from", side, "to", _OPPOSITE[side], ":"]
+                    side = None
+                    i += 1
+                    continue
                 if i < len(tokens) and tokens[i] in (":", ","):
                     i += 1
                 continue

@@ -80,6 +80,8 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     return _phrases(words, vocab)
 
 
+_BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape", "area"})
+
 ALONE = "alone"
 """The token of a part said to stand by itself (:class:`~covillm.grounding.language.Isolated`)."""
 
@@ -220,7 +222,8 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         if t in ("beside", "besides", "alongside", "nearest", "closest", "near", "by") and not (
             t == "by" and out and out[-1] in ("followed", "then")
         ):
-            if t == "by" and out and out[-1] not in ("one", "part", "pin", "gear", "is", "the"):
+            if t == "by" and (out and out[-1] not in ("one", "part", "pin", "gear", "is", "the")
+                              or at(i + 1) in _BY_WHAT):  # "the gears by size": an order
                 out.append(t)
                 i += 1
                 continue
