@@ -222,8 +222,8 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         if t in ("beside", "besides", "alongside", "nearest", "closest", "near", "by") and not (
             t == "by" and out and out[-1] in ("followed", "then")
         ):
-            if t == "by" and (out and out[-1] not in ("one", "part", "pin", "gear", "is", "the")
-                              or at(i + 1) in _BY_WHAT):  # "the gears by size": an order
+            after_part = bool(out) and out[-1] in ("one", "part", "pin", "gear", "is", "the")
+            if t == "by" and (not after_part or at(i + 1) in _BY_WHAT):  # "by size": an order
                 out.append(t)
                 i += 1
                 continue
