@@ -223,7 +223,7 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             t == "by" and out and out[-1] in ("followed", "then")
         ):
             after_part = bool(out) and out[-1] in ("one", "part", "pin", "gear", "is", "the")
-            if t == "by" and (not after_part or at(i + 1) in _BY_WHAT):  # "by size": an order
+            if t == "by" and ((bool(out) and not after_part) or at(i + 1) in _BY_WHAT):
                 out.append(t)
                 i += 1
                 continue
