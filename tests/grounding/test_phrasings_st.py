@@ -171,3 +171,11 @@ def test_counting_from_a_side_then_names_is_a_listing_and_by_size_is_an_order() 
             "largest first, then the pins in the order listed.")
     assert steps(ROW5, said) == [("big gear", 1), ("medium gear", 5), ("small gear", 3),
                                  ("medium circular pin", 2), ("small rectangular pin", 4)]
+
+
+def test_a_heading_said_over_two_clauses_before_a_colon() -> None:
+    said = ("Front area, three parts: the big gear at the far left, the small gear roughly in the "
+            "centre, the big rectangular pin near the front right corner. Sequence: small gear, "
+            "big rectangular pin, big gear.")
+    assert steps(SCATTER, said) == [("small gear", 4), ("big rectangular pin", 5),
+                                    ("big gear", 3)]

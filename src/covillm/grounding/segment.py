@@ -22,6 +22,7 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
     opener = "."
     in_between = False
     depth = 0
+    sentence = 0  # where the sentence being read begins in ``out``
     for i, t in enumerate(tokens):
         if cur and depth <= 0 and _run_on(cur, tokens, i):
             out.append((cur, opener))  # speech without punctuation: a clause starts here
@@ -47,6 +48,14 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             cur, opener = [], ","
             continue
         side = _side_heading(cur, tokens[i + 1:]) if t == ":" and depth <= 0 else None
+        if side is None and t == ":" and depth <= 0 and sentence < len(out) and all(
+                o == "," for _, o in out[sentence + 1:]):
+            # "Front area, three parts: ...": a heading said over clauses of its own
+            whole = [w for c, _ in out[sentence:] for w in c] + cur
+            side = _side_heading(whole, tokens[i + 1:])
+            if side is not None:
+                cur, opener = whole, out[sentence][1]
+                del out[sentence:]
         if side is not None:
             # "On the left there are three parts stacked: A at the top, ...", "The gears are on
             # the left: ...": the line on that side, for the rest of the sentence
@@ -64,6 +73,7 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             opener = t
             if t in SENTENCE:
                 in_between = False
+                sentence = len(out)
             if t in ("then", "finally", "except"):
                 cur.append(t)  # "except the gear": the clause says what is left out
             continue
