@@ -179,3 +179,20 @@ def test_a_heading_said_over_two_clauses_before_a_colon() -> None:
             "big rectangular pin, big gear.")
     assert steps(SCATTER, said) == [("small gear", 4), ("big rectangular pin", 5),
                                     ("big gear", 3)]
+
+
+def test_the_one_in_between_is_between_the_two_parts_named_before() -> None:
+    said = ("okay the far one is the medium gear the near one is the small gear and the one in "
+            "between is the big round pin. assemble the pin")
+    assert steps(COLUMN3, said) == [("big circular pin", 2)]
+
+
+def test_a_part_said_first_after_its_group_leads_the_group() -> None:
+    # it had planned the small gear first: the group's other gear went ahead of the item
+    said = ("the top one is the medium gear, the bottom one is the small gear, the middle one is "
+            "the big round pin. gears first, bigger gear first, then the pin")
+    assert steps(COLUMN3, said) == [("medium gear", 1), ("small gear", 3),
+                                    ("big circular pin", 2)]
+    said = ("the top one is the medium gear, the bottom one is the small gear. assemble the two "
+            "gears, the small one first")
+    assert steps(COLUMN3, said) == [("small gear", 3), ("medium gear", 1)]

@@ -43,12 +43,17 @@ class Instructing(Reading, Resolving):
         repeated: list[str] = []
         owner = {d: c for c, d in assign.items()}
 
+        early: set[str] = set()  # parts a group placed ahead of their own item
+
         def add(name: str) -> None:
             if instructed and instructed[-1] == name:
                 return  # "assemble it... assemble the big round pin": said again, one step
+            if name in early:
+                early.discard(name)
+                return
             (repeated if name in instructed else instructed).append(name)
 
-        for c, it in seq:
+        for at, (c, it) in enumerate(seq):
             if isinstance(it, Mention) and c.place_negated:
                 # "the gear that is not on the left": of the named parts of that kind, the one
                 # that is not there
@@ -80,6 +85,14 @@ class Instructing(Reading, Resolving):
                     # with an item of their own in that item's place
                     own = {n for x, m in seq if x is not c and isinstance(m, Mention)
                            for n in [resolve(m)[0]] if n}
+                    # "gears first, the bigger gear first": an item said after the group that
+                    # puts its part first leads the group
+                    lead = [n for x, m in seq[at + 1:] if x is not c and isinstance(m, Mention)
+                            and x.position == "first" for n in [resolve(m)[0]]
+                            if n in fits and n not in instructed]
+                    for n in lead:
+                        instructed.append(n)
+                        early.add(n)
                     for n in sorted(fits, key=lambda n: self._mention_rank(n, facts)):
                         if n not in instructed and n not in own:
                             instructed.append(n)

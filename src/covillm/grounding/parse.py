@@ -315,7 +315,9 @@ class ClauseParser:
         loc.relation = t
         loc.words.append(REL_TEXT[t])
         refs = [self.ref()]
-        if t == "between" and isinstance(refs[0], Mention) and refs[0].noun == "them":
+        if t == "between" and (refs[0] is None or (isinstance(refs[0], Mention)
+                                                    and refs[0].noun == "them")):
+            # "between them", "the one in between": between the two parts named just before
             refs = [Mention(noun="it2"), Mention(noun="it")]
         elif t == "between":
             if self.at() in ("&", "and"):
