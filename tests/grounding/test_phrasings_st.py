@@ -196,3 +196,19 @@ def test_a_part_said_first_after_its_group_leads_the_group() -> None:
     said = ("the top one is the medium gear, the bottom one is the small gear. assemble the two "
             "gears, the small one first")
     assert steps(COLUMN3, said) == [("small gear", 3), ("medium gear", 1)]
+
+
+FOUR_AND_ONE = scene((1, "small gear", 270, 190), (2, "big circular pin", 370, 190),
+                     (3, "medium rectangular pin", 270, 290), (4, "small circular pin", 370, 290),
+                     (5, "big gear", 90, 410))
+
+
+def test_in_the_cluster_is_every_part_but_the_one_by_itself() -> None:
+    said = ("In the cluster, the small circular pin is the front right part, and the part "
+            "diagonally opposite it is the small gear. Assemble the small gear, then the small "
+            "circular pin.")
+    assert steps(FOUR_AND_ONE, said) == [("small gear", 1), ("small circular pin", 4)]
+    said = ("Four parts are grouped in the middle, and one part is by itself in the front left "
+            "corner; that one is the big gear. In the group, the back-left part is the small "
+            "gear. Assemble the small gear, then the big gear.")
+    assert steps(FOUR_AND_ONE, said) == [("small gear", 1), ("big gear", 5)]

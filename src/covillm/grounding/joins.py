@@ -100,7 +100,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     for j, ((c, _), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
         # "the one in the middle, that's the small rectangular pin": a place, then its name;
         # "next to the big pin, on its right, is the medium gear": the nearer words refine
-        if (nopener == "," and not c.mentions and not c.locator.empty and not c.instr
+        if (nopener in (",", ";") and not c.mentions and not c.locator.empty and not c.instr
                 and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this", "is")
                 and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
             nxt.locator = c.locator

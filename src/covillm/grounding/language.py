@@ -31,6 +31,8 @@ several = ambiguous):
   detection no other reference of the request takes;
 - :class:`Group`: the ``k`` parts nearest one side ("the three on the left", "the pair at the
   back"); combined with a pick, the pick chooses within the group;
+- :class:`Clustered`: the parts of the group, "in the cluster": every part but the one by
+  itself (all of them when none stands apart);
 - :class:`Isolated`: the part by itself, "the one on its own", "the part farthest from the
   others": the one whose nearest neighbour is farthest.
 
@@ -217,13 +219,19 @@ class Group:
 
 
 @dataclass(frozen=True)
+class Clustered:
+    """"In the group": every part but the one :class:`Isolated` picks (all when it picks none or
+    several)."""
+
+
+@dataclass(frozen=True)
 class Isolated:
     """"The one by itself": the part whose nearest neighbour is farthest,
     :math:`\\arg\\max_i \\min_{j \\ne i} \\lVert p_i - p_j \\rVert` (a margin to the runner-up)."""
 
 
 Selector = (ExplicitId | Extreme | Ordinal | Region | RowMember | Relation | Superlative
-            | Remaining | Isolated | Group)
+            | Remaining | Isolated | Group | Clustered)
 
 
 @dataclass(frozen=True)
@@ -314,6 +322,8 @@ def describe(sel: Selector) -> str:
         return "the part by itself"
     if isinstance(sel, Group):
         return f"the {sel.k} parts on the {sel.side}"
+    if isinstance(sel, Clustered):
+        return "the group"
     return "the remaining one"
 
 

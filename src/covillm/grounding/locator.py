@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from covillm.grounding.language import (
     ExplicitId,
+    Clustered,
     Extreme,
     Group,
     Isolated,
@@ -47,12 +48,14 @@ class Locator:
     remaining: bool = False
     isolated: bool = False
     group: tuple[str, int] | None = None  # the k parts nearest a side: (side, k)
+    cluster: bool = False  # "in the group": all but the part by itself
 
     @property
     def empty(self) -> bool:
         return (self.id is None and self.h is None and self.v is None and self.ordinal is None
                 and self.line is None and self.relation is None and self.size is None
-                and not self.remaining and not self.isolated and self.group is None)
+                and not self.remaining and not self.isolated and self.group is None
+                and not self.cluster)
 
     @property
     def selectors(self) -> tuple[Selector, ...]:
@@ -65,6 +68,8 @@ class Locator:
             out.append(RowMember("row" if axis == "row" else "column", sel))
         if self.group is not None:
             out.append(Group(Side(self.group[0]), self.group[1]))
+        if self.cluster:
+            out.append(Clustered())
         pick = self._pick()
         if pick is not None and not isinstance(pick, Superlative):
             out.append(pick)

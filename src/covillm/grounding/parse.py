@@ -196,6 +196,10 @@ class ClauseParser:
                     self.i += 1
             elif t in ORDINALS or t == "last":
                 self._ordinal()
+            elif t in ("group", "cluster") and self.at(-1) in ("the", "that", "this"):
+                loc.cluster = True  # "in the cluster": all but the part by itself
+                loc.words.append("the group")
+                self.i += 1
             elif t == ALONE:
                 loc.isolated = True
                 loc.words.append("by itself")

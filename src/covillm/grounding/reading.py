@@ -7,7 +7,7 @@ from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.joins import join_clauses
-from covillm.grounding.language import Mention, Remaining
+from covillm.grounding.language import Clustered, Mention, Remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.order import (
     IN_ORDER,
@@ -87,7 +87,9 @@ class Reading(Ordering):
                 scope = None
                 # "There is a cluster of three on the left and one part by itself on the right.":
                 # how the parts lie, no part's name
-                layout = c.tokens[0] == "there" and c.tokens[1:2] in (["is"], ["are"])
+                layout = (c.tokens[0] == "there" and c.tokens[1:2] in (["is"], ["are"])) or (
+                    c.tokens[0] in QUANTIFIERS and c.tokens[1:2] == ["part"])  # "Four parts are
+                # grouped in the middle, and one part is by itself in the corner; that one is X"
             for m in c.mentions:
                 if m.unknown:
                     _, iss = resolve(m)
@@ -147,6 +149,11 @@ class Reading(Ordering):
             only_line = (located and c.locator.line is not None and c.locator.h is None
                          and c.locator.v is None and c.locator.ordinal is None
                          and c.locator.id is None and c.locator.relation is None)
+            if (c.locator.cluster and not c.mentions and not instr
+                    and c.locator.selectors == (Clustered(),)):
+                scope = c.locator  # "In the cluster, the front right part is ..."
+                prev_instr = instr
+                continue
             if only_line and not c.mentions and not instr:
                 scope = c.locator  # "In the top row, the left one is ..."
                 prev_instr = instr
@@ -169,6 +176,7 @@ class Reading(Ordering):
                 for loc in [c.locator, *(a for _, a in c.asides)]:
                     if not loc.empty and loc.line is None and loc.group is None:
                         loc.line, loc.group = scope.line, scope.group
+                        loc.cluster = loc.cluster or scope.cluster
             elif (carry is not None and (opener == "and" or heading) and c.locator.line is None
                   and _along(c.locator, carry)):
                 c.locator.line = carry  # "the big pin on the left and the small pin on the right"

@@ -16,6 +16,7 @@ from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import (
     PICKS,
     ExplicitId,
+    Clustered,
     Extreme,
     Group,
     Isolated,
@@ -172,6 +173,10 @@ class Resolving:
                 if group is None:
                     return [], None
                 cands = group
+                constrained = True
+            elif isinstance(sel, Clustered):
+                alone = spatial.isolated(cands, self.margin)
+                cands = [p for p in cands if len(alone) != 1 or p.id != alone[0]]
                 constrained = True
             elif isinstance(sel, Group):
                 members = spatial.group(cands, sel.side, sel.k, self.tol)
