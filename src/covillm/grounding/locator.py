@@ -12,8 +12,8 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from covillm.grounding.language import (
-    ExplicitId,
     Clustered,
+    ExplicitId,
     Extreme,
     Group,
     Isolated,

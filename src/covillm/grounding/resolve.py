@@ -15,8 +15,8 @@ from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import (
     PICKS,
-    ExplicitId,
     Clustered,
+    ExplicitId,
     Extreme,
     Group,
     Isolated,
