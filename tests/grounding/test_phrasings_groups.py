@@ -51,8 +51,11 @@ def test_no_part_by_itself_in_an_even_layout_asks() -> None:
 
 
 def test_a_side_heading_before_a_colon_is_that_sides_line() -> None:
-    clauses = split(_tokens("On the left there are three parts: big pin at the top, gear below"))
+    clauses = split(_tokens("On the left: big pin at the top, gear below"))
     assert clauses[0] == (["the", "left", "column"], ".")
+    counted = split(_tokens("On the left there are three parts: big pin at the top, gear below"))
+    assert counted[0][0][-2:] == ["three", "part"]  # a counted group: its own clause
+    assert counted[1][0][:2] == ["big", "pin"]
     assert split(_tokens("Left: small rectangular pin / right: small gear"))[0][0][0] == "left"
     said = ("On the left there are three parts stacked: big round pin at the top, small "
             "rectangular pin in the middle, medium gear at the bottom. On the right two: small "

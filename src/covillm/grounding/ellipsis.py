@@ -14,7 +14,7 @@ an order, not a part, and is left as it is.
 from __future__ import annotations
 
 from covillm.grounding.language import Mention
-from covillm.grounding.parse import NOUNS, SHAPES, SIZES
+from covillm.grounding.mentions import NOUNS, SHAPES, SIZES
 from covillm.grounding.vocabulary import LINKERS, ORDINALS, PluralNoun
 
 QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})

@@ -28,7 +28,6 @@ from covillm.grounding.ellipsis import (
     complete_kinds,
     distribute_pairs,
     names_a_group,
-    plural_kinds,
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
@@ -52,6 +51,7 @@ from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pendin
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
+from covillm.grounding.unsettled import Unsettled, unsettled
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -363,52 +363,10 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
-        # parts placed but left out of ``assign`` were contradicted: that question is asked already
-        # (a fact a later message superseded is no contradiction: "wait no, the middle one is the
-        # pin" takes the gear's place back, and the gear is then unplaced)
-        contradicted = {f.component for idx, f in enumerate(facts)
-                        if f.component and f.ids and len(f.ids) == 1 and f.component not in assign
-                        and idx not in superseded}
-        for want in instructed:
-            if want not in assign and want not in contradicted and not any(
-                f.component == want and f.pending for f in facts
-            ):
-                issues.append(Issue(
-                    IssueCode.UNNAMED_INSTRUCTED,
-                    f"You asked me to assemble the {want}, but did not say where it is. "
-                    f"Which part is the {want}?", blocking=want not in unparsed_names))
-        if not seq and not instructed and not all_parts and not named_in_order:
-            named_text = ", ".join(f"the {n}" for n in assign) or "no part"
-            issues.append(Issue(
-                IssueCode.NO_INSTRUCTION,
-                f"What should I assemble, and in which order? So far you named {named_text}."))
-        for u in unparsed:
-            issues.append(Issue(
-                IssueCode.UNPARSED, f"I did not understand '{u}'. Could you say it another way "
-                "(for example 'the leftmost part is the small gear')?", blocking=False))
-        if len(instructed) > len(detections.detections):
-            issues.append(Issue(
-                IssueCode.TOO_MANY,
-                f"You asked for {len(instructed)} parts but I see only "
-                f"{len(detections.detections)}. Which ones should I assemble?"))
-
-        for said in [m for c, _ in order_clauses if c.instr for m in plural_kinds(c.tokens)]:
-            kind = f"{said.text}s"
-            if len(one := [n for n in instructed if self._fits(said, n)]) == 1:
-                # "the gear in the middle is small. assemble the gears.": one is no plural
-                issues.append(Issue(
-                    IssueCode.UNNAMED_INSTRUCTED,
-                    f"You asked for the {kind}, but the only one you named is the {one[0]}. "
-                    f"Which parts are the other {kind}?"))
-        if not instructed and not any(i.blocking for i in issues):
-            # "Assemble both parts." with none named: never an empty plan
-            named_text = ", ".join(f"the {n}" for n in assign) or "no part"
-            issues.append(Issue(
-                IssueCode.NO_INSTRUCTION,
-                f"Which parts should I assemble, and in which order? So far you named "
-                f"{named_text}."))
-        issues.extend(Issue(IssueCode.UNNAMED_INSTRUCTED, f"Which part is the {n}?")
-                      for n in instructed if n not in assign and not issues)  # never unplaced
+        issues.extend(unsettled(
+            Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
+                      bool(seq), all_parts, named_in_order, len(detections.detections)),
+            order_clauses, self._fits, issues))
         issues = dedupe(issues)
         cues = Cues(assignments=dict(assign), instructed=tuple(instructed), ordered=ordered,
                     all_parts=all_parts, issues=tuple(issues), left_out=tuple(sorted(left_out)))

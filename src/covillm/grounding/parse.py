@@ -21,6 +21,7 @@ from covillm.grounding.language import (
     Superlative,
 )
 from covillm.grounding.locator import Locator
+from covillm.grounding.mentions import NOUNS, SHAPES, SIZES, MentionReader
 from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at, start_side_at
 from covillm.grounding.tokens import ALONE
 from covillm.grounding.vocabulary import (
@@ -30,16 +31,11 @@ from covillm.grounding.vocabulary import (
     UNKNOWN_SHAPE_WORDS,
     UNKNOWN_SIZE_WORDS,
     VERBS,
-    Comparative,
 )
 
 DIRS = {"left", "right", "top", "bottom", "middle"}
 RELS = frozenset(k.value for k in RelationKind)
-SIZES = frozenset({"small", "medium", "big"})
-SHAPES = frozenset({"circular", "rectangular"})
-NOUNS = frozenset({"gear", "pin"})
 _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
-_ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
 
@@ -65,7 +61,7 @@ class Clause:
     place_negated: bool = False  # "the gear that is not on the left": the place is excluded
 
 
-class ClauseParser:
+class ClauseParser(MentionReader):
     """Reads one clause left to right (see the module docstring)."""
 
     def __init__(self, tokens: list[str]) -> None:
@@ -87,82 +83,6 @@ class ClauseParser:
         self._quantified = False  # an instruction so far only by "all"/"everything"
         self.ranks: list[int] = []
         self.place_negated = False
-
-    def at(self, k: int = 0) -> str:
-        j = self.i + k
-        return self.t[j] if 0 <= j < len(self.t) else ""
-
-    def mention(self) -> Mention | None:
-        """``[size] [shape] noun`` (or unknown words + noun) starting at the cursor."""
-        j = self.i
-        m = Mention()
-        unknown: list[str] = []
-        while j < len(self.t):
-            w = self.t[j]
-            if w in _SIZE and m.size is None and m.shape is None:
-                m.size = w
-            elif w in _SHAPE and m.shape is None:
-                m.shape = w
-            elif w in UNKNOWN_SHAPE_WORDS or w in UNKNOWN_SIZE_WORDS:
-                unknown.append(w)
-            elif w in _NOUN:
-                m.noun = w
-                j += 1
-                break
-            elif w in ("one", "part", "piece") and (m.size or m.shape) and not unknown:
-                m.noun = "*"  # "the big one", "the round one": any part of that size or shape
-                j += 1
-                break
-            elif w in UNKNOWN_PART_WORDS:
-                unknown.append(w)
-                m.unknown = " ".join([*(x for x in (m.size, m.shape) if x), *unknown])
-                j += 1
-                break
-            else:
-                break
-            j += 1
-        if (m.noun is None and m.unknown is None and not unknown and (m.size or m.shape)
-                and (j == len(self.t) or self.t[j] in ORDINALS or self.t[j] == "last")):
-            m.noun = "*"  # "... then rectangular": the adjective closes the clause
-        if (m.noun is None and isinstance(m.size, Comparative) and self.t[j:j + 2] == ["of", "the"]
-                and j + 2 < len(self.t) and self.t[j + 2] in ("two", "both")):
-            m.noun = "*"  # "the bigger of the two"
-            j += 3
-        if m.noun is None and m.unknown is None:
-            return None
-        if unknown and m.unknown is None:
-            m.unknown = " ".join([*unknown, *(x for x in (m.size, m.shape, m.noun) if x)])
-        self.i = j
-        return m
-
-    def ref(self) -> Mention | int | None:
-        if self.at() in ("that", "this") and (self.at(1) in ("the", "a", "an", "", ",")
-                                              or self.at(1) in LINKERS):
-            self.i += 1  # "the part above that is ...", "the part under that the big pin"
-            return Mention(noun="it")
-        demonstrative = False
-        while self.at() in _ARTICLES or self.at() == "of":
-            demonstrative = demonstrative or self.at() in ("that", "this")
-            if self.at() == "one" and self.at(1) not in _SIZE | _SHAPE | _NOUN:
-                break
-            self.i += 1
-        t = self.at()
-        if t.startswith("id") and t[2:].isdigit():
-            self.i += 1
-            return int(t[2:])
-        if demonstrative and t in ("one", "part", "piece"):
-            self.i += 1
-            return Mention(noun="it")  # "left of that one": the part named just before
-        if t in ("them", "those", "these", "both"):
-            self.i += 1
-            return Mention(noun="them")
-        if t in ("it", "that", "this"):
-            self.i += 1
-            return Mention(noun="it")
-        m = self.mention()
-        if m is not None and demonstrative and m.unknown is None:
-            m.demonstrative = True
-        return m
 
     def parse(self) -> Clause:
         loc = self.loc

@@ -6,9 +6,11 @@ from covillm.grounding import spatial
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
+from covillm.grounding.groups import along, group_line, group_scope
 from covillm.grounding.joins import join_clauses
 from covillm.grounding.language import Clustered, Mention, Remaining
 from covillm.grounding.locator import Locator
+from covillm.grounding.mentions import NOUNS
 from covillm.grounding.order import (
     IN_ORDER,
     ORDER_ALL,
@@ -17,7 +19,7 @@ from covillm.grounding.order import (
     REVERSED,
     Ordering,
 )
-from covillm.grounding.parse import DIRS, GENERIC, NOUNS, REL_TEXT, RELS, Clause
+from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import Comparative, Vocabulary
@@ -67,7 +69,7 @@ class Reading(Ordering):
         last_mention: Mention | None = None
         scope: Locator | None = None
         carry: tuple[str, str | int] | None = None  # the row an "and" clause may go on in
-        heading = False  # "Bottom row: A on the left, B on the right": the row for the sentence
+        heading = ""  # "Bottom row: A on the left, B on the right": the row for the sentence
         seen: list[Mention] = []
         listing_facts, listing_issues, listed = self._listing(clauses, points, k)
         facts.extend(listing_facts)
@@ -161,13 +163,13 @@ class Reading(Ordering):
             if only_line and c.asides:
                 scope = c.locator  # "Top row: medium gear (left), big pin (right)."
                 located = False
-            group = _group_line(c)
+            group = group_line(c)
             if topic and located and c.locator.line is not None and len(c.mentions) == 1:
                 scope = Locator(words=list(c.locator.words), line=c.locator.line)
             if group is not None and (c.asides or (not c.mentions and not instr)
                                       or (topic and len(c.mentions) == 1)):
                 # "the two on the left are A (top) and B (bottom)", "of the two upper parts, ..."
-                scope = _group_scope(c, group)
+                scope = group_scope(c, group)
                 if not c.asides:
                     prev_instr = instr
                     continue
@@ -177,15 +179,17 @@ class Reading(Ordering):
                     if not loc.empty and loc.line is None and loc.group is None:
                         loc.line, loc.group = scope.line, scope.group
                         loc.cluster = loc.cluster or scope.cluster
-            elif (carry is not None and (opener == "and" or heading) and c.locator.line is None
-                  and _along(c.locator, carry)):
+            elif (carry is not None and (opener == "and" or heading == ":" or (
+                    heading == "lead" and not c.linker)) and c.locator.line is None
+                  and along(c.locator, carry)):
                 c.locator.line = carry  # "the big pin on the left and the small pin on the right"
             if opener in SENTENCE:
-                heading = c.locator.line is not None and (":" in c.tokens[:4] or any(
-                    t in ("row", "column") for t in c.tokens[:3]))  # "bottom row uh left one A,"
+                heading = "" if c.locator.line is None else ":" if ":" in c.tokens[:4] else (
+                    "lead" if any(t in ("row", "column") for t in c.tokens[:3]) and not c.linker
+                    else "")  # "Bottom row: A on the left, ...", "bottom row uh left one A, ..."
             if not heading or opener in SENTENCE:
                 carry = (c.locator.line if not instr and located and c.locator.relation is None
-                         and _along(c.locator, c.locator) else None)
+                         and along(c.locator, c.locator) else None)
             for m, loc in c.asides:
                 facts.append(Fact(m, loc, k))
             group_item = (instr and only_line and len(targets) == 1 and targets[0].size is None
@@ -363,46 +367,3 @@ def _dismissal(tokens: list[str]) -> bool:
     return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
         t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
                                                 for t in tokens)
-
-
-def _along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
-    """Whether ``loc`` is only a side along ``line`` ("on the right" along a row): the one place
-    an "and" clause may take its line from the clause before it."""
-    axis = (line.line if isinstance(line, Locator) else line) or ("", "")
-    only = (loc.id is None and loc.ordinal is None and loc.relation is None and loc.size is None
-            and not loc.remaining)
-    middle = loc.h == "middle" and loc.v == "middle"  # "the middle one": the line's middle
-    if axis[0] == "row":
-        return only and (middle or (loc.h in ("left", "right") and loc.v is None))
-    if axis[0] == "column":
-        return only and (middle or (loc.v in ("top", "bottom") and loc.h is None))
-    return False
-
-
-_COUNTS = {"two": 2, "pair": 2, "both": 2, "three": 3, "four": 4, "five": 5}
-
-
-def _group_scope(c: Clause, line: tuple[str, str]) -> Locator:
-    """The place of a group a clause names by one side ("the two on the left", "the pair at the
-    back"): with a count, the ``k`` parts nearest that side (:class:`~.language.Group`), else the
-    line on that side."""
-    k = next((_COUNTS[t] for t in c.tokens if t in _COUNTS), None)
-    words = list(c.locator.words)
-    if k is None:
-        return Locator(words=words, line=line)
-    return Locator(words=words, group=(line[1], k))
-
-
-def _group_line(c: Clause) -> tuple[str, str] | None:
-    """The row or column a clause names as a group by one side only: "the two parts in the
-    back" (the top row), "the two on the left", "the left-hand pair" (the left column)."""
-    loc = c.locator
-    if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
-        return None
-    if not (c.asides or any(t in ("two", "three", "both", "pair") for t in c.tokens)):
-        return None
-    if loc.v in ("top", "bottom") and loc.h is None:
-        return ("row", loc.v)
-    if loc.h in ("left", "right") and loc.v is None:
-        return ("column", loc.h)
-    return None

@@ -1,0 +1,56 @@
+"""Lines and groups said of several parts at once: "the two on the left", "the pair at the
+back", "bottom row: A on the left, B on the right".
+
+A group said by one side and a count is the ``k`` parts nearest that side
+(:class:`~covillm.grounding.language.Group`); said by one side alone, it is the line (row or
+column) on that side. A side said in a clause after a line's heading runs along that line
+(:func:`along`).
+"""
+
+from __future__ import annotations
+
+from covillm.grounding.locator import Locator
+from covillm.grounding.parse import Clause
+
+
+def along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
+    """Whether ``loc`` is only a side along ``line`` ("on the right" along a row): the one place
+    an "and" clause may take its line from the clause before it."""
+    axis = (line.line if isinstance(line, Locator) else line) or ("", "")
+    only = (loc.id is None and loc.ordinal is None and loc.relation is None and loc.size is None
+            and not loc.remaining)
+    middle = loc.h == "middle" and loc.v == "middle"  # "the middle one": the line's middle
+    if axis[0] == "row":
+        return only and (middle or (loc.h in ("left", "right") and loc.v is None))
+    if axis[0] == "column":
+        return only and (middle or (loc.v in ("top", "bottom") and loc.h is None))
+    return False
+
+
+_COUNTS = {"two": 2, "pair": 2, "both": 2, "three": 3, "four": 4, "five": 5}
+
+
+def group_scope(c: Clause, line: tuple[str, str]) -> Locator:
+    """The place of a group a clause names by one side ("the two on the left", "the pair at the
+    back"): with a count, the ``k`` parts nearest that side (:class:`~.language.Group`), else the
+    line on that side."""
+    k = next((_COUNTS[t] for t in c.tokens if t in _COUNTS), None)
+    words = list(c.locator.words)
+    if k is None:
+        return Locator(words=words, line=line)
+    return Locator(words=words, group=(line[1], k))
+
+
+def group_line(c: Clause) -> tuple[str, str] | None:
+    """The row or column a clause names as a group by one side only: "the two parts in the
+    back" (the top row), "the two on the left", "the left-hand pair" (the left column)."""
+    loc = c.locator
+    if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
+        return None
+    if not (c.asides or any(t in _COUNTS for t in c.tokens)):
+        return None
+    if loc.v in ("top", "bottom") and loc.h is None:
+        return ("row", loc.v)
+    if loc.h in ("left", "right") and loc.v is None:
+        return ("column", loc.h)
+    return None

@@ -1,0 +1,91 @@
+"""What the words leave unsettled once the parts are placed and the order is read: the questions
+the grounder still has to ask.
+
+Each rule asks about one gap, never guesses it:
+
+- an instructed part with no place (unless a contradiction about it is asked already; a fact a
+  later message superseded is no contradiction: "wait no, the middle one is the pin" takes the
+  gear's place back, and the gear is then unplaced);
+- no instruction at all, or one that names no part;
+- words the parser did not understand (asked, not dropped);
+- more parts asked for than are in view;
+- a kind asked for in the plural ("assemble the gears") when only one of that kind was named;
+- and, as the last guard, any instructed part without a detection: a plan step is never made
+  for a part that has no place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.ellipsis import plural_kinds
+from covillm.grounding.language import Mention
+from covillm.grounding.parse import Clause
+from covillm.grounding.resolve import Fact
+
+
+@dataclass(frozen=True)
+class Unsettled:
+    """The state the questions are read from."""
+
+    instructed: list[str]
+    assign: dict[str, int]
+    facts: list[Fact]
+    superseded: set[int]
+    unparsed: list[str]
+    unparsed_names: set[str]
+    has_items: bool
+    all_parts: bool
+    named_in_order: bool
+    n_detections: int
+
+
+def unsettled(s: Unsettled, order_clauses: list[tuple[Clause, str]],
+              fits: Callable[[Mention, str], bool], asked: list[Issue]) -> list[Issue]:
+    """The questions ``s`` leaves (module docstring); ``asked``: the issues found before."""
+    out: list[Issue] = []
+    assign, instructed = s.assign, s.instructed
+    contradicted = {f.component for idx, f in enumerate(s.facts)
+                    if f.component and f.ids and len(f.ids) == 1 and f.component not in assign
+                    and idx not in s.superseded}
+    for want in instructed:
+        if want not in assign and want not in contradicted and not any(
+                f.component == want and f.pending for f in s.facts):
+            out.append(Issue(
+                IssueCode.UNNAMED_INSTRUCTED,
+                f"You asked me to assemble the {want}, but did not say where it is. "
+                f"Which part is the {want}?", blocking=want not in s.unparsed_names))
+    named_text = ", ".join(f"the {n}" for n in assign) or "no part"
+    if not s.has_items and not instructed and not s.all_parts and not s.named_in_order:
+        out.append(Issue(
+            IssueCode.NO_INSTRUCTION,
+            f"What should I assemble, and in which order? So far you named {named_text}."))
+    for u in s.unparsed:
+        out.append(Issue(
+            IssueCode.UNPARSED, f"I did not understand '{u}'. Could you say it another way "
+            "(for example 'the leftmost part is the small gear')?", blocking=False))
+    if len(instructed) > s.n_detections:
+        out.append(Issue(
+            IssueCode.TOO_MANY,
+            f"You asked for {len(instructed)} parts but I see only {s.n_detections}. "
+            "Which ones should I assemble?"))
+    for said in [m for c, _ in order_clauses if c.instr for m in plural_kinds(c.tokens)]:
+        kind = f"{said.text}s"
+        if len(one := [n for n in instructed if fits(said, n)]) == 1:
+            # "the gear in the middle is small. assemble the gears.": one is no plural
+            out.append(Issue(
+                IssueCode.UNNAMED_INSTRUCTED,
+                f"You asked for the {kind}, but the only one you named is the {one[0]}. "
+                f"Which parts are the other {kind}?"))
+    if not instructed and not any(i.blocking for i in [*asked, *out]):
+        # "Assemble both parts." with none named: never an empty plan
+        out.append(Issue(
+            IssueCode.NO_INSTRUCTION,
+            f"Which parts should I assemble, and in which order? So far you named "
+            f"{named_text}."))
+    if not asked and not out:
+        out.extend(Issue(IssueCode.UNNAMED_INSTRUCTED, f"Which part is the {n}?")
+                   for n in instructed if n not in assign)  # never a step with no place
+    return out
