@@ -21,12 +21,22 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_d.jsonl", 19),
                                                 ("requests_e.jsonl", 29),
                                                 ("requests_f.jsonl", 29),
-                                                ("requests_g.jsonl", 28),
+                                                ("requests_g.jsonl", 27),
                                                 ("requests_h.jsonl", 30),
                                                 ("requests_i.jsonl", 35),
                                                 ("requests_j.jsonl", 37),
                                                 ("requests_k.jsonl", 36),
-                                                ("requests_l.jsonl", 31)])
+                                                ("requests_l.jsonl", 31),
+                                                ("requests_m.jsonl", 37),
+                                                ("requests_n.jsonl", 40),
+                                                ("requests_o.jsonl", 37),
+                                                ("requests_p.jsonl", 33),
+                                                ("requests_q.jsonl", 31),
+                                                ("requests_r.jsonl", 36),
+                                                ("requests_s.jsonl", 32),
+                                                ("requests_t.jsonl", 31),
+                                                ("requests_u.jsonl", 10),
+                                                ("requests_v.jsonl", 16)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -13,7 +13,9 @@ PTS = [Point(1, 100, 100, 400), Point(2, 300, 110, 1500), Point(3, 500, 300, 60)
 def test_extremes_and_ties() -> None:
     assert spatial.extreme(PTS, "right") == [3]
     assert spatial.extreme(PTS, "top") == [1, 2]  # 10 px apart: a tie
-    assert spatial.extreme(PTS, "top", tol=5) == [1]
+    # 10 px higher but 200 px away across: no clear top one, even with a finer tolerance
+    assert spatial.extreme(PTS, "top", tol=5) == [1, 2]
+    assert spatial.ranked(PTS, "top", 1, tol=5) == [1]  # the rank alone still tells them apart
     assert sorted(spatial.extreme(PTS, "left")) == [1, 4]
 
 

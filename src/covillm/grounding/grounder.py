@@ -51,7 +51,7 @@ from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pendin
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.unsettled import Unsettled, unsettled
+from covillm.grounding.unsettled import Unsettled, broken_precedence, unsettled
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -108,6 +108,8 @@ class Grounder(Instructing):
         if not messages:
             raise GroundingError("no operator message given")
         points = spatial.points_of(detections)
+        size = detections.frame.intrinsics
+        self.centre = (size.width / 2, size.height / 2)
         by_id = {p.id: p for p in points}
         issues: list[Issue] = []
         parsed = [self.clauses(m) for m in messages]
@@ -363,6 +365,7 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
+        issues.extend(broken_precedence(order_clauses, instructed, lambda m: resolve(m)[0]))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

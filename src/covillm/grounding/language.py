@@ -172,10 +172,12 @@ class Ordinal:
 
 @dataclass(frozen=True)
 class Region:
-    """Nearest an anchor of the parts' bounding box; ``None`` on an axis means its middle."""
+    """Nearest an anchor of the parts' bounding box; ``None`` on an axis means its middle.
+    ``picture``: "the centre of the picture", nearest the image's centre, not the parts'."""
 
     horizontal: Literal["left", "right"] | None
     vertical: Literal["top", "bottom"] | None
+    picture: bool = False
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,7 @@ class Locator:
     isolated: bool = False
     group: tuple[str, int] | None = None  # the k parts nearest a side: (side, k)
     cluster: bool = False  # "in the group": all but the part by itself
+    picture: bool = False  # "the centre of the picture": the image's middle
 
     @property
     def empty(self) -> bool:
@@ -88,7 +89,7 @@ class Locator:
             return Region(None if self.h == "middle" else self.h,  # type: ignore[arg-type]
                           None if self.v == "middle" else self.v)  # type: ignore[arg-type]
         if self.h == "middle" or self.v == "middle":
-            return Region(None, None)
+            return Region(None, None, self.picture)
         side = self.h or self.v
         if side:
             return Extreme(Side(side))

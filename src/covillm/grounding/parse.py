@@ -23,7 +23,7 @@ from covillm.grounding.language import (
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NOUNS, SHAPES, SIZES, MentionReader
 from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at, start_side_at
-from covillm.grounding.tokens import ALONE
+from covillm.grounding.tokens import ALONE, PICTURE_MIDDLE
 from covillm.grounding.vocabulary import (
     LINKERS,
     ORDINALS,
@@ -59,6 +59,8 @@ class Clause:
     sort: str | None = None  # "(from) right to left", "big to small": the side or size it starts
     ranks: tuple[int, ...] = ()  # every ordering word in turn: "the third one first" → (3, 1)
     place_negated: bool = False  # "the gear that is not on the left": the place is excluded
+    relative_to: str | None = None  # "X ... before it" / "after it": X's step against the part
+    # named just before the clause
 
 
 class ClauseParser(MentionReader):
@@ -83,6 +85,7 @@ class ClauseParser(MentionReader):
         self._quantified = False  # an instruction so far only by "all"/"everything"
         self.ranks: list[int] = []
         self.place_negated = False
+        self.relative_to: str | None = None
 
     def parse(self) -> Clause:
         loc = self.loc
@@ -119,6 +122,11 @@ class ClauseParser(MentionReader):
             elif t in ("group", "cluster") and self.at(-1) in ("the", "that", "this"):
                 loc.cluster = True  # "in the cluster": all but the part by itself
                 loc.words.append("the group")
+                self.i += 1
+            elif t == PICTURE_MIDDLE:
+                loc.h = loc.v = "middle"
+                loc.picture = True
+                loc.words.append("the centre of the picture")
                 self.i += 1
             elif t == ALONE:
                 loc.isolated = True
@@ -162,6 +170,9 @@ class ClauseParser(MentionReader):
                     self.after_swap = t == "after"
                 elif t == "before":
                     self.before_next = True
+                if self.mentions and self.at(1) in ("it", "that", "this") and self.at(2) in (
+                        "", ".", ","):
+                    self.relative_to = t  # "the medium gear has to come before it"
                 self.instr = True
                 self.i += 1
             elif t == "finally":
@@ -193,7 +204,7 @@ class ClauseParser(MentionReader):
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,
                       self.after_swap, self.before_next, self.list_marker, self.unknown,
                       self.asides, self.numbers, self.last, negated, self.sort,
-                      tuple(self.ranks), self.place_negated)
+                      tuple(self.ranks), self.place_negated, self.relative_to)
 
     def _sort_from_side(self) -> bool:
         """A group's start said alone (:func:`~covillm.grounding.sorts.start_side_at`)."""

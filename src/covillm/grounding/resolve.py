@@ -55,6 +55,7 @@ class Resolving:
 
     tol: float
     margin: float
+    centre: tuple[float, float] | None = None  # the image's centre, for "centre of the picture"
 
     def _locate_all(self, facts: list[Fact], points: list[spatial.Point],
                     by_id: dict[int, spatial.Point], resolve: Resolver) -> None:
@@ -210,7 +211,7 @@ class Resolving:
                 cands = [p for p in cands if p.id not in taken]
                 constrained = True
         if other is None and pick is not None:
-            other = _pick(pick, cands, self.tol, self.margin)
+            other = _pick(pick, cands, self.tol, self.margin, self.centre)
         elif other is None and constrained:
             other = [p.id for p in cands]
         if by_id_ids is not None:
@@ -262,8 +263,11 @@ def line_of(points: list[spatial.Point], sel: RowMember) -> list[spatial.Point] 
     return groups[len(groups) // 2] if len(groups) % 2 == 1 else None
 
 
-def _pick(sel: Selector, cands: list[spatial.Point], tol: float, margin: float) -> list[int]:
+def _pick(sel: Selector, cands: list[spatial.Point], tol: float, margin: float,
+          centre: tuple[float, float] | None = None) -> list[int]:
     """The ids one pick selects among ``cands`` (see :mod:`covillm.grounding.spatial`)."""
+    if isinstance(sel, Region) and sel.picture and centre is not None:
+        return spatial.nearest(cands, spatial.Point(0, centre[0], centre[1], 0.0), margin)
     if isinstance(sel, Ordinal):
         return spatial.ranked(cands, sel.side, sel.k, tol)
     if isinstance(sel, Region):

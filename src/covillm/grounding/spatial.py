@@ -115,8 +115,22 @@ def _coord(p: Point, side: str) -> float:
     return {"left": -p.u, "right": p.u, "top": -p.v, "bottom": p.v}[side]
 
 
+LEAD_RATIO = 0.1
+"""How far the extreme part must lead the runner-up towards the side, at least, as a share of
+how far apart the two are across that axis."""
+
+
 def extreme(points: Sequence[Point], side: str, tol: float = TOL_PX) -> list[int]:
-    return ranked(points, side, 1, tol)
+    """The part farthest towards ``side``: it must lead the runner-up by more than ``tol`` and by
+    at least :data:`LEAD_RATIO` of their offset across the axis (two parts one above the other,
+    20 px apart sideways, have no "left one": both are returned)."""
+    ids = ranked(points, side, 1, tol)
+    if len(ids) == 1 and len(points) > 1:
+        a, b = sorted(points, key=lambda p: -_coord(p, side))[:2]
+        cross = abs(a.v - b.v) if side in ("left", "right") else abs(a.u - b.u)
+        if _coord(a, side) - _coord(b, side) <= LEAD_RATIO * cross:
+            return [a.id, b.id]
+    return ids
 
 
 def ranked(points: Sequence[Point], side: str, k: int, tol: float = TOL_PX) -> list[int]:

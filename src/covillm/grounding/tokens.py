@@ -82,6 +82,11 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
 
 _BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape", "area"})
 
+PICTURE_MIDDLE = "picturemiddle"
+"""The token of "the centre of the picture" (:class:`~covillm.grounding.language.Region`)."""
+PICTURE_WORDS = frozenset({"picture", "pic", "image", "photo", "frame", "screen", "overlay",
+                           "view", "camera"})
+
 ALONE = "alone"
 """The token of a part said to stand by itself (:class:`~covillm.grounding.language.Isolated`)."""
 
@@ -136,6 +141,11 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         if (t in ("row", "column") and at(i + 1) in ("on", "at", "in") and at(i + 2) == "the"
                 and at(i + 3) in (("left", "right") if t == "column" else ("top", "bottom"))):
             out.extend([at(i + 3), t])  # "the column on the left": the left column
+            i += 4
+            continue
+        if (DIR_WORDS.get(t) == "middle" and at(i + 1) == "of" and at(i + 2) == "the"
+                and at(i + 3) in PICTURE_WORDS):
+            out.append(PICTURE_MIDDLE)  # "the centre of the picture": the image's middle
             i += 4
             continue
         lone = _isolation(w, i)

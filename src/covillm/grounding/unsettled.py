@@ -89,3 +89,25 @@ def unsettled(s: Unsettled, order_clauses: list[tuple[Clause, str]],
         out.extend(Issue(IssueCode.UNNAMED_INSTRUCTED, f"Which part is the {n}?")
                    for n in instructed if n not in assign)  # never a step with no place
     return out
+
+
+def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[str],
+                      name_of: Callable[[Mention], str | None]) -> list[Issue]:
+    """ "Actually the small gear has to go in first, and the medium gear still has to come
+    before it": a part said to come before (after) the part named just before it, where the
+    order read puts it the other way, is a contradiction to ask about, not a plan."""
+    out: list[Issue] = []
+    for j, (c, _) in enumerate(order_clauses):
+        if c.relative_to is None or not c.mentions:
+            continue
+        earlier = [m for x, _ in order_clauses[:j] for m in x.mentions]
+        x, y = name_of(c.mentions[0]), name_of(earlier[-1]) if earlier else None
+        if x is None or y is None or x == y or x not in instructed or y not in instructed:
+            continue
+        if (instructed.index(x) < instructed.index(y)) != (c.relative_to == "before"):
+            out.append(Issue(
+                IssueCode.AMBIGUOUS_ORDER,
+                f"You said the {x} comes {c.relative_to} the {y}, but also an order that puts it "
+                f"{'after' if c.relative_to == 'before' else 'before'}. In which order should I "
+                "assemble them?"))
+    return out

@@ -1,0 +1,44 @@
+"""Phrasings met at first contact with sets U and V (written by a second session that never saw
+the grounder), each fixed as a general rule; the first three were wrong plans at first contact."""
+
+from __future__ import annotations
+
+from covillm.grounding import spatial
+from covillm.grounding.spatial import Point
+from tests.grounding.grounding_helpers import scene, steps
+
+SCATTER6 = scene((1, "big gear", 90, 120), (2, "small gear", 300, 70),
+                 (3, "medium rectangular pin", 520, 150), (4, "small circular pin", 200, 300),
+                 (5, "big rectangular pin", 420, 330), (6, "medium gear", 560, 410))
+STACKED = scene((1, "big gear", 300, 150), (2, "small gear", 320, 350))
+FOUR = scene((1, "medium gear", 120, 200), (2, "small gear", 500, 220),
+             (3, "medium circular pin", 220, 380), (4, "small circular pin", 420, 390))
+
+
+def test_the_centre_of_the_picture_is_the_images_centre() -> None:
+    # the parts' mean picks #5; the picture's centre (320, 240) is as near #4 as #5
+    assert steps(SCATTER6, "part in the center of the pic = big rect pin, do it") is None
+    assert steps(SCATTER6, "the part in the middle = big rect pin, do it") == [
+        ("big rectangular pin", 5)]
+    row = scene((1, "small gear", 100, 240), (2, "big gear", 320, 240),
+                (3, "medium gear", 540, 240))
+    assert steps(row, "The middle one is the big gear. Assemble it.") == [("big gear", 2)]
+
+
+def test_an_extreme_must_lead_clearly_for_its_offset_across() -> None:
+    pts = [Point(1, 300, 150, 1.0), Point(2, 320, 350, 1.0)]
+    assert spatial.extreme(pts, "left") == [1, 2]  # one above the other: no left one
+    assert spatial.extreme([Point(1, 100, 240, 1.0), Point(2, 250, 260, 1.0)], "left") == [1]
+    said = ("The gear on the left is the big gear and the gear on the right is the small one. "
+            "Please do the big gear first, then the small one.")
+    assert steps(STACKED, said) is None
+
+
+def test_before_it_against_an_order_that_says_the_other_is_asked() -> None:
+    first = ("The medium gear is on the left and the small gear is on the right. Do the medium "
+             "gear first, then the small one.")
+    assert steps(FOUR, first) == [("medium gear", 1), ("small gear", 2)]
+    assert steps(FOUR, first, "Actually the small gear has to go in first, and the medium gear "
+                 "still has to come before it.") is None
+    assert steps(FOUR, first, "Actually the small gear goes in first, and the medium gear comes "
+                 "after it.") == [("small gear", 2), ("medium gear", 1)]
