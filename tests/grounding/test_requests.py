@@ -35,7 +35,7 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_r.jsonl", 36),
                                                 ("requests_s.jsonl", 32),
                                                 ("requests_t.jsonl", 31),
-                                                ("requests_u.jsonl", 10),
+                                                ("requests_u.jsonl", 27),
                                                 ("requests_v.jsonl", 16)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)

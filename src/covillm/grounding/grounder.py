@@ -45,6 +45,7 @@ from covillm.grounding.order import (
     REVERSED,
     SIZE_STARTS,
     find_sort,
+    positions_clash,
 )
 from covillm.grounding.parse import Clause, ClauseParser
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
@@ -195,6 +196,9 @@ class Grounder(Instructing):
                 items = [*instr_msgs[-2][1], *items]  # "... // and then the pin too"
             text = " ".join(" ".join(c.tokens) for c, _ in parsed[k])
             seq = self._order(items)
+            if positions_clash(items):
+                issues.append(Issue(IssueCode.AMBIGUOUS_ORDER, "Two parts were given the same "
+                                    "step. In which order should I assemble the parts?"))
             ordered = len(seq) >= 2 and not ANY_ORDER.search(text)
             sort = find_sort(text)
             if BY_SIZE.search(text) and (sort is None or sort[0] not in SIZE_STARTS):

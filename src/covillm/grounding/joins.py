@@ -58,8 +58,9 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "gear then pin": a bare name right before a "then" clause is instructed too;
         # "#1 (the small gear) and #3 (the pin) please": so is the first of a pair
-        before_then = (nopener == "then" and c.mentions and c.locator.empty and not c.linker
-                       and nxt.instr)
+        bare_id = len(c.tokens) == 1 and c.locator.id is not None  # "3 then 1": ids in turn
+        before_then = (nopener == "then" and ((c.mentions and c.locator.empty) or bare_id)
+                       and not c.linker and nxt.instr)
         pair = (nopener == "and" and c.mentions and not c.linker and not c.instr and nxt.instr
                 and nxt.mentions and not nxt.linker)
         if before_then or pair:
@@ -146,16 +147,16 @@ def the_line_again(parsed: list[list[tuple[Clause, str]]]) -> None:
                     break
 
 
-_GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next"})
+_GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next", "add"})
 
 
 def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
     """Whether a message's instruction goes on from the one before rather than replacing it: it
-    opens with "and" / "then" / "also" / "afterwards" ("and then the pin too", "Afterwards also
-    the other one") or says "too" / "as well" after naming a part."""
+    opens with "and" / "then" / "also" / "afterwards" / "add" ("and then the pin too", "add the
+    big pin at the end") or says "too" / "also" / "as well" / "in addition"."""
     if not clauses:
         return False
     first = clauses[0][0].tokens
     tokens = [t for c, _ in clauses for t in c.tokens]
-    return first[0] in _GOES_ON or bool(set(tokens) & {"too"}) or (
-        "as" in tokens and "well" in tokens)
+    return first[0] in _GOES_ON or bool(set(tokens) & {"too", "also"}) or (
+        "as" in tokens and "well" in tokens) or ("in" in tokens and "addition" in tokens)

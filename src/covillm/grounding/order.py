@@ -18,7 +18,7 @@ from covillm.grounding.parse import Clause
 from covillm.grounding.questions import join_ids
 from covillm.grounding.resolve import Fact, line_of
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import VERBS
+from covillm.grounding.vocabulary import VERBS, PluralNoun
 
 ORDER_ALL = re.compile(r"\b(all|everything|every|each)\b")
 ORDER_NAMED = re.compile(r"\b(them|those|these|both)\b")
@@ -315,3 +315,18 @@ class Ordering:
             it = iter(rest)
             out = [s if s is not None else next(it) for s in slots]
         return out
+
+
+def positions_clash(items: list[tuple[Clause, Mention | Locator]]) -> bool:
+    """Whether two clauses claim one step: "pin last, gear 2nd" with two parts, "A first ...
+    B 1st", or one rank said twice."""
+    n = len(items)
+    claims: dict[int, set[int]] = {}
+    for c, _ in items:
+        if any(isinstance(t, PluralNoun) for t in c.tokens):
+            continue  # "gears first, the bigger gear first": the group's start, then within it
+        pos = c.position
+        slot = {"first": 1, "last": n}.get(pos) if isinstance(pos, str) else pos
+        if slot is not None:
+            claims.setdefault(slot, set()).add(id(c))
+    return any(len(cs) > 1 for cs in claims.values())

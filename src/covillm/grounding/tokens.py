@@ -21,6 +21,7 @@ from covillm.grounding.language import (
     OPERATOR_WORDS,
     Side,
 )
+from covillm.grounding.shorthand import expand, orders
 from covillm.grounding.vocabulary import (
     ARRANGEMENT,
     COMPARATIVES,
@@ -58,7 +59,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     s = re.sub(r"\b(no|nr|num)\.", r"\1", s)
     s = re.sub(r"\s-+\s", " , ", s)  # a spaced dash parts clauses: "medium gear - middle"
     s = s.replace("->", " \u21d2 ").replace("=>", " \u21d2 ").replace("-", " ")
-    raw = TOKEN.findall(s)
+    raw = [x for w in TOKEN.findall(s) for x in expand(w)]
     words: list[str] = []
     for w in raw:
         if w == "\u21d2":
@@ -77,7 +78,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         many = isinstance(w, PluralNoun)
         w = plural(vocab.repair(w))
         words.append(PluralNoun(w) if many and not isinstance(w, PluralNoun) else w)
-    return _phrases(words, vocab)
+    return orders(_phrases(words, vocab))
 
 
 _BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape", "area"})

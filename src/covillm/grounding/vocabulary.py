@@ -43,12 +43,15 @@ SIZE_WORDS = {
     "intermediate": "medium", "moderate": "medium",
     "big": "big", "large": "big", "bigger": "big", "larger": "big",
     "greater": "big",
+    # shorthand typed at the cell: "sm circ pin", "med gear", "lg rect pin"
+    "sm": "small", "sml": "small", "med": "medium", "lg": "big", "lrg": "big",
 }
 SHAPE_WORDS = {
     "circular": "circular", "round": "circular", "cylindrical": "circular", "circle": "circular",
     "cylinder": "circular", "rounded": "circular",
     "rectangular": "rectangular", "rectangle": "rectangular", "square": "rectangular",
     "rect": "rectangular", "squared": "rectangular", "flat": "rectangular",
+    "circ": "circular", "rnd": "circular",
 }
 NOUN_WORDS = {"gear": "gear", "cog": "gear", "gearwheel": "gear", "pin": "pin", "peg": "pin",
               "dowel": "pin"}
@@ -71,6 +74,9 @@ DIR_WORDS = {
     "lowest": "bottom",
     "middle": "middle", "centre": "middle", "center": "middle", "central": "middle",
     "centermost": "middle", "centremost": "middle",
+    # shorthand: "gear on L", "btm row", "lft to rt"
+    "l": "left", "lft": "left", "r": "right", "rt": "right", "rgt": "right", "btm": "bottom",
+    "bot": "bottom", "bttm": "bottom", "ctr": "middle", "cntr": "middle",
 }
 SUPERLATIVES = {"biggest": "biggest", "largest": "biggest", "smallest": "smallest",
                 "tiniest": "smallest"}

@@ -1,0 +1,74 @@
+"""Shorthand typed at the cell: corners as two letters, arrows and bare numbers as an order.
+
+- ``TL`` / ``TR`` / ``BL`` / ``BR`` are the corners, ``col`` a column, ``diag`` the diagonal
+  (:func:`expand`, on raw words; the size, shape and side abbreviations — ``sm``, ``med``,
+  ``lg``, ``circ``, ``L``, ``R``, ``btm`` — are synonyms in :mod:`covillm.grounding.vocabulary`);
+- an arrow orders ("btm -> mid -> top", "big gear -> med gear", "#1 -> #3") unless it links a
+  place or an id to a part's name ("top left -> small gear", "#3 -> small gear"): then it stays
+  the linker ``->`` (:func:`orders`);
+- bare numbers in an order are the overlay's ids: "order 2,1,5", "3 then 1", "1 -> 2 -> 4".
+"""
+
+from __future__ import annotations
+
+import re
+
+CORNERS: dict[str, tuple[str, ...]] = {
+    "tl": ("top", "left"), "tr": ("top", "right"), "bl": ("bottom", "left"),
+    "br": ("bottom", "right"),
+}
+WORDS: dict[str, tuple[str, ...]] = {
+    **CORNERS, "col": ("column",), "cols": ("columns",), "diag": ("diagonal",),
+    "pls": ("please",), "plz": ("please",),
+}
+
+
+def expand(word: str) -> tuple[str, ...]:
+    """The words a shorthand ``word`` stands for (the word itself when it is none)."""
+    return WORDS.get(word, (word,))
+
+
+_NAME = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
+_PLACE = frozenset({"left", "right", "top", "bottom", "middle", "corner"})
+_ID = re.compile(r"id\d+|\d")
+_OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
+_ENDS = frozenset({".", ";", "!", "?", "\n"})
+_ORDER_WORDS = frozenset({"order", "sequence", "then"})
+
+
+def orders(tokens: list[str]) -> list[str]:
+    """``tokens`` with ordering arrows as ``then`` and the ids of a bare-number order as
+    ``idN`` (module docstring)."""
+    out = list(tokens)
+    start = 0
+    for end in [*(i for i, t in enumerate(tokens) if t in _ENDS), len(tokens)]:
+        _sentence(out, start, end)
+        start = end + 1
+    return out
+
+
+def _sentence(t: list[str], a: int, b: int) -> None:
+    arrows = [i for i in range(a, b) if t[i] == "->"]
+    for i in arrows:
+        prev = t[i - 1] if i > a else ""
+        nxt = t[i + 1] if i + 1 < b else ""
+        if len(arrows) == 1 and _OPPOSITE.get(prev) == nxt:
+            t[i] = "to"  # "left -> right": a direction
+            continue
+        ordering = (len(arrows) >= 2 or prev in ("gear", "pin")
+                    or (_ID.fullmatch(prev) is not None and _ID.fullmatch(nxt) is not None)
+                    or (prev in _PLACE and nxt in _PLACE))
+        if ordering:
+            t[i] = "then"
+    said = set(t[a:b])
+    if not said & _ORDER_WORDS:
+        return
+    numbers = [i for i in range(a, b) if t[i].isdigit() and len(t[i]) == 1]
+    if len(numbers) < 2:
+        return
+    # every number stands between order marks: "order 2 , 1 , 5", "3 then 1"
+    seps = {",", "then", "and", ":", "order", "sequence"}
+    if all((i == a or t[i - 1] in seps) and (i + 1 == b or t[i + 1] in seps | _ENDS)
+           for i in numbers):
+        for i in numbers:
+            t[i] = f"id{t[i]}"

@@ -1,0 +1,61 @@
+"""Shorthand typed at the cell (covillm.grounding.shorthand and the vocabulary's abbreviations)."""
+
+from __future__ import annotations
+
+from covillm.grounding.shorthand import expand, orders
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import vocabulary_for
+from tests.grounding.grounding_helpers import CATALOG, scene, steps
+
+
+def _tokens(text: str) -> list[str]:
+    return tokenize(text, vocabulary_for(CATALOG))
+
+
+def test_abbreviations_are_the_words_they_stand_for() -> None:
+    assert _tokens("sm circ pin, med gear, lg rect pin") == [
+        "small", "circular", "pin", ",", "medium", "gear", ",", "big", "rectangular", "pin"]
+    assert _tokens("gear on L, btm R")[2:] == ["left", ",", "bottom", "right"]
+    assert expand("tl") == ("top", "left")
+    assert _tokens("TL big gear") == ["top", "left", "big", "gear"]
+
+
+def test_arrows_order_unless_they_link_a_place_or_id_to_a_name() -> None:
+    assert "then" in _tokens("big gear -> med gear")
+    assert _tokens("btm -> mid -> top").count("then") == 2
+    assert _tokens("#1 -> #3") == ["id1", "then", "id3"]
+    assert _tokens("top left -> small gear") == ["top", "left", "->", "small", "gear"]
+    assert _tokens("left -> right") == ["left", "to", "right"]  # a direction
+
+
+def test_bare_numbers_in_an_order_are_ids() -> None:
+    assert orders(["order", "2", ",", "1", ",", "5"]) == ["order", "id2", ",", "id1", ",", "id5"]
+    assert orders(["3", "then", "1"]) == ["id3", "then", "id1"]
+    assert orders(["the", "3", "part", "then"]) == ["the", "3", "part", "then"]  # one number
+
+
+ROW4 = scene((1, "big gear", 110, 240), (2, "small circular pin", 250, 235),
+             (3, "medium rectangular pin", 390, 245), (4, "medium gear", 530, 240))
+TRIANGLE = scene((1, "medium gear", 320, 90), (2, "big circular pin", 160, 370),
+                 (3, "small circular pin", 480, 370))
+
+
+def test_notes_from_a_tablet() -> None:
+    assert steps(ROW4, "lft to rt: lg gear, sm circ pin, med rect pin, med gear. asemble in that "
+                 "order") == [("big gear", 1), ("small circular pin", 2),
+                              ("medium rectangular pin", 3), ("medium gear", 4)]
+    assert steps(ROW4, "#3 med rect pin; #1 lg gear; 3 then 1") == [
+        ("medium rectangular pin", 3), ("big gear", 1)]
+    assert steps(TRIANGLE, "top = med gear, btm L = lg circ pin, btm R = sm circ pin. big pin -> "
+                 "gear -> small pin") == [("big circular pin", 2), ("medium gear", 1),
+                                          ("small circular pin", 3)]
+
+
+def test_a_step_claimed_twice_asks() -> None:
+    assert steps(TRIANGLE, "#1 = med gear, #3 = sm circ pin. pin last, gear 2nd") is None
+
+
+def test_add_in_a_later_message_goes_on_from_the_order_before() -> None:
+    first = "btm R = sm circ pin; top = med gear. sm pin then gear"
+    assert steps(TRIANGLE, first, "add lg circ pin (btm L) at the end") == [
+        ("small circular pin", 3), ("medium gear", 1), ("big circular pin", 2)]
