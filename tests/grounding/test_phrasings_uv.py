@@ -42,3 +42,36 @@ def test_before_it_against_an_order_that_says_the_other_is_asked() -> None:
                  "still has to come before it.") is None
     assert steps(FOUR, first, "Actually the small gear goes in first, and the medium gear comes "
                  "after it.") == [("small gear", 2), ("medium gear", 1)]
+
+
+COLUMN4 = scene((1, "small gear", 320, 70), (2, "medium rectangular pin", 330, 180),
+                (3, "big gear", 315, 290), (4, "small circular pin", 325, 400))
+CROSS = scene((1, "big gear", 320, 240), (2, "small circular pin", 320, 120),
+              (3, "medium circular pin", 450, 250), (4, "small rectangular pin", 200, 300))
+
+
+def test_nearest_to_where_i_am_standing_is_the_front() -> None:
+    said = ("The part nearest to where I'm standing is the small round pin, and the one just "
+            "behind it is the big gear. Put the gear in first and then the pin.")
+    assert steps(COLUMN4, said) == [("big gear", 3), ("small circular pin", 4)]
+
+
+def test_common_words_are_not_repaired_into_grammar_words() -> None:
+    said = ("Second from the back is the medium rectangular pin. Second from the front is the big "
+            "gear. I want the pin done before the gear, if you don't mind.")
+    assert steps(COLUMN4, said) == [("medium rectangular pin", 2), ("big gear", 3)]
+
+
+def test_two_places_for_one_part_meet_where_both_fit() -> None:
+    said = ("The part closest to the big gear is the small round pin; it's the one sitting just "
+            "above the gear in the picture. Put that pin in first, and then the gear itself, "
+            "which is the large part in the centre.")
+    assert steps(CROSS, said) == [("small circular pin", 2), ("big gear", 1)]
+
+
+def test_an_aside_that_names_the_part_again_gives_its_place() -> None:
+    four = scene((1, "medium gear", 120, 200), (2, "small gear", 500, 220),
+                 (3, "medium circular pin", 220, 380), (4, "small circular pin", 420, 390))
+    said = ("The pin closest to the small gear is the small circular pin. Please do the small "
+            "gear (it's the gear on the right) first, and then that pin.")
+    assert steps(four, said) == [("small gear", 2), ("small circular pin", 4)]

@@ -287,6 +287,11 @@ class ClauseParser(MentionReader):
         inner = ClauseParser(self.t[self.i + 1:j]).parse()
         self.i = j + 1
         target = self.mentions[-1] if self.mentions else None
+        said_again = (target is not None and len(inner.mentions) == 1
+                      and inner.mentions[0].size is None
+                      and inner.mentions[0].noun in (target.noun, "*"))
+        if said_again and not inner.locator.empty:
+            inner.mentions = []  # "the small gear (it's the gear on the right)": its place
         if not inner.locator.empty and not inner.mentions:
             if target is not None:
                 self.asides.append((target, inner.locator))

@@ -80,6 +80,14 @@ class Resolving:
                     changed = True
             if not changed:
                 break
+        for f in facts:  # two places said for one part: where both fit ("the part closest to
+            # the gear is the pin; it's the one just above the gear")
+            if f.component is None or not f.ids or len(f.ids) < 2:
+                continue
+            sure = {g.ids[0] for g in facts if g is not f and g.component == f.component
+                    and g.msg == f.msg and g.ids and len(g.ids) == 1}
+            if len(sure) == 1 and sure <= set(f.ids):
+                f.ids = sorted(sure)
         for idx, f in enumerate(facts):
             if f.component is None:
                 continue

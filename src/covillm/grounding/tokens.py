@@ -363,6 +363,13 @@ def _depth(w: list[str], i: int) -> tuple[str, int] | None:
             return None
         return Side.TOP.value, 2 if nxt in ("away", "end", "side", "edge") else 1
     if t in NEAR_WORDS:
+        j = i + 2 if nxt == "to" else i + 1
+        if j < len(w) and w[j] == "where":  # "nearest to where I'm standing": the front
+            k = j + 1
+            while k < len(w) and w[k] in _WHERE_I_AM:
+                k += 1
+            if k > j + 1:
+                return Side.BOTTOM.value, k - i
         if nxt in ("to", "towards", "toward") and after in FAR_WORDS:
             return Side.BOTTOM.value, 1  # "from near to far": from the front
         if nxt in OPERATOR_WORDS:
@@ -378,6 +385,8 @@ def _depth(w: list[str], i: int) -> tuple[str, int] | None:
     return None
 
 
+_WHERE_I_AM = frozenset({"i", "i'm", "am", "we", "we're", "are", "standing", "stand", "sit",
+                         "sitting", "work", "working"})
 _NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":", ",", ".", "",
                              "corner", "lefthand", "righthand", "leftmost", "rightmost"})
 

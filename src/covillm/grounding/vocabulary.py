@@ -124,7 +124,8 @@ COMMON = {
     "looking", "look", "camera", "view", "robot", "arm", "assembled", "installed",
     "line", "lined", "diagonal", "diagonally", "across", "stacked", "whole", "entire", "sized",
     "along", "apart", "except", "excluding", "besides",
-    "wait", "hold", "uh", "um", "uhm", "erm", "hmm", "oops", "yeah", "yep", "alright",
+    "mind", "kind", "standing", "stand", "wait", "hold", "uh", "um", "uhm", "erm", "hmm", "oops",
+    "yeah", "yep", "alright",
 }
 
 
