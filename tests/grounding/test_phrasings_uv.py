@@ -75,3 +75,28 @@ def test_an_aside_that_names_the_part_again_gives_its_place() -> None:
     said = ("The pin closest to the small gear is the small circular pin. Please do the small "
             "gear (it's the gear on the right) first, and then that pin.")
     assert steps(four, said) == [("small gear", 2), ("small circular pin", 4)]
+
+
+TRIO_AND_ONE = scene((1, "big gear", 150, 150), (2, "medium rectangular pin", 270, 110),
+                     (3, "big circular pin", 200, 260), (4, "small gear", 540, 400))
+
+
+def test_a_group_clustered_together_scopes_and_one_not_understood_asks() -> None:
+    said = ("Of the three parts clustered together, the one furthest to the back is the medium "
+            "rectangular pin, and the one closest to me is the big circular pin. Do the round pin "
+            "first and the rectangular one after it.")
+    assert steps(TRIO_AND_ONE, said) == [("big circular pin", 3), ("medium rectangular pin", 2)]
+    # a group the grounder cannot place: the places after it are not read over the whole layout
+    said = ("Of the three parts over by the wall, the one closest to me is the big circular pin. "
+            "Assemble it.")
+    assert steps(TRIO_AND_ONE, said) is None
+
+
+def test_right_in_the_middle_is_no_side() -> None:
+    row = scene((1, "medium circular pin", 80, 100), (2, "big gear", 200, 110),
+                (3, "small rectangular pin", 320, 95), (4, "medium gear", 440, 105),
+                (5, "big circular pin", 560, 100))
+    said = ("The part right in the middle of that back row is the small rectangular pin, and the "
+            "one on the very far right end is the large circular pin. I'd like you to start with "
+            "the large circular pin and then do the small rectangular one.")
+    assert steps(row, said) == [("big circular pin", 5), ("small rectangular pin", 3)]

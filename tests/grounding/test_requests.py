@@ -18,7 +18,7 @@ def _load(name: str) -> list[dict[str, object]]:
 
 @pytest.mark.parametrize(("name", "minimum"), [("requests.jsonl", 46), ("requests_b.jsonl", 23),
                                                 ("requests_c.jsonl", 22),
-                                                ("requests_d.jsonl", 19),
+                                                ("requests_d.jsonl", 20),
                                                 ("requests_e.jsonl", 29),
                                                 ("requests_f.jsonl", 29),
                                                 ("requests_g.jsonl", 27),
@@ -36,7 +36,7 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_s.jsonl", 32),
                                                 ("requests_t.jsonl", 31),
                                                 ("requests_u.jsonl", 27),
-                                                ("requests_v.jsonl", 20)])
+                                                ("requests_v.jsonl", 23)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

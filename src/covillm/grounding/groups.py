@@ -30,11 +30,16 @@ def along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
 _COUNTS = {"two": 2, "pair": 2, "both": 2, "three": 3, "four": 4, "five": 5}
 
 
+def group_count(c: Clause) -> int | None:
+    """How many parts a clause says a group holds ("the two on the left" → 2), if it says."""
+    return next((_COUNTS[t] for t in c.tokens if t in _COUNTS), None)
+
+
 def group_scope(c: Clause, line: tuple[str, str]) -> Locator:
     """The place of a group a clause names by one side ("the two on the left", "the pair at the
     back"): with a count, the ``k`` parts nearest that side (:class:`~.language.Group`), else the
     line on that side."""
-    k = next((_COUNTS[t] for t in c.tokens if t in _COUNTS), None)
+    k = group_count(c)
     words = list(c.locator.words)
     if k is None:
         return Locator(words=words, line=line)

@@ -119,7 +119,8 @@ class ClauseParser(MentionReader):
                     self.i += 1
             elif t in ORDINALS or t == "last":
                 self._ordinal()
-            elif t in ("group", "cluster") and self.at(-1) in ("the", "that", "this"):
+            elif (t in ("group", "cluster") and self.at(-1) in ("the", "that", "this")) or t in (
+                    "clustered", "grouped", "bunched"):
                 loc.cluster = True  # "in the cluster": all but the part by itself
                 loc.words.append("the group")
                 self.i += 1
@@ -159,7 +160,7 @@ class ClauseParser(MentionReader):
                     self.mentions.append(m)
                     self.last = m
             elif t == "after" and self.at(-1) in ("part", "one", "piece") and self.at(1) in (
-                    "it", "that", "this"):
+                    "it", "that", "this") and not self.mentions:
                 self.unknown.append("the part after it")  # a place the words do not fix
                 self.i += 2
             elif t == "from" and self._sort_from_side():

@@ -6,7 +6,7 @@ from covillm.grounding import spatial
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
-from covillm.grounding.groups import along, group_line, group_scope
+from covillm.grounding.groups import along, group_count, group_line, group_scope
 from covillm.grounding.joins import join_clauses
 from covillm.grounding.language import Clustered, Mention, Remaining
 from covillm.grounding.locator import Locator
@@ -227,6 +227,11 @@ class Reading(Ordering):
                 # a name with neither a place nor an instruction: never drop it silently
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
+            elif (not c.mentions and not instr and c.tokens[0] in ("of", "among", "amongst")
+                  and scope is None and group_count(c) not in (None, len(points))):
+                # "Of the three parts over there, ...": a group not understood would leave the
+                # places after it read over the whole layout; ask instead
+                unparsed.append(" ".join(c.tokens))
             if instr:
                 n_items = len(items)
                 rank = c.ranks[0] if c.ranks else None

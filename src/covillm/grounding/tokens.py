@@ -164,7 +164,10 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
         if t in ("right", "just", "directly", "immediately", "straight") and (at(i + 1) in (
             "next", "above", "below", "under", "beneath", "underneath", "beside", "over", "by",
             "near", "adjacent", "behind",
-        ) or (at(i + 1), at(i + 2)) == ("in", "front")):
+        ) or (at(i + 1), at(i + 2)) == ("in", "front") or (
+                t == "right" and at(i + 1) in ("in", "at") and at(i + 2) == "the"
+                and (at(i + 3) in DIR_WORDS or at(i + 3) in DEPTH_SIDES))):
+            # "right in the middle", "right at the back": an intensifier, not the right side
             i += 1
             continue
         # the board's destinations are not parts: "the big shaft", "its hole"
@@ -351,7 +354,7 @@ def _depth(w: list[str], i: int) -> tuple[str, int] | None:
         j = i + 1
         while j < len(w) and w[j] in ("to", "the", "on", "towards", "toward", "at", "over"):
             j += 1
-        if j < len(w) and (w[j] in DIR_WORDS or w[j] == "corner"):
+        if j < len(w) and (w[j] in DIR_WORDS or w[j] == "corner" or w[j] in DEPTH_SIDES):
             if j == i + 1 and w[j] in ("left", "right") and _says_near_side(w):
                 return Side.TOP.value, 1  # "far left" against "near left": the back left
             return None  # "furthest to the right": an intensifier of the side
