@@ -87,7 +87,7 @@ def test_a_group_clustered_together_scopes_and_one_not_understood_asks() -> None
             "first and the rectangular one after it.")
     assert steps(TRIO_AND_ONE, said) == [("big circular pin", 3), ("medium rectangular pin", 2)]
     # a group the grounder cannot place: the places after it are not read over the whole layout
-    said = ("Of the three parts over by the wall, the one closest to me is the big circular pin. "
+    said = ("Of the three parts I put down earlier, the one closest to me is the big circular pin. "
             "Assemble it.")
     assert steps(TRIO_AND_ONE, said) is None
 

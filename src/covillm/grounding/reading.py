@@ -174,6 +174,13 @@ class Reading(Ordering):
                     prev_instr = instr
                     continue
                 located = False
+            if (not c.mentions and not instr and c.tokens[0] in ("of", "among", "amongst")
+                    and group_count(c) not in (None, len(points))):
+                # "Of the three parts over by the wall, ...": a group not understood would leave
+                # the places after it read over the whole layout; ask instead
+                unparsed.append(" ".join(c.tokens))
+                scope = None
+                continue
             if scope is not None:
                 for loc in [c.locator, *(a for _, a in c.asides)]:
                     if not loc.empty and loc.line is None and loc.group is None:
@@ -227,11 +234,6 @@ class Reading(Ordering):
                 # a name with neither a place nor an instruction: never drop it silently
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
-            elif (not c.mentions and not instr and c.tokens[0] in ("of", "among", "amongst")
-                  and scope is None and group_count(c) not in (None, len(points))):
-                # "Of the three parts over there, ...": a group not understood would leave the
-                # places after it read over the whole layout; ask instead
-                unparsed.append(" ".join(c.tokens))
             if instr:
                 n_items = len(items)
                 rank = c.ranks[0] if c.ranks else None
