@@ -174,7 +174,7 @@ class Reading(Ordering):
                     prev_instr = instr
                     continue
                 located = False
-            if (not c.mentions and not instr and c.tokens[0] in ("of", "among", "amongst")
+            if (not c.mentions and c.tokens[0] in ("of", "among", "amongst")
                     and group_count(c) not in (None, len(points))):
                 # "Of the three parts over by the wall, ...": a group not understood would leave
                 # the places after it read over the whole layout; ask instead
