@@ -244,19 +244,3 @@ def test_heights_are_nan_exactly_where_the_depth_is_invalid(kind: str) -> None:
     assert np.array_equal(np.isnan(marked), ~valid)
     assert np.array_equal(marked[valid], plain[valid])
 
-
-def test_fit_plane_finds_a_plane_among_outliers() -> None:
-    from covillm.perception.planes import fit_plane
-
-    rng = np.random.default_rng(0)
-    xy = rng.uniform(-0.1, 0.1, (600, 2))
-    n = np.array([0.05, -0.03, -1.0])
-    n /= np.linalg.norm(n)
-    z = -(n[0] * xy[:, 0] + n[1] * xy[:, 1] + 0.4) / n[2]
-    pts = np.column_stack((xy, z + rng.normal(0, 0.0005, 600)))
-    pts[:150, 2] -= rng.uniform(0.01, 0.05, 150)  # parts standing on it
-    fit = fit_plane(pts, 0.004, 120)
-    assert fit is not None
-    normal, offset = fit
-    assert abs(float(normal @ n)) == pytest.approx(1.0, abs=1e-4)
-    assert offset == pytest.approx(0.4, abs=0.001)

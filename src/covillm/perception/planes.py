@@ -16,13 +16,10 @@ from numpy.typing import NDArray
 from covillm.config import LocalizationSettings
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.perception.errors import PerceptionError
+from covillm.perception.ransac import Points, candidates, draws, refine, score
 
 _SAMPLE_MAX = 3_000
 """About this many valid pixels, on a regular grid, are used to fit planes."""
-_SCORE_MAX = 300
-"""RANSAC hypotheses are ranked on at most this many of them (every k-th)."""
-_RANSAC_SEED = 0
-"""Fixed RNG seed: the same frame always gives the same planes."""
 HEIGHT_ROWS = 120
 """Rows per band of the plane height (a band's temporaries fit in the L2 cache)."""
 _WALL_CANDIDATES = 32
@@ -116,22 +113,23 @@ class Plane:
 
 def _fit_bowl(A: NDArray[np.float64], h: NDArray[np.float64], tol: float) -> tuple[float, ...]:
     """Least-squares quadratic through the table's residual heights ``h`` at sample points with
-    basis rows ``A = [1, x, y, x², x·y, y²]`` (:func:`_sample`), inliers re-selected twice."""
+    basis columns ``A = [1, x, y, x², x·y, y²]`` (6, N) (:func:`_sample`), inliers re-selected
+    twice."""
     keep = np.abs(h) < tol
     coef: NDArray[np.float64] = np.zeros(6)
     last: NDArray[np.bool_] | None = None
     for _ in range(3):
-        if np.count_nonzero(keep) < 6 or (last is not None and not np.any(keep ^ last)):
+        if np.count_nonzero(keep) < 6 or (last is not None and np.array_equal(keep, last)):
             break  # (the same inliers would give the same fit)
         last = keep
-        Ak, hk = A.compress(keep, axis=0), h.compress(keep)
+        Ak, hk = A.compress(keep, axis=1), h.compress(keep)
         # the normal equations (Aᵀ A) b = Aᵀ h: a 6x6 LU solve instead of an N x 6 SVD
-        ok, sol = cv2.solve(Ak.T @ Ak, (Ak.T @ hk)[:, None], flags=cv2.DECOMP_LU)
+        ok, sol = cv2.solve(Ak @ Ak.T, (Ak @ hk)[:, None], flags=cv2.DECOMP_LU)
         if ok:
             coef = sol[:, 0]
         else:
-            coef = np.asarray(np.linalg.lstsq(Ak, hk, rcond=None)[0], dtype=np.float64)
-        keep = np.abs(h - A @ coef) < tol
+            coef = np.asarray(np.linalg.lstsq(Ak.T, hk, rcond=None)[0], dtype=np.float64)
+        keep = np.abs(h - coef @ A) < tol
     return tuple(float(v) for v in coef)
 
 
@@ -176,107 +174,13 @@ def mark_invalid(height_m: NDArray[np.floating], valid: NDArray[np.bool_]) -> No
     cv2.copyTo(_nan_image(shape, height_m.dtype), invalid, height_m)
 
 
-def _plane_through(
-    p: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Planes through point triples ``p`` (K, 3, 3): unit normals ``n = e1 × e2 / |e1 × e2|``
-    (``e1 = p1 − p0``, ``e2 = p2 − p0``) and offsets ``c = −n·p0``, oriented so that ``c ≥ 0``;
-    degenerate triples (``|e1 × e2| < 10⁻¹²``) are left out."""
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    n = np.empty_like(e1)
-    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    norm = np.sqrt(np.add.reduce(n * n, axis=1))
-    ok = norm >= 1e-12
-    n, p0 = n[ok] / norm[ok, None], p[ok, 0]
-    c = -np.add.reduce(n * p0, axis=1)
-    sign = np.where(c < 0, -1.0, 1.0)
-    n *= sign[:, None]
-    c *= sign
-    return n, c
-
-
-def _smallest_eigenvector(S: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unit eigenvector of the symmetric 3x3 ``S`` with the smallest eigenvalue."""
-    ok, _, vectors = cv2.eigen(S)  # eigenvalues descending, eigenvectors as rows
-    if ok:
-        return np.asarray(vectors[2], dtype=np.float64)
-    return np.asarray(np.linalg.eigh(S)[1][:, 0], dtype=np.float64)
-
-
-def _refine(
-    pts: NDArray[np.float64], n: NDArray[np.float64], c: float, tol: float
-) -> tuple[NDArray[np.float64], float]:
-    """Least-squares plane of the inliers, three rounds of re-selecting them: the normal is the
-    eigenvector of the inliers' 3x3 scatter matrix with the smallest eigenvalue (what the SVD of
-    the centred inliers gives, without the N x 3 decomposition)."""
-    last: NDArray[np.bool_] | None = None
-    for _ in range(3):
-        sel = np.abs(pts @ n + c) < tol
-        if last is not None and not np.any(sel ^ last):
-            break  # the same inliers give the same plane: the remaining rounds change nothing
-        last = sel
-        inl = pts.compress(sel, axis=0)
-        if len(inl) < 3:
-            break
-        centre = np.add.reduce(inl, axis=0) / len(inl)
-        d = inl - centre
-        n = _smallest_eigenvector(d.T @ d)
-        c = -float(n @ centre)
-        if c < 0:
-            n, c = -n, -c
-    return n, c
-
-
-@lru_cache(maxsize=8)
-def _draws(calls: int, iterations: int) -> NDArray[np.float64]:
-    """Uniform numbers in [0, 1), (calls, iterations, 3), drawn once from the fixed seed: the
-    ``j``-th RANSAC of a frame takes the point ``⌊u·N⌋`` of its pool of ``N`` for each ``u`` of
-    block ``j`` (read-only)."""
-    u = np.random.default_rng(_RANSAC_SEED).random((calls, iterations, 3))
-    u.flags.writeable = False
-    return u
-
-
-def _ransac(
-    pts: NDArray[np.float64], pool: NDArray[np.float64], tol: float, u: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.intp]]:
-    """Candidate planes through triples of ``pool`` (indices ``⌊u·N⌋``, ``u`` (K, 3) from
-    :func:`_draws`) and their inlier counts over ``pts`` (every hypothesis scored at once on a
-    regular subset of at most ``_SCORE_MAX`` points)."""
-    pick = (u * len(pool)).astype(np.intp)
-    np.minimum(pick, len(pool) - 1, out=pick)
-    n, c = _plane_through(pool[pick])
-    sub = pts[:: max(1, len(pts) // _SCORE_MAX)]
-    r = n @ sub.T  # (K, ≤ 2·_SCORE_MAX) residuals, small enough to stay in the cache
-    r += c[:, None]
-    score = np.add.reduce(np.abs(r, out=r) < tol, axis=1, dtype=np.intp)
-    return n, c, score
-
-
-def fit_plane(
-    pts: NDArray[np.float64], tol: float, iterations: int
-) -> tuple[NDArray[np.float64], float] | None:
-    """One plane ``n·P + c = 0`` (``c ≥ 0``) through ``pts`` (N, 3): the best of ``iterations``
-    RANSAC triples (the fixed draws of :func:`_draws`, scored at once on a regular subset), refined
-    by least squares on its inliers (:func:`_refine`); None when every triple is degenerate. The
-    table's own fit, for any other flat region (a support's top)."""
-    if len(pts) < 3:
-        return None
-    n, c, score = _ransac(pts, pts, tol, _draws(1, iterations)[0])
-    if len(n) == 0:
-        return None
-    best = int(np.argmax(score))
-    return _refine(pts, n[best], float(c[best]), tol)
-
-
 @lru_cache(maxsize=8)
 def _sample_grid(
     intrinsics: Intrinsics, step: int
 ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
-    """Bowl basis ``[1, x_n, y_n, x_n², x_n·y_n, y_n²]`` (h, w, 6) and flat pixel indices (h, w)
-    of the pixels in every ``step``-th row and column from ``step // 2`` (cached, read-only)."""
+    """Bowl basis ``[1, x_n, y_n, x_n², x_n·y_n, y_n²]`` (6, h·w) and flat pixel indices (h·w,)
+    of the pixels in every ``step``-th row and column from ``step // 2``, in reading order
+    (cached, read-only)."""
     o = step // 2
     v, u = np.mgrid[o : intrinsics.height : step, o : intrinsics.width : step]
     if intrinsics.has_distortion:
@@ -284,8 +188,8 @@ def _sample_grid(
         x, y = xn[v, u], yn[v, u]
     else:
         x, y = (u - intrinsics.ppx) / intrinsics.fx, (v - intrinsics.ppy) / intrinsics.fy
-    basis = np.stack((np.ones_like(x), x, y, x**2, x * y, y**2), axis=-1)
-    idx = v * intrinsics.width + u
+    basis = np.stack((np.ones_like(x), x, y, x**2, x * y, y**2)).reshape(6, -1)
+    idx = (v * intrinsics.width + u).ravel()
     basis.flags.writeable = idx.flags.writeable = False
     return basis, idx
 
@@ -293,22 +197,23 @@ def _sample_grid(
 def _sample(
     valid: NDArray[np.bool_], intrinsics: Intrinsics, n_valid: int | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
-    """Bowl basis rows ``[1, x_n, y_n, x_n², x_n·y_n, y_n²]`` (N, 6) and flat indices (N,) of
-    the valid pixels on a regular grid of every ``s``-th row and column, ``s`` chosen for about
-    ``_SAMPLE_MAX`` of them (``n_valid``: the number of valid pixels, counted unless given)."""
+    """Bowl basis columns ``[1, x_n, y_n, x_n², x_n·y_n, y_n²]`` (6, N) and flat indices (N,)
+    of the valid pixels on a regular grid of every ``s``-th row and column, ``s`` chosen for
+    about ``_SAMPLE_MAX`` of them (``n_valid``: the number of valid pixels, counted unless
+    given)."""
     if n_valid is None:
         n_valid = int(np.count_nonzero(valid))
     step = max(1, int(np.sqrt(n_valid / _SAMPLE_MAX)))
     o = step // 2
     basis, idx = _sample_grid(intrinsics, step)
-    on = valid[o::step, o::step]
-    return basis[on], idx[on]
+    on = np.flatnonzero(valid[o::step, o::step])
+    return basis.take(on, axis=1), idx.take(on)
 
 
 def _wall(
-    rest: NDArray[np.float64],
+    rest: Points,
     n_valid: int,
-    table: NDArray[np.float64],
+    table: Points,
     normals: list[NDArray[np.float64]],
     settings: LocalizationSettings,
     u: NDArray[np.float64],
@@ -317,27 +222,27 @@ def _wall(
     ``plane_min_support`` of the ``n_valid`` sample points, tilted ``plane_min_angle`` from
     every accepted plane, and with the table's inliers (``table``) in front of it. The
     candidates are the ``_WALL_CANDIDATES`` best RANSAC planes (draws ``u``) among those already
-    tilted ``plane_min_angle`` from every accepted plane, best first (a large flat platform's
-    top would otherwise fill the list, each refined and then rejected)."""
+    tilted ``plane_min_angle`` from every accepted plane, best first: a candidate as flat as an
+    accepted plane (a platform's top, a box lying flat) is never a wall, so those are dropped
+    before any is scored (a platform's top fills most of the draws) or refined."""
     tol = settings.plane_inlier_m
-    n_cand, c_cand, score = _ransac(rest, rest, tol, u)
-    # A candidate as flat as an accepted plane (a platform's top, a box lying flat) is never a
-    # wall: those are dropped before any is counted or refined, all at once.
+    n_cand, c_cand = candidates(rest, u)
     cos_min = np.cos(settings.plane_min_angle)
-    tilted = np.all(np.abs(n_cand @ np.array(normals).T) <= cos_min, axis=1)
-    score = np.where(tilted, score, -1)
-    for k in np.argsort(-score, kind="stable")[:_WALL_CANDIDATES]:
-        if score[k] < 0:
-            break
+    tilted = np.flatnonzero(np.all(np.abs(n_cand @ np.array(normals).T) <= cos_min, axis=1))
+    if len(tilted) == 0:
+        return None
+    n_cand, c_cand = n_cand[tilted], c_cand[tilted]
+    ranked = score(rest, n_cand, c_cand, tol)
+    for k in np.argsort(-ranked, kind="stable")[:_WALL_CANDIDATES]:
         n, c = n_cand[k], c_cand[k]
-        share = np.count_nonzero(np.abs(rest @ n + c) < tol) / n_valid
+        share = np.count_nonzero(np.abs(n @ rest + c) < tol) / n_valid
         if share < settings.plane_min_support:
             break
-        n, c = _refine(rest, n, float(c), tol)
+        n, c = refine(rest, n, float(c), tol)
         cos = np.abs(np.array(normals) @ n)
-        if np.any(cos > np.cos(settings.plane_min_angle)):
+        if np.any(cos > cos_min):
             continue
-        if np.mean(table @ n + c < -tol) > 0.01:
+        if np.mean(n @ table + c < -tol) > 0.01:
             continue
         return n, c
     return None
@@ -353,42 +258,43 @@ def fit_planes(
     n_valid: int | None = None,
 ) -> tuple[Plane, ...]:
     basis, idx = _sample(valid, intrinsics, n_valid)
-    z = np.multiply(depth.ravel()[idx], depth_scale, dtype=np.float64)
-    pts = basis[:, [1, 2, 0]] * z[:, None]  # (x_n·D, y_n·D, 1·D)
+    z = np.multiply(depth.ravel().take(idx), depth_scale, dtype=np.float64)
+    pts: Points = basis[[1, 2, 0]] * z  # (x_n·D, y_n·D, 1·D) as rows
+    n_pts = pts.shape[1]
     tol = settings.plane_inlier_m
-    seeds = pts.compress(np.abs(z - d_s) < settings.plane_seed_band_m, axis=0)
-    if len(seeds) < 3 or len(pts) < 3:
+    seeds = pts.compress(np.abs(z - d_s) < settings.plane_seed_band_m, axis=1)
+    if seeds.shape[1] < 3 or n_pts < 3:
         raise PerceptionError("too few valid depth pixels near the surface to fit a plane")
-    draws = _draws(settings.plane_max_count, settings.plane_iterations)
+    u = draws(settings.plane_max_count, settings.plane_iterations)
 
-    n_cand, c_cand, score = _ransac(pts, seeds, tol, draws[0])
+    n_cand, c_cand = candidates(seeds, u[0])
     if len(n_cand) == 0:
         raise PerceptionError("the valid depth pixels are collinear; no plane can be fitted")
-    best = int(np.argmax(score))  # the first of the best, as a stable sort would rank them
-    n0, c0 = _refine(pts, n_cand[best], float(c_cand[best]), tol)
+    best = int(np.argmax(score(pts, n_cand, c_cand, tol)))  # the first of the best
+    n0, c0 = refine(pts, n_cand[best], float(c_cand[best]), tol)
     normals, offsets = [n0], [c0]
-    residuals = [pts @ n0 + c0]  # the sample's signed height above each accepted plane
-    table: NDArray[np.float64] | None = None  # the first plane's inliers, when walls are tried
+    residuals = [n0 @ pts + c0]  # the sample's signed height above each accepted plane
+    table: Points | None = None  # the first plane's inliers, when walls are tried
 
     while len(normals) < settings.plane_max_count:
         heights = residuals[0] if len(residuals) == 1 else np.minimum.reduce(residuals)
         unexplained = heights > tol
-        if np.count_nonzero(unexplained) < settings.plane_min_support * len(pts):
+        if np.count_nonzero(unexplained) < settings.plane_min_support * n_pts:
             break
-        rest = pts.compress(unexplained, axis=0)
+        rest = pts.compress(unexplained, axis=1)
         if table is None:
-            table = pts.compress(np.abs(residuals[0]) < tol, axis=0)
-        wall = _wall(rest, len(pts), table, normals, settings, draws[len(normals)])
+            table = pts.compress(np.abs(residuals[0]) < tol, axis=1)
+        wall = _wall(rest, n_pts, table, normals, settings, u[len(normals)])
         if wall is None:
             break
         normals.append(wall[0])
         offsets.append(wall[1])
-        residuals.append(pts @ wall[0] + wall[1])
+        residuals.append(wall[0] @ pts + wall[1])
 
     order = sorted(range(len(normals)), key=lambda k: -abs(normals[k][2]))  # the floor first
     planes: list[Plane] = []
     for k in order:
-        support = np.count_nonzero(np.abs(residuals[k]) < tol) / len(pts)
+        support = np.count_nonzero(np.abs(residuals[k]) < tol) / n_pts
         normal = (float(normals[k][0]), float(normals[k][1]), float(normals[k][2]))
         bowl = _fit_bowl(basis, residuals[k], tol) if settings.plane_bowl and not planes else ()
         planes.append(Plane(normal, float(offsets[k]), support, bowl))

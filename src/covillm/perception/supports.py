@@ -10,7 +10,7 @@ mask ``M_b`` (:func:`find_supports`):
 2. *Plane*: the valid pixels of ``F`` on a regular grid (about ``_SAMPLE`` of them) are
    deprojected, ``P = (x_n·D, y_n·D, D)``, and a plane ``n·P + c = 0`` (unit ``n`` toward the
    camera, ``c > 0``) is found by the table fit's RANSAC and least squares
-   (:func:`~covillm.perception.planes.fit_plane`, inliers ``|n·P + c| < support_inlier_m``).
+   (:func:`~covillm.perception.ransac.fit_plane`, inliers ``|n·P + c| < support_inlier_m``).
    It is a support when its normal is within ``support_max_tilt`` of the table's (the optical
    axis for the mode surface) and its top covers ``support_min_area_m2``: every inlier pixel
    of ``F`` (not only the grid's), the holes of the inlier pixels filled (parts standing on
@@ -53,13 +53,14 @@ from numpy.typing import NDArray
 from covillm.config import LocalizationSettings
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.perception.mask import ellipse, kernel_px, metres, outer_contours
-from covillm.perception.planes import Plane, fit_plane, ray_axes
+from covillm.perception.planes import Plane, ray_axes
+from covillm.perception.ransac import fit_plane
 from covillm.perception.surface import Surface
 
 _SAMPLE = 600
 """About this many footprint pixels are used to fit a support's plane."""
 _ITERATIONS = 60
-"""RANSAC triples per candidate (the table fit's fixed draws, :func:`planes.fit_plane`)."""
+"""RANSAC triples per candidate (the table fit's fixed draws, :func:`ransac.fit_plane`)."""
 _SQUARE = np.ones((3, 3), np.uint8)
 _RING_STEP = 4
 """Every 4th outline point gives a candidate's depth (its median)."""

@@ -1,0 +1,138 @@
+"""RANSAC planes through 3-D points, refined by least squares: the primitives the table fit
+(:mod:`covillm.perception.planes`) and the supports (:mod:`covillm.perception.supports`) share.
+
+A plane is ``n·P + c = 0`` with unit ``n`` and ``c ≥ 0`` (oriented toward the camera, which sits
+at the origin), so ``n·P + c`` is the signed height of ``P`` above it.
+
+* Hypotheses: planes through point triples, ``n = e1 × e2 / |e1 × e2|`` with ``e1 = p1 − p0``,
+  ``e2 = p2 − p0``, ``c = −n·p0``; the triples are the fixed draws ``⌊u·N⌋`` of
+  :func:`draws` (the same frame always gives the same planes).
+* Score: the inliers ``|n·P + c| < tol`` on a regular subset of at most ``SCORE_MAX`` points,
+  all hypotheses at once (one (K, 3) @ (3, M) product).
+* Refinement: the normal is the eigenvector of the inliers' 3x3 scatter matrix with the
+  smallest eigenvalue (the SVD of the centred inliers, without the N x 3 decomposition), up to
+  three rounds of re-selecting the inliers.
+
+Points are held as (3, N) arrays (``x``, ``y``, ``z`` rows): selecting inliers, their centroid
+and their scatter then run over contiguous rows, which on a few thousand points costs a third
+of the same work on (N, 3).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+SCORE_MAX = 300
+"""RANSAC hypotheses are ranked on at most this many points (every k-th)."""
+_RANSAC_SEED = 0
+"""Fixed RNG seed: the same frame always gives the same planes."""
+
+Points = NDArray[np.float64]
+"""(3, N): the rows are x, y, z (m)."""
+
+
+@lru_cache(maxsize=8)
+def draws(calls: int, iterations: int) -> NDArray[np.float64]:
+    """Uniform numbers in [0, 1), (calls, iterations, 3), drawn once from the fixed seed: the
+    ``j``-th RANSAC of a frame takes the point ``⌊u·N⌋`` of its pool of ``N`` for each ``u`` of
+    block ``j`` (read-only)."""
+    u = np.random.default_rng(_RANSAC_SEED).random((calls, iterations, 3))
+    u.flags.writeable = False
+    return u
+
+
+def planes_through(
+    pool: Points, pick: NDArray[np.intp]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Planes through the triples ``pool[:, pick[k]]`` (``pick`` (K, 3) column indices): unit
+    normals (K', 3) and offsets (K',), oriented so that ``c ≥ 0``; degenerate triples
+    (``|e1 × e2| < 10⁻¹²``) are left out."""
+    x, y, z = (pool[i].take(pick) for i in range(3))  # each (K, 3)
+    x0, y0, z0 = x[:, 0], y[:, 0], z[:, 0]
+    ax, ay, az = x[:, 1] - x0, y[:, 1] - y0, z[:, 1] - z0
+    bx, by, bz = x[:, 2] - x0, y[:, 2] - y0, z[:, 2] - z0
+    n = np.empty((len(pick), 3))
+    n[:, 0] = ay * bz - az * by
+    n[:, 1] = az * bx - ax * bz
+    n[:, 2] = ax * by - ay * bx
+    norm = np.sqrt(np.add.reduce(n * n, axis=1))
+    ok = norm >= 1e-12
+    if not ok.all():
+        n, norm, x0, y0, z0 = n[ok], norm[ok], x0[ok], y0[ok], z0[ok]
+    n /= norm[:, None]
+    c = -(n[:, 0] * x0 + n[:, 1] * y0 + n[:, 2] * z0)
+    flip = c < 0
+    n[flip] *= -1.0
+    c[flip] *= -1.0
+    return n, c
+
+
+def candidates(
+    pool: Points, u: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The hypotheses through triples of ``pool`` at the draws ``u`` (K, 3)."""
+    pick = (u * pool.shape[1]).astype(np.intp)
+    np.minimum(pick, pool.shape[1] - 1, out=pick)
+    return planes_through(pool, pick)
+
+
+def score(
+    pts: Points, n: NDArray[np.float64], c: NDArray[np.float64], tol: float
+) -> NDArray[np.intp]:
+    """Inlier counts ``#{|n·P + c| < tol}`` of every hypothesis over a regular subset of at most
+    ``SCORE_MAX`` of ``pts`` (every k-th)."""
+    sub = pts[:, :: max(1, pts.shape[1] // SCORE_MAX)]
+    r = n @ sub  # (K, ≤ 2·SCORE_MAX) residuals, small enough to stay in the cache
+    r += c[:, None]
+    return np.add.reduce(np.abs(r, out=r) < tol, axis=1, dtype=np.intp)
+
+
+def smallest_eigenvector(S: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit eigenvector of the symmetric 3x3 ``S`` with the smallest eigenvalue."""
+    ok, _, vectors = cv2.eigen(S)  # eigenvalues descending, eigenvectors as rows
+    if ok:
+        return np.asarray(vectors[2], dtype=np.float64)
+    return np.asarray(np.linalg.eigh(S)[1][:, 0], dtype=np.float64)
+
+
+def refine(
+    pts: Points, n: NDArray[np.float64], c: float, tol: float
+) -> tuple[NDArray[np.float64], float]:
+    """Least-squares plane of the inliers of ``(n, c)`` among ``pts``, three rounds of
+    re-selecting them (a round whose inliers repeat the last ones ends it)."""
+    last: NDArray[np.bool_] | None = None
+    for _ in range(3):
+        sel = np.abs(n @ pts + c) < tol
+        if last is not None and np.array_equal(sel, last):
+            break  # the same inliers give the same plane: the remaining rounds change nothing
+        last = sel
+        inl = pts.compress(sel, axis=1)
+        if inl.shape[1] < 3:
+            break
+        centre = np.add.reduce(inl, axis=1) / inl.shape[1]
+        d = inl - centre[:, None]
+        n = smallest_eigenvector(d @ d.T)
+        c = -float(n @ centre)
+        if c < 0:
+            n, c = -n, -c
+    return n, c
+
+
+def fit_plane(
+    pts: NDArray[np.float64], tol: float, iterations: int
+) -> tuple[NDArray[np.float64], float] | None:
+    """One plane ``n·P + c = 0`` (``c ≥ 0``) through ``pts`` (N, 3): the best of ``iterations``
+    RANSAC triples, refined by least squares on its inliers; None when every triple is
+    degenerate. The table's own fit, for any other flat region (a support's top)."""
+    if len(pts) < 3:
+        return None
+    P = np.ascontiguousarray(pts.T, dtype=np.float64)
+    n, c = candidates(P, draws(1, iterations)[0])
+    if len(n) == 0:
+        return None
+    best = int(np.argmax(score(P, n, c, tol)))
+    return refine(P, n[best], float(c[best]), tol)
