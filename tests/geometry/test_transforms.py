@@ -64,3 +64,31 @@ def test_transform_point_batch() -> None:
 def test_as_T_rejects(bad: np.ndarray, msg: str) -> None:
     with pytest.raises(ValueError, match=msg):
         as_T(bad)
+
+
+def test_the_quick_rigidity_test_passes_only_what_the_full_checks_pass() -> None:
+    """``as_T`` decides the common case by ``is_clearly_rigid``: whatever passes it must pass
+    the full NumPy checks, and what fails it still gets them (and their messages)."""
+    from covillm.geometry.transforms import is_clearly_rigid
+
+    def full_checks(T: np.ndarray) -> bool:
+        R = T[:3, :3]
+        return bool(
+            np.all(np.isfinite(T))
+            and np.allclose(T[3], [0, 0, 0, 1], atol=1e-9)
+            and np.allclose(R @ R.T, np.eye(3), atol=1e-5)
+            and np.linalg.det(R) > 0
+        )
+
+    rng = np.random.default_rng(0)
+    quick = 0
+    for _ in range(400):
+        T = T_from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-np.pi, np.pi, 3))
+        T[:3, :3] += rng.normal(0, 10 ** rng.uniform(-7, -4), (3, 3))
+        if is_clearly_rigid(T):
+            quick += 1
+            assert full_checks(T)
+    assert 0 < quick < 400
+    nearly = np.eye(4)
+    nearly[0, 1] = 7e-6  # inside as_T's tolerance (1e-5), outside the quick test's (5e-6)
+    assert not is_clearly_rigid(nearly) and np.array_equal(as_T(nearly), nearly)

@@ -10,6 +10,7 @@ Roll-pitch-yaw follows the xArm convention (fixed axes X-Y-Z):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -81,9 +82,37 @@ def xyz_rpy_from_T(T: ArrayLike) -> tuple[list[float], list[float]]:
     return [float(v) for v in T[:3, 3]], list(rpy_from_rotation(T[:3, :3]))
 
 
+def is_clearly_rigid(T: FloatArray) -> bool:
+    """Cheap sufficient test that :func:`as_T` accepts the 4x4 float ``T``: finite, last row
+    ``0 0 0 1``, ``R Rᵀ = I`` and ``det R > 0``, on 16 Python floats and with tolerances a
+    little tighter than :func:`as_T`'s (half of them), so that passing here means passing there
+    (about 10 µs instead of the ~150 µs of NumPy's small-array checks)."""
+    (r0, r1, r2, last) = T.tolist()
+    if not all(map(math.isfinite, r0 + r1 + r2 + last)):
+        return False
+    if max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1.0)) > 0.5e-9:
+        return False
+    rows = (r0[:3], r1[:3], r2[:3])
+    for i in range(3):
+        for j in range(i, 3):
+            dot = rows[i][0] * rows[j][0] + rows[i][1] * rows[j][1] + rows[i][2] * rows[j][2]
+            if abs(dot - (i == j)) > 0.5e-5:
+                return False
+    a, b, c = rows
+    det = (
+        a[0] * (b[1] * c[2] - b[2] * c[1])
+        - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+    )
+    return det > 0.0
+
+
 def as_T(value: ArrayLike, name: str = "transform") -> FloatArray:
-    """Validate and return a 4x4 rigid transform (orthonormal rotation, last row 0 0 0 1)."""
+    """Validate and return a 4x4 rigid transform (orthonormal rotation, last row 0 0 0 1); the
+    common, clearly rigid case is decided by :func:`is_clearly_rigid` alone."""
     T = np.asarray(value, dtype=float)
+    if T.shape == (4, 4) and is_clearly_rigid(T):
+        return T
     if T.shape != (4, 4):
         raise ValueError(f"{name} must be a 4x4 matrix, got shape {T.shape}")
     if not np.all(np.isfinite(T)):

@@ -24,7 +24,6 @@ as on the whole image in metres.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -128,38 +127,11 @@ class Localization:
         )
 
 
-def _is_rigid(T: NDArray[np.float64]) -> bool:
-    """Cheap sufficient test that :func:`as_T` accepts ``T`` (4x4 float): finite, last row
-    ``0 0 0 1``, ``R Rᵀ = I`` and ``det R > 0``, on 16 Python floats and with tolerances a
-    little tighter than :func:`as_T`'s, so that passing here means passing there."""
-    (r0, r1, r2, last) = T.tolist()
-    if not all(map(math.isfinite, r0 + r1 + r2 + last)):
-        return False
-    if max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1.0)) > 0.5e-9:
-        return False
-    rows = (r0[:3], r1[:3], r2[:3])
-    for i in range(3):
-        for j in range(i, 3):
-            dot = rows[i][0] * rows[j][0] + rows[i][1] * rows[j][1] + rows[i][2] * rows[j][2]
-            if abs(dot - (i == j)) > 0.5e-5:
-                return False
-    a, b, c = rows
-    det = (
-        a[0] * (b[1] * c[2] - b[2] * c[1])
-        - a[1] * (b[0] * c[2] - b[2] * c[0])
-        + a[2] * (b[0] * c[1] - b[1] * c[0])
-    )
-    return det > 0.0
-
-
 def _check_T(T: NDArray[np.float64] | None, name: str) -> NDArray[np.float64] | None:
     """``T`` validated by :func:`as_T` (a :class:`PerceptionError` if it is no rigid 4x4
-    transform); the common, clearly rigid case is decided by :func:`_is_rigid` alone."""
+    transform)."""
     if T is None:
         return None
-    M = np.asarray(T, dtype=float)
-    if M.shape == (4, 4) and _is_rigid(M):
-        return M
     try:
         return as_T(T, name)
     except ValueError as exc:
