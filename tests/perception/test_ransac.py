@@ -21,9 +21,9 @@ def test_fit_plane_finds_a_plane_among_outliers() -> None:
     rng = np.random.default_rng(0)
     n = np.array([0.05, -0.03, -1.0])
     n /= np.linalg.norm(n)
-    pts = _plane_points(n, 0.4, 600, rng).T.copy()
-    pts[:, 2] += rng.normal(0, 0.0005, 600)
-    pts[:150, 2] -= rng.uniform(0.01, 0.05, 150)  # parts standing on it
+    pts = _plane_points(n, 0.4, 600, rng)
+    pts[2] += rng.normal(0, 0.0005, 600)
+    pts[2, :150] -= rng.uniform(0.01, 0.05, 150)  # parts standing on it
     fit = fit_plane(pts, 0.004, 120)
     assert fit is not None
     normal, offset = fit

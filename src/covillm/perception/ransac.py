@@ -123,16 +123,15 @@ def refine(
 
 
 def fit_plane(
-    pts: NDArray[np.float64], tol: float, iterations: int
+    pts: Points, tol: float, iterations: int
 ) -> tuple[NDArray[np.float64], float] | None:
-    """One plane ``n·P + c = 0`` (``c ≥ 0``) through ``pts`` (N, 3): the best of ``iterations``
+    """One plane ``n·P + c = 0`` (``c ≥ 0``) through ``pts`` (3, N): the best of ``iterations``
     RANSAC triples, refined by least squares on its inliers; None when every triple is
     degenerate. The table's own fit, for any other flat region (a support's top)."""
-    if len(pts) < 3:
+    if pts.shape[1] < 3:
         return None
-    P = np.ascontiguousarray(pts.T, dtype=np.float64)
-    n, c = candidates(P, draws(1, iterations)[0])
+    n, c = candidates(pts, draws(1, iterations)[0])
     if len(n) == 0:
         return None
-    best = int(np.argmax(score(P, n, c, tol)))
-    return refine(P, n[best], float(c[best]), tol)
+    best = int(np.argmax(score(pts, n, c, tol)))
+    return refine(pts, n[best], float(c[best]), tol)

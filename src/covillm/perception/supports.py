@@ -177,12 +177,11 @@ def find_supports(
         step = max(1, int(np.sqrt(n_in / _SAMPLE)))
         grid = np.s_[y : y + h : step, x : x + w : step]
         sub = inside[::step, ::step]
-        z_sel = metres(depth[grid][sub], depth_scale)
-        xg, yg = _axes(xn_axis, yn_axis, grid)
-        pts = np.column_stack(
-            (np.broadcast_to(xg, sub.shape)[sub] * z_sel,
-             np.broadcast_to(yg, sub.shape)[sub] * z_sel, z_sel)
-        ).astype(np.float64)
+        on_grid = np.flatnonzero(sub)
+        z_sel = metres(depth[grid].take(on_grid), depth_scale)
+        xg, yg = (np.broadcast_to(a, sub.shape).take(on_grid) for a in _axes(
+            xn_axis, yn_axis, grid))
+        pts = np.vstack((xg * z_sel, yg * z_sel, z_sel))  # (3, N), float64
         fit = fit_plane(pts, tol, _ITERATIONS)
         if fit is None:
             continue
@@ -190,27 +189,28 @@ def find_supports(
         tilt = float(np.arccos(min(1.0, abs(float(normal @ table_n)))))
         if tilt > settings.support_max_tilt:
             continue
-        inl = np.abs(pts @ normal + offset) < tol
+        inl = np.abs(normal @ pts + offset) < tol
         if not inl.any():
             continue
-        flat = height_m[grid][sub][inl]  # the table height of its top's sample points
+        flat = height_m[grid].take(on_grid[inl])  # the table height of its top's sample points
         top = _median(flat)
         plane = Plane((float(normal[0]), float(normal[1]), float(normal[2])), offset, 0.0)
         box = np.s_[y : y + h, x : x + w]
-        h_s = plane.height_m(depth[box], *_axes(xn_axis, yn_axis, box), depth_scale)
+        h_s = _plane_height(plane, depth[box], _axes(xn_axis, yn_axis, box), depth_scale)
         h_s = h_s.astype(height_m.dtype, copy=False)
         # its top: the inlier pixels of the footprint with what stands on them (their holes
         # filled), each of about (z/f)² m² (the mean z² of the sample's inliers); counted on all
         # pixels, not on the sample grid, whose phase alone moves the count by several per cent
         n_top = _filled_px(inside & (np.abs(h_s) < tol))
-        area_m2 = n_top * float(np.mean(z_sel[inl] ** 2)) / (fx * fy)
+        z_in = z_sel.compress(inl)
+        area_m2 = n_top * float(np.dot(z_in, z_in) / len(z_in)) / (fx * fy)
         if area_m2 < settings.support_min_area_m2:
             continue
-        box_h = height_m[box]
         on = inside & (h_s >= -tol)
-        box_h[on] = h_s[on]
+        np.copyto(height_m[box], h_s, where=on)
         sid = len(supports) + 1
-        support_of[box][on] = sid
+        np.copyto(support_of[box], sid, where=on)
+        box_h = height_m[box]
         rim_px = max(2, round(_RIM_M * focal / z_outline))
         kind = _clear_rims(out, foot, on, box_h, valid, (x, y, w, h), settings, rim_px, k_open)
         m = cv2.moments(c)  # of the outline polygon (Green's theorem), not of its pixels
@@ -233,6 +233,23 @@ def find_supports(
     if not supports:
         return none
     return SupportResult(supports, out, _outlines_after(out, outlines, feet), support_of)
+
+
+def _plane_height(
+    plane: Plane,
+    depth: NDArray[Any],
+    axes: tuple[NDArray[np.float32], NDArray[np.float32]],
+    depth_scale: float,
+) -> NDArray[np.float32]:
+    """``D·(a·x_n + b·y_n + c) + offset`` (float32) on a box, ``x_n``, ``y_n`` a row and a
+    column (or grids) of it: :meth:`Plane.height_m` for a plane without a bowl, in three
+    passes over the box (the factor, its product with the raw depth, the offset)."""
+    a, b, c = (np.float32(v * depth_scale) for v in plane.normal)
+    xg, yg = axes
+    factor = b * yg + (a * xg + c)  # (h, w) by broadcasting
+    h = np.multiply(factor, depth, dtype=np.float32)
+    h += np.float32(plane.offset)
+    return h
 
 
 def _filled_px(top: NDArray[np.bool_]) -> int:
@@ -279,7 +296,8 @@ def _outlines_after(
         u, v = int(c[0, 0, 0]) - x, int(c[0, 0, 1]) - y
         if not (0 <= u < w and 0 <= v < h and foot[v, u]):
             kept.append(c)  # another region: a footprint holds all of a region or none of it
-    inner = np.where(foot.view(np.bool_), out[y : y + h, x : x + w], 0).astype(np.uint8)
+    box = out[y : y + h, x : x + w]
+    inner = cv2.bitwise_and(box, box, mask=foot)
     found = cv2.findContours(inner, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE, offset=(x, y))[0]
     return [*kept, *cast(Sequence[NDArray[np.int32]], found)]
 
@@ -312,8 +330,10 @@ def _clear_rims(
     transform and the labelling are skipped."""
     x, y, w, h = box
     inside = foot.view(np.bool_)
-    new = np.zeros((h, w), dtype=np.uint8)
-    new[inside & valid[y : y + h, x : x + w] & (box_h > settings.h_m)] = 255
+    # 255 where a valid footprint pixel stands above h_m (cv2: one pass each, uint8 masks)
+    keep = cv2.bitwise_and(foot, valid[y : y + h, x : x + w].view(np.uint8))
+    above = cv2.compare(box_h, settings.h_m, cv2.CMP_GT)
+    new = np.asarray(cv2.bitwise_and(above, above, mask=keep), dtype=np.uint8)
     kernel = ellipse(max(k_open, 1))
     if k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
@@ -322,10 +342,11 @@ def _clear_rims(
     edge[1:-1, 1:-1] = foot
     # the band: footprint pixels with an 8-neighbour outside it (exactly d ≤ 1.5 of the 3x3 L2
     # distance transform: 0.955 beside, 1.369 diagonal to an outside pixel)
-    band = (foot > cv2.erode(edge, _SQUARE)[1:-1, 1:-1]).view(np.bool_)
-    if not np.any((new > 0) & band):  # nothing reaches the outline: no rim
-        region[inside] = new[inside]
+    band_u8 = cv2.compare(foot, cv2.erode(edge, _SQUARE)[1:-1, 1:-1], cv2.CMP_GT)
+    if not cv2.countNonZero(cv2.bitwise_and(new, band_u8)):  # nothing reaches the outline
+        np.copyto(region, new, where=inside)
         return "platform"
+    band = band_u8 > 0
     near = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1] <= rim_px
     contact_px = rim_px * _RIM_CONTACT_M / _RIM_M
     n, labels, stats, _ = cv2.connectedComponentsWithStats(new, connectivity=8)
@@ -346,5 +367,5 @@ def _clear_rims(
         walls = walls or standing
     if cut and k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
-    region[inside] = new[inside]
+    np.copyto(region, new, where=inside)
     return "tray" if walls else "platform"
