@@ -332,7 +332,7 @@ def _clear_rims(
     inside = foot.view(np.bool_)
     # 255 where a valid footprint pixel stands above h_m (cv2: one pass each, uint8 masks)
     keep = cv2.bitwise_and(foot, valid[y : y + h, x : x + w].view(np.uint8))
-    above = cv2.compare(box_h, settings.h_m, cv2.CMP_GT)
+    above = cv2.compare(box_h, settings.h_m, cv2.CMP_GT)  # type: ignore[call-overload]
     new = np.asarray(cv2.bitwise_and(above, above, mask=keep), dtype=np.uint8)
     kernel = ellipse(max(k_open, 1))
     if k_open > 1:
