@@ -107,3 +107,14 @@ def test_percentile_and_median_are_numpys_bit_for_bit(dtype) -> None:
             p, m = percentile95(v.copy()), median(v.copy())
             assert p == np.percentile(v, 95) and type(p) is type(np.percentile(v, 95))
             assert m == np.median(v)
+
+
+def test_the_median_depth_on_raw_values_is_the_median_of_the_metres_bit_for_bit() -> None:
+    from covillm.perception.extract import median, median_depth
+    from covillm.perception.mask import metres
+
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 3, 10, 51, 200, 401):
+        raw = rng.integers(2900, 3100, n).astype(np.uint16)
+        for scale in (1e-4, 1e-3, 0.0010000000474974513):
+            assert median_depth(raw, scale) == float(median(metres(raw, scale)))

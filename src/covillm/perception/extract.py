@@ -80,6 +80,22 @@ def median(values: NDArray[np.floating]) -> np.floating:
     return (part[:k].max() + part[k]) / 2
 
 
+def median_depth(depth: NDArray[Any], depth_scale: float) -> float:
+    """``median(depth·depth_scale)`` in metres, bit for bit :func:`median` of the float64 depths
+    (:func:`~covillm.perception.mask.metres`), taken on the raw values themselves: ``r ↦
+    r·scale`` keeps the order, so the middle raw values are the middle depths; only they are
+    scaled (one partition of the uint16 values, no float64 copy)."""
+    if depth.dtype != np.uint16:
+        return float(median(metres(depth, depth_scale)))
+    n = depth.size
+    k = n // 2
+    part = np.partition(depth, k)
+    upper = float(part[k]) * depth_scale
+    if n % 2:
+        return upper
+    return (float(part[:k].max()) * depth_scale + upper) / 2
+
+
 def contour_mask(contour: NDArray[np.int32], shape: tuple[int, int]) -> NDArray[np.bool_]:
     """``M_obj``: the filled contour (N, 2) as a boolean image of ``shape``."""
     out = np.zeros(shape, dtype=np.uint8)
@@ -135,14 +151,14 @@ def extract_objects(
             top = inside & (height_box >= h_top - settings.top_band_m)
             m = cv2.moments(top.view(np.uint8), binaryImage=True)  # exact integer sums
             pixel = (m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y)
-            z = float(median(metres(depth_box[top], depth_scale)))
+            z = median_depth(depth_box[top], depth_scale)
         else:
             m = cv2.moments(c)
             if m["m00"] > 0:
                 pixel = (m["m10"] / m["m00"], m["m01"] / m["m00"])
             else:
                 pixel = (float(pts[:, 0].mean()), float(pts[:, 1].mean()))
-            z = float(median(metres(depth_box[inside], depth_scale)))
+            z = median_depth(depth_box[inside], depth_scale)
         regions.append(
             ObjectRegion(
                 contour=pts.astype(np.int32, copy=False),
