@@ -104,3 +104,71 @@ def test_a_gear_under_a_leaning_pin_is_split_by_the_whole_region() -> None:
     off, _ = separate_touching(mask, h, LocalizationSettings(shape_split=False), 1.0)
     assert n_regions(off) == 1
 
+
+
+# A gear's top against a pin's, from dev seed 5001 (touching): its peaks' plateaus turned on the
+# last bits of OpenCV's precise distance transform, which change from call to call.
+_GEAR_AND_PIN = [
+    "........#######.........",
+    "......##########........",
+    "....##############......",
+    "...################.....",
+    "...#################....",
+    "..###################...",
+    ".#####################..",
+    ".#####################..",
+    "#######################.",
+    "#######################.",
+    "########################",
+    "########################",
+    "########################",
+    "########################",
+    ".#######################",
+    ".#######################",
+    "..######################",
+    "..######################",
+    "...####################.",
+    "...###################..",
+    "....##################..",
+    ".....################...",
+    "......##############....",
+    "........##########......",
+    "......##########........",
+    ".....#########..........",
+    ".....#########..........",
+    "......#########.........",
+    "......##########........",
+    ".......##########.......",
+    "........#########.......",
+    "........##########......",
+    ".........##########.....",
+    ".........##########.....",
+    "..........##########....",
+    "...........##########...",
+    "...........##########...",
+    "............#########...",
+    "............#########...",
+    ".............########...",
+    "..............######....",
+    "...............####.....",
+]
+
+
+def test_the_exact_distance_is_the_euclidean_one_and_the_same_on_every_call() -> None:
+    from scipy import ndimage
+
+    from covillm.perception.separate import exact_distance
+
+    shape = np.array([[c == "#" for c in row] for row in _GEAR_AND_PIN], dtype=np.uint8)
+    pad = np.pad(shape, 1)
+    first = exact_distance(pad)
+    assert np.array_equal(first, ndimage.distance_transform_edt(pad).astype(np.float32))
+    for _ in range(30):
+        assert np.array_equal(exact_distance(pad), first)
+
+
+def test_basins_are_the_same_on_every_call() -> None:
+    shape = np.array([[c == "#" for c in row] for row in _GEAR_AND_PIN], dtype=np.uint8)
+    first = basins(shape, LocalizationSettings().shape_neck_ratio, 30.0)
+    for _ in range(30):
+        assert np.array_equal(basins(shape, LocalizationSettings().shape_neck_ratio, 30.0), first)

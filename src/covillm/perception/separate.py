@@ -70,6 +70,17 @@ def _concave(contour: NDArray[np.int32]) -> bool:
     return float(np.asarray(defects).reshape(-1, 4)[:, 3].max()) / 256.0 > _DEFECT_MIN_PX
 
 
+def exact_distance(binary: NDArray[np.uint8]) -> NDArray[np.float32]:
+    """Euclidean distance of every pixel to the nearest zero pixel, exact and the same on every
+    call. OpenCV's precise transform (:data:`cv2.DIST_MASK_PRECISE`) gives it only up to its
+    last bits, and those change from call to call on the same image (6.708204 or 6.7082043 for
+    √45): the peaks' plateaus (``d ≥ dilate(d)``) and the ties of :func:`_assign` then change
+    with them, and so did the split of some touching pairs. Its square is an integer (``Δu² +
+    Δv²`` between pixel centres), so the square is rounded to it and the root taken again."""
+    d = cv2.distanceTransform(binary, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
+    return np.sqrt(np.rint(d * d)).astype(np.float32)
+
+
 def _passes(
     dist: NDArray[np.float32], seeds: list[tuple[int, int]]
 ) -> dict[tuple[int, int], float]:
@@ -105,7 +116,7 @@ def _assign(
     for k, members in enumerate(groups, start=1):
         for m in members:
             free = (markers != m).view(np.uint8)
-            d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) - peaks[m]
+            d = exact_distance(free) - np.float32(peaks[m])
             closer = d < best
             best[closer] = d[closer]
             out[closer] = k
@@ -128,7 +139,7 @@ def basins(
         region = inside
     one = region.astype(np.int32)
     pad = np.pad(filled, 1)
-    dist = cv2.distanceTransform(pad, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dist = exact_distance(pad)[1:-1, 1:-1]
     peak = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist >= _R_MIN_PX) & inside
     n, found = cv2.connectedComponents(peak.view(np.uint8), connectivity=8)
     markers = np.asarray(found, dtype=np.int32)
