@@ -172,3 +172,34 @@ def test_basins_are_the_same_on_every_call() -> None:
     first = basins(shape, LocalizationSettings().shape_neck_ratio, 30.0)
     for _ in range(30):
         assert np.array_equal(basins(shape, LocalizationSettings().shape_neck_ratio, 30.0), first)
+
+
+def _recorded(name: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """The mask and heights ``separate_touching`` got on a twin dev frame (a crop of it)."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / f"{name}.npz")
+    return data["mask"], data["height"], float(data["area_scale"])
+
+
+def _pieces(mask: np.ndarray) -> int:
+    return int(cv2.connectedComponents((mask > 0).astype(np.uint8), connectivity=8)[0]) - 1
+
+
+def test_two_gears_are_split_when_the_top_layer_split_leaves_a_fragment() -> None:
+    """Dev touching seed 5006: the medium and the big gear, one region. The top layer's basins
+    give out the pixels below it in two fragments (no convex piece), the whole region's basins
+    split it cleanly: that is tried too."""
+    mask, height, scale = _recorded("touching_gear_gear")
+    out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
+    assert _pieces(mask) == 1
+    assert _pieces(out) == 2
+
+
+def test_a_gear_with_a_pin_leaning_over_it_is_not_split() -> None:
+    """Dev touching seed 8010: the pin stands in front of the small gear in the image, and the
+    gear's region is a disc with a bite whose two lobes look like two convex parts. With the
+    taller pin's pixels added the region is convex: one gear."""
+    mask, height, scale = _recorded("touching_gear_under_pin")
+    out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
+    assert _pieces(out) == _pieces(mask)

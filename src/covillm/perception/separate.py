@@ -21,10 +21,14 @@ the largest). A pixel of ``R`` goes to the group with the least ``|p − M_m| �
 peaks ``m`` (distance to a peak's pixels less its radius: for touching discs the tangency).
 When the top layer holds a single part (a gear against a tall pin whose side, seen at an
 angle, slopes down onto the gear: no depth step, and only the pin's top in the layer), the
-same is done on the whole filled region ``R``. The split is kept only when every piece is
-convex, as catalog parts are (pixel area over hull area ≥ 0.9): a toy's
-leg and body are no two parts. Between the groups that remain a seam is
-cut from the mask, so each part keeps its own outline.
+same is done on the whole filled region ``R``; so it is when the top layer's split leaves a
+piece that is not convex (the pixels below the top layer given out in fragments). The split is
+kept only when every piece is convex, as catalog parts are (pixel area over hull area ≥ 0.9): a
+toy's leg and body are no two parts; and not when the region is convex once the taller mask
+pixels inside its hull are added (:func:`_behind_taller`: a pin leaning over a gear in the
+image bites a lobe out of the gear's disc, a concavity that is no neck between two parts).
+Between the groups that remain a seam is cut from the mask, so each part keeps its own
+outline. The distances are exact and the same on every call (:func:`exact_distance`).
 ``r_min`` is 1.5 px: smaller peaks are outline noise.
 
 Cost: only regions whose outline is not convex (a convexity defect deeper than 1 px) are looked
@@ -48,6 +52,8 @@ _TOP_FRACTION = 0.1
 """The top layer is ``h ≥ h_top − max(_TOP_FRACTION·h_top, _TOP_BAND_M)``: the top faces,
 not the sides of standing pins seen at an angle (which join two tops along a wide neck)."""
 _SOLIDITY_MIN = 0.9
+_FRONT_M = 0.005
+"""A part in front of a region stands more than this above the region's top (m)."""
 _DEFECT_MIN_PX = 1.0
 _LEVELS = 4
 """Levels per pixel of distance in the sweep for the passes."""
@@ -200,6 +206,38 @@ def _all_convex(lab: NDArray[np.int32]) -> bool:
     return True
 
 
+def _behind_taller(
+    filled: NDArray[np.uint8], mask: NDArray[np.uint8], heights: NDArray[np.floating]
+) -> bool:
+    """Whether the region's concavity is a taller part standing in front of it: the region
+    ``filled`` (0/1) together with the mask pixels of its convex hull that stand more than
+    ``_FRONT_M`` above the region's top (within 2 px, across the seam the depth steps cut) is
+    convex (solidity ≥ ``_SOLIDITY_MIN``). A gear with a pin leaning over it in the image is
+    a disc with a bite, and its two lobes would pass for two parts; two gears that touch have
+    the table, not a part, in their neck."""
+    inside = filled > 0
+    finite = inside & np.isfinite(heights)
+    if not finite.any():
+        return False
+    h_top = float(np.percentile(heights[finite], 95))
+    outline = cv2.findContours(filled, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[0]
+    hull = np.zeros_like(filled)
+    cv2.drawContours(hull, [cv2.convexHull(np.vstack(outline))], -1, 1, cv2.FILLED)
+    with np.errstate(invalid="ignore"):
+        taller = (mask > 0) & ~inside & (heights > h_top + _FRONT_M)
+    if not taller.any():
+        return False
+    front = cv2.dilate(taller.view(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    union = (inside | (front & (hull > 0))).astype(np.uint8)
+    pieces = cv2.findContours(union, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
+    if len(pieces) != 1:
+        return False
+    area = float(cv2.contourArea(cv2.convexHull(pieces[0])))
+    solid = np.zeros_like(union)
+    cv2.drawContours(solid, pieces, -1, 1, cv2.FILLED)
+    return area > 0 and float(np.count_nonzero(solid)) / area >= _SOLIDITY_MIN
+
+
 def top_layer(
     filled: NDArray[np.uint8], heights: NDArray[np.floating]
 ) -> NDArray[np.uint8]:
@@ -238,9 +276,14 @@ def separate_touching(
         cv2.drawContours(filled, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
         top = top_layer(filled, height_m[y : y + h, x : x + w])
         lab = basins(top, settings.shape_neck_ratio, a_min, filled > 0)
-        if lab.max() <= 1:  # one top: a lower part against a taller one, or no two parts
+        # one top (a lower part against a taller one, or no two parts), or a split of the top
+        # layer that leaves a piece that is no part (the region's pixels below the top layer
+        # given out in fragments): the whole region is tried
+        if lab.max() <= 1 or not _all_convex(lab):
             lab = basins(filled, settings.shape_neck_ratio, a_min)
         if lab.max() <= 1 or not _all_convex(lab):
+            continue
+        if _behind_taller(filled, mask[y : y + h, x : x + w], height_m[y : y + h, x : x + w]):
             continue
         ring = np.ones((3, 3), np.uint8)
         hi = cv2.dilate(lab.astype(np.float32), ring)
