@@ -203,3 +203,27 @@ def test_a_gear_with_a_pin_leaning_over_it_is_not_split() -> None:
     mask, height, scale = _recorded("touching_gear_under_pin")
     out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
     assert _pieces(out) == _pieces(mask)
+
+
+def test_a_small_gear_under_a_pins_sloping_side_is_split_off_at_its_plateau() -> None:
+    """Dev touching seed 5007: the small pin's side, seen at an angle, slopes down onto the
+    small gear's top: no depth step, and no neck (the side's strip is as wide where it meets
+    the disc). The gear's top is a plateau 30 mm below the pin's: two parts."""
+    mask, height, scale = _recorded("touching_gear_pin_side")
+    out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
+    assert _pieces(out) == _pieces(mask) + 1
+
+
+@pytest.mark.parametrize("shape", ["gear", "pin"])
+def test_a_single_part_has_no_plateau_below_its_top(shape: str) -> None:
+    from covillm.perception.separate import plateau_split
+
+    yy, xx = np.mgrid[0:60, 0:60]
+    if shape == "gear":  # 20 mm disc, bore down to the table
+        r = np.hypot(yy - 30, xx - 30)
+        filled = (r <= 12).astype(np.uint8)
+        heights = np.where(r <= 5, 0.002, 0.020).astype(np.float32)
+    else:  # a 50 mm pin and its side seen at an angle: a slope of 2 mm per pixel
+        filled = ((xx >= 10) & (xx < 45) & (yy >= 25) & (yy < 35)).astype(np.uint8)
+        heights = np.clip(0.050 - 0.002 * np.maximum(xx - 20, 0), 0.0, 0.05).astype(np.float32)
+    assert plateau_split(filled, heights, 0.008, 150.0).max() == 1

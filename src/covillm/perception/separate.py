@@ -22,7 +22,9 @@ peaks ``m`` (distance to a peak's pixels less its radius: for touching discs the
 When the top layer holds a single part (a gear against a tall pin whose side, seen at an
 angle, slopes down onto the gear: no depth step, and only the pin's top in the layer), the
 same is done on the whole filled region ``R``; so it is when the top layer's split leaves a
-piece that is not convex (the pixels below the top layer given out in fragments). The split is
+piece that is not convex (the pixels below the top layer given out in fragments). When neither
+finds a neck, a flat top clearly below the top layer splits the region by height
+(:func:`plateau_split`: a small gear under the sloping side of a tall pin). The split is
 kept only when every piece is convex, as catalog parts are (pixel area over hull area ≥ 0.9): a
 toy's leg and body are no two parts; and not when the region is convex once the taller mask
 pixels inside its hull are added (:func:`_behind_taller`: a pin leaning over a gear in the
@@ -52,6 +54,8 @@ _TOP_FRACTION = 0.1
 """The top layer is ``h ≥ h_top − max(_TOP_FRACTION·h_top, _TOP_BAND_M)``: the top faces,
 not the sides of standing pins seen at an angle (which join two tops along a wide neck)."""
 _SOLIDITY_MIN = 0.9
+_FLAT_M = 0.003
+"""A plateau's pixels vary by at most this over 3x3 (m): depth noise, not a slope."""
 _FRONT_M = 0.005
 """A part in front of a region stands more than this above the region's top (m)."""
 _DEFECT_MIN_PX = 1.0
@@ -238,6 +242,55 @@ def _behind_taller(
     return area > 0 and float(np.count_nonzero(solid)) / area >= _SOLIDITY_MIN
 
 
+def plateau_split(
+    filled: NDArray[np.uint8], heights: NDArray[np.floating], step_m: float, min_area: float
+) -> NDArray[np.int32]:
+    """Labels 1 (the tall part) and 2 (a lower one) when the region ``filled`` holds, besides
+    its top layer, a flat top clearly below it; 1 everywhere in the region otherwise.
+
+    A small gear against a tall pin seen at an angle: the pin's side slopes down onto the
+    gear's top, so there is no depth step between them, and the union of the gear's disc and
+    the side's strip has no neck (the strip is no wider where it meets the disc). But the
+    gear's top is a plateau: ``P`` = the flat pixels (3x3 range ≤ ``_FLAT_M``) more than
+    ``step_m`` below the top layer; its level ``L`` is their median and the plateau is the
+    region's pixels within ``band(L) = max(0.1·L, 4 mm)`` of it, at least ``min_area``
+    pixels in one piece. Pixels above ``L + band(L)`` are the tall part (its top and its
+    sides), the rest the lower part. A single part has one top (a gear's bore shows the
+    table, below ``h_m``; a pin's side is a slope, not flat)."""
+    one = (filled > 0).astype(np.int32)
+    inside = (filled > 0) & np.isfinite(heights)
+    if np.count_nonzero(inside) < 2 * min_area:
+        return one
+    h = np.where(inside, heights, np.nan).astype(np.float32)
+    h_top = float(np.percentile(h[inside], 95))
+    lower = inside & (h < h_top - max(_TOP_FRACTION * h_top, _TOP_BAND_M) - step_m)
+    if np.count_nonzero(lower) < min_area:
+        return one
+    square = np.ones((3, 3), np.uint8)
+    hi = cv2.dilate(np.where(inside, h, -np.inf).astype(np.float32), square)
+    lo = cv2.erode(np.where(inside, h, np.inf).astype(np.float32), square)
+    with np.errstate(over="ignore", invalid="ignore"):  # ±inf outside the region
+        flat = lower & (hi - lo <= _FLAT_M)
+    if np.count_nonzero(flat) < min_area / 2:
+        return one
+    level = float(np.median(h[flat]))
+    band = max(_TOP_FRACTION * level, _TOP_BAND_M)
+    plateau = (inside & (np.abs(h - level) <= band)).view(np.uint8)
+    n, _, stats, _ = cv2.connectedComponentsWithStats(plateau, connectivity=8)
+    if n < 2 or stats[1:, cv2.CC_STAT_AREA].max() < min_area:
+        return one
+    with np.errstate(invalid="ignore"):
+        tall = (filled > 0) & (heights > level + band)
+    lab = np.where(filled > 0, np.where(tall, 1, 2), 0).astype(np.int32)
+    for k in (1, 2):  # each part one piece: stray bits (a slope's foot) go to the other one
+        n, comp, stats, _ = cv2.connectedComponentsWithStats((lab == k).view(np.uint8) * 1,
+                                                             connectivity=8)
+        if n > 2:
+            keep = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+            lab[(comp > 0) & (comp != keep)] = 3 - k
+    return lab
+
+
 def top_layer(
     filled: NDArray[np.uint8], heights: NDArray[np.floating]
 ) -> NDArray[np.uint8]:
@@ -267,6 +320,8 @@ def separate_touching(
         return mask, outlines
     contours = outer_contours(mask) if outlines is None else outlines
     a_min = settings.area_min_px * area_scale
+    plateau_min = settings.split_min_px * area_scale
+    step_min = max(settings.step_split_m, _TOP_BAND_M)
     out: NDArray[np.uint8] | None = None
     for c in contours:
         if cv2.contourArea(c) < 2 * a_min or not _concave(c):
@@ -281,6 +336,8 @@ def separate_touching(
         # given out in fragments): the whole region is tried
         if lab.max() <= 1 or not _all_convex(lab):
             lab = basins(filled, settings.shape_neck_ratio, a_min)
+        if lab.max() <= 1:
+            lab = plateau_split(filled, height_m[y : y + h, x : x + w], step_min, plateau_min)
         if lab.max() <= 1 or not _all_convex(lab):
             continue
         if _behind_taller(filled, mask[y : y + h, x : x + w], height_m[y : y + h, x : x + w]):
