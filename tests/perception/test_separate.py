@@ -227,3 +227,16 @@ def test_a_single_part_has_no_plateau_below_its_top(shape: str) -> None:
         filled = ((xx >= 10) & (xx < 45) & (yy >= 25) & (yy < 35)).astype(np.uint8)
         heights = np.clip(0.050 - 0.002 * np.maximum(xx - 20, 0), 0.0, 0.05).astype(np.float32)
     assert plateau_split(filled, heights, 0.008, 150.0).max() == 1
+
+
+def test_the_exact_distance_holds_far_from_any_zero() -> None:
+    """float32 squares: exact up to 2²⁴, far beyond any region's distances."""
+    from scipy import ndimage
+
+    from covillm.perception.separate import exact_distance
+
+    rng = np.random.default_rng(0)
+    binary = np.pad((rng.random((300, 400)) > 0.002).astype(np.uint8), 1)
+    assert np.array_equal(
+        exact_distance(binary), ndimage.distance_transform_edt(binary).astype(np.float32)
+    )

@@ -54,6 +54,9 @@ _TOP_FRACTION = 0.1
 """The top layer is ``h ≥ h_top − max(_TOP_FRACTION·h_top, _TOP_BAND_M)``: the top faces,
 not the sides of standing pins seen at an angle (which join two tops along a wide neck)."""
 _SOLIDITY_MIN = 0.9
+_WHOLE_SHARE = 0.6
+"""A top layer's split that fails the convexity test is tried again on the whole region when
+the layer holds at least this share of it (a region mostly of one height: touching gears)."""
 _FLAT_M = 0.003
 """A plateau's pixels vary by at most this over 3x3 (m): depth noise, not a slope."""
 _FRONT_M = 0.005
@@ -87,8 +90,10 @@ def exact_distance(binary: NDArray[np.uint8]) -> NDArray[np.float32]:
     √45): the peaks' plateaus (``d ≥ dilate(d)``) and the ties of :func:`_assign` then change
     with them, and so did the split of some touching pairs. Its square is an integer (``Δu² +
     Δv²`` between pixel centres), so the square is rounded to it and the root taken again."""
-    d = cv2.distanceTransform(binary, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64)
-    return np.sqrt(np.rint(d * d)).astype(np.float32)
+    d = np.asarray(cv2.distanceTransform(binary, cv2.DIST_L2, cv2.DIST_MASK_PRECISE))
+    # float32 is enough: d² < 2²⁴ is held exactly, and its error (~10⁻⁷ of it) is far below ½
+    squared = np.rint(cv2.multiply(d, d))
+    return np.asarray(cv2.sqrt(squared), dtype=np.float32)
 
 
 def _passes(
@@ -332,9 +337,12 @@ def separate_touching(
         top = top_layer(filled, height_m[y : y + h, x : x + w])
         lab = basins(top, settings.shape_neck_ratio, a_min, filled > 0)
         # one top (a lower part against a taller one, or no two parts), or a split of the top
-        # layer that leaves a piece that is no part (the region's pixels below the top layer
-        # given out in fragments): the whole region is tried
-        if lab.max() <= 1 or not _all_convex(lab):
+        # layer, most of the region, that leaves a piece that is no part (the few pixels below
+        # the top layer given out in fragments): the whole region is tried
+        if lab.max() <= 1 or (
+            not _all_convex(lab)
+            and np.count_nonzero(top) >= _WHOLE_SHARE * np.count_nonzero(filled)
+        ):
             lab = basins(filled, settings.shape_neck_ratio, a_min)
         if lab.max() <= 1:
             lab = plateau_split(filled, height_m[y : y + h, x : x + w], step_min, plateau_min)
