@@ -141,3 +141,17 @@ def test_raw_valid_mask_is_the_float_one(scale: float, roi) -> None:
 def test_raw_valid_mask_of_nothing_is_a_perception_error() -> None:
     with pytest.raises(PerceptionError, match="no valid depth"):
         valid_mask_raw(np.zeros(SHAPE, np.uint16), 0.001, LocalizationSettings())
+
+
+def test_a_nan_marked_height_needs_no_valid_mask_pass() -> None:
+    """``nan_marked``: the heights are NaN wherever the depth is invalid, so the comparison
+    alone is ``M_b``, the same as with the valid mask multiplied in."""
+    rng = np.random.default_rng(0)
+    height = rng.uniform(-0.01, 0.05, (120, 160)).astype(np.float32)
+    valid = rng.random((120, 160)) > 0.1
+    marked = np.where(valid, height, np.nan).astype(np.float32)
+    s = LocalizationSettings(morph_open_px=0)
+    assert np.array_equal(
+        binary_mask(marked, valid, s, INTR.fx, nan_marked=True),
+        binary_mask(height, valid, s, INTR.fx),
+    )

@@ -182,7 +182,7 @@ def localize(
     stage("height")
     focal = float(np.sqrt(intr.fx * intr.fy))
     above = surface.raw_above(raw, scale, settings.h_m)  # mode: from the raw image
-    regions = binary_mask(height, valid, settings, focal, above)
+    regions = binary_mask(height, valid, settings, focal, above, nan_marked=True)
     outlines = outer_contours(regions)  # shared: the mask is mostly left as it is
     stage("mask")
     found_supports = find_supports(

@@ -121,12 +121,20 @@ def binary_mask(
     settings: LocalizationSettings,
     focal_px: float,
     above: NDArray[np.uint8] | None = None,
+    nan_marked: bool = False,
 ) -> NDArray[np.uint8]:
     """``M_b`` as a 0/255 ``uint8`` image (what :func:`cv2.findContours` takes); ``above``, the
     0/255 image of ``height_m > h_m``, is computed unless given
-    (:meth:`~covillm.perception.surface.Surface.raw_above`)."""
+    (:meth:`~covillm.perception.surface.Surface.raw_above`). ``nan_marked``: ``height_m`` is
+    NaN wherever ``valid`` is false (as ``Surface.height_m(..., valid)`` makes it), so the
+    comparison alone is ``M_b`` (NaN compares false)."""
     mask: NDArray[np.uint8]
-    if above is not None or height_m.dtype in (np.float32, np.float64):  # NaN compares false
+    floating = height_m.dtype in (np.float32, np.float64)
+    if above is None and nan_marked and floating:  # invalid pixels are NaN: compare false
+        mask = np.asarray(
+            cv2.compare(height_m, settings.h_m, cv2.CMP_GT), dtype=np.uint8  # type: ignore[call-overload]
+        )
+    elif above is not None or floating:  # NaN compares false
         if above is None:
             above = cv2.compare(height_m, settings.h_m, cv2.CMP_GT)  # type: ignore[call-overload]
         mask = np.asarray(cv2.multiply(above, valid.view(np.uint8)), dtype=np.uint8)  # 255·{0,1}

@@ -229,9 +229,15 @@ def split_at_steps(
     contours of ``mask`` (:func:`outer_contours`), are found unless given."""
     if settings.step_split_m <= 0:
         return mask
-    x, y, w, h = cv2.boundingRect(mask)
-    if w == 0:
+    if outlines is None:
+        outlines = outer_contours(mask)
+    boxes = [_box(c) for c in outlines]  # (in the whole image)
+    if not boxes:
         return mask
+    # the mask's bounding box: every mask pixel lies inside its region's outer contour
+    x, y = min(b[0] for b in boxes), min(b[1] for b in boxes)
+    w = max(b[0] + b[2] for b in boxes) - x
+    h = max(b[1] + b[3] for b in boxes) - y
     k = kernel_px(settings.step_window_px, focal_px, settings)
     # Everything below happens in the mask's bounding box grown by the window: every window
     # around a mask pixel lies inside it, so the result is the one on the whole image.
@@ -240,9 +246,6 @@ def split_at_steps(
     whole = mask
     mask, depth = mask[rows, cols], depth[rows, cols]
     valid, height_m = valid[rows, cols], height_m[rows, cols]
-    if outlines is None:
-        outlines = outer_contours(whole)
-    boxes = [_box(c) for c in outlines]  # (in the whole image)
     if not any(
         _holds_two_cores(
             mask, (bx - cols.start, by - rows.start, bw, bh), depth, valid, k,
