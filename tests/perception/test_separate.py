@@ -104,3 +104,139 @@ def test_a_gear_under_a_leaning_pin_is_split_by_the_whole_region() -> None:
     off, _ = separate_touching(mask, h, LocalizationSettings(shape_split=False), 1.0)
     assert n_regions(off) == 1
 
+
+
+# A gear's top against a pin's, from dev seed 5001 (touching): its peaks' plateaus turned on the
+# last bits of OpenCV's precise distance transform, which change from call to call.
+_GEAR_AND_PIN = [
+    "........#######.........",
+    "......##########........",
+    "....##############......",
+    "...################.....",
+    "...#################....",
+    "..###################...",
+    ".#####################..",
+    ".#####################..",
+    "#######################.",
+    "#######################.",
+    "########################",
+    "########################",
+    "########################",
+    "########################",
+    ".#######################",
+    ".#######################",
+    "..######################",
+    "..######################",
+    "...####################.",
+    "...###################..",
+    "....##################..",
+    ".....################...",
+    "......##############....",
+    "........##########......",
+    "......##########........",
+    ".....#########..........",
+    ".....#########..........",
+    "......#########.........",
+    "......##########........",
+    ".......##########.......",
+    "........#########.......",
+    "........##########......",
+    ".........##########.....",
+    ".........##########.....",
+    "..........##########....",
+    "...........##########...",
+    "...........##########...",
+    "............#########...",
+    "............#########...",
+    ".............########...",
+    "..............######....",
+    "...............####.....",
+]
+
+
+def test_the_exact_distance_is_the_euclidean_one_and_the_same_on_every_call() -> None:
+    from scipy import ndimage
+
+    from covillm.perception.separate import exact_distance
+
+    shape = np.array([[c == "#" for c in row] for row in _GEAR_AND_PIN], dtype=np.uint8)
+    pad = np.pad(shape, 1)
+    first = exact_distance(pad)
+    assert np.array_equal(first, ndimage.distance_transform_edt(pad).astype(np.float32))
+    for _ in range(30):
+        assert np.array_equal(exact_distance(pad), first)
+
+
+def test_basins_are_the_same_on_every_call() -> None:
+    shape = np.array([[c == "#" for c in row] for row in _GEAR_AND_PIN], dtype=np.uint8)
+    first = basins(shape, LocalizationSettings().shape_neck_ratio, 30.0)
+    for _ in range(30):
+        assert np.array_equal(basins(shape, LocalizationSettings().shape_neck_ratio, 30.0), first)
+
+
+def _recorded(name: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """The mask and heights ``separate_touching`` got on a twin dev frame (a crop of it)."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / f"{name}.npz")
+    return data["mask"], data["height"], float(data["area_scale"])
+
+
+def _pieces(mask: np.ndarray) -> int:
+    return int(cv2.connectedComponents((mask > 0).astype(np.uint8), connectivity=8)[0]) - 1
+
+
+def test_two_gears_are_split_when_the_top_layer_split_leaves_a_fragment() -> None:
+    """Dev touching seed 5006: the medium and the big gear, one region. The top layer's basins
+    give out the pixels below it in two fragments (no convex piece), the whole region's basins
+    split it cleanly: that is tried too."""
+    mask, height, scale = _recorded("touching_gear_gear")
+    out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
+    assert _pieces(mask) == 1
+    assert _pieces(out) == 2
+
+
+def test_a_gear_with_a_pin_leaning_over_it_is_not_split() -> None:
+    """Dev touching seed 8010: the pin stands in front of the small gear in the image, and the
+    gear's region is a disc with a bite whose two lobes look like two convex parts. With the
+    taller pin's pixels added the region is convex: one gear."""
+    mask, height, scale = _recorded("touching_gear_under_pin")
+    out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
+    assert _pieces(out) == _pieces(mask)
+
+
+def test_a_small_gear_under_a_pins_sloping_side_is_split_off_at_its_plateau() -> None:
+    """Dev touching seed 5007: the small pin's side, seen at an angle, slopes down onto the
+    small gear's top: no depth step, and no neck (the side's strip is as wide where it meets
+    the disc). The gear's top is a plateau 30 mm below the pin's: two parts."""
+    mask, height, scale = _recorded("touching_gear_pin_side")
+    out, _ = separate_touching(mask, height, LocalizationSettings(), scale)
+    assert _pieces(out) == _pieces(mask) + 1
+
+
+@pytest.mark.parametrize("shape", ["gear", "pin"])
+def test_a_single_part_has_no_plateau_below_its_top(shape: str) -> None:
+    from covillm.perception.separate import plateau_split
+
+    yy, xx = np.mgrid[0:60, 0:60]
+    if shape == "gear":  # 20 mm disc, bore down to the table
+        r = np.hypot(yy - 30, xx - 30)
+        filled = (r <= 12).astype(np.uint8)
+        heights = np.where(r <= 5, 0.002, 0.020).astype(np.float32)
+    else:  # a 50 mm pin and its side seen at an angle: a slope of 2 mm per pixel
+        filled = ((xx >= 10) & (xx < 45) & (yy >= 25) & (yy < 35)).astype(np.uint8)
+        heights = np.clip(0.050 - 0.002 * np.maximum(xx - 20, 0), 0.0, 0.05).astype(np.float32)
+    assert plateau_split(filled, heights, 0.008, 150.0).max() == 1
+
+
+def test_the_exact_distance_holds_far_from_any_zero() -> None:
+    """float32 squares: exact up to 2²⁴, far beyond any region's distances."""
+    from scipy import ndimage
+
+    from covillm.perception.separate import exact_distance
+
+    rng = np.random.default_rng(0)
+    binary = np.pad((rng.random((300, 400)) > 0.002).astype(np.uint8), 1)
+    assert np.array_equal(
+        exact_distance(binary), ndimage.distance_transform_edt(binary).astype(np.float32)
+    )

@@ -21,10 +21,16 @@ the largest). A pixel of ``R`` goes to the group with the least ``|p − M_m| �
 peaks ``m`` (distance to a peak's pixels less its radius: for touching discs the tangency).
 When the top layer holds a single part (a gear against a tall pin whose side, seen at an
 angle, slopes down onto the gear: no depth step, and only the pin's top in the layer), the
-same is done on the whole filled region ``R``. The split is kept only when every piece is
-convex, as catalog parts are (pixel area over hull area ≥ 0.9): a toy's
-leg and body are no two parts. Between the groups that remain a seam is
-cut from the mask, so each part keeps its own outline.
+same is done on the whole filled region ``R``; so it is when the top layer's split leaves a
+piece that is not convex (the pixels below the top layer given out in fragments). When neither
+finds a neck, a flat top clearly below the top layer splits the region by height
+(:func:`plateau_split`: a small gear under the sloping side of a tall pin). The split is
+kept only when every piece is convex, as catalog parts are (pixel area over hull area ≥ 0.9): a
+toy's leg and body are no two parts; and not when the region is convex once the taller mask
+pixels inside its hull are added (:func:`_behind_taller`: a pin leaning over a gear in the
+image bites a lobe out of the gear's disc, a concavity that is no neck between two parts).
+Between the groups that remain a seam is cut from the mask, so each part keeps its own
+outline. The distances are exact and the same on every call (:func:`exact_distance`).
 ``r_min`` is 1.5 px: smaller peaks are outline noise.
 
 Cost: only regions whose outline is not convex (a convexity defect deeper than 1 px) are looked
@@ -48,6 +54,13 @@ _TOP_FRACTION = 0.1
 """The top layer is ``h ≥ h_top − max(_TOP_FRACTION·h_top, _TOP_BAND_M)``: the top faces,
 not the sides of standing pins seen at an angle (which join two tops along a wide neck)."""
 _SOLIDITY_MIN = 0.9
+_WHOLE_SHARE = 0.6
+"""A top layer's split that fails the convexity test is tried again on the whole region when
+the layer holds at least this share of it (a region mostly of one height: touching gears)."""
+_FLAT_M = 0.003
+"""A plateau's pixels vary by at most this over 3x3 (m): depth noise, not a slope."""
+_FRONT_M = 0.005
+"""A part in front of a region stands more than this above the region's top (m)."""
 _DEFECT_MIN_PX = 1.0
 _LEVELS = 4
 """Levels per pixel of distance in the sweep for the passes."""
@@ -68,6 +81,19 @@ def _concave(contour: NDArray[np.int32]) -> bool:
     if defects is None or len(defects) == 0:
         return False
     return float(np.asarray(defects).reshape(-1, 4)[:, 3].max()) / 256.0 > _DEFECT_MIN_PX
+
+
+def exact_distance(binary: NDArray[np.uint8]) -> NDArray[np.float32]:
+    """Euclidean distance of every pixel to the nearest zero pixel, exact and the same on every
+    call. OpenCV's precise transform (:data:`cv2.DIST_MASK_PRECISE`) gives it only up to its
+    last bits, and those change from call to call on the same image (6.708204 or 6.7082043 for
+    √45): the peaks' plateaus (``d ≥ dilate(d)``) and the ties of :func:`_assign` then change
+    with them, and so did the split of some touching pairs. Its square is an integer (``Δu² +
+    Δv²`` between pixel centres), so the square is rounded to it and the root taken again."""
+    d = np.asarray(cv2.distanceTransform(binary, cv2.DIST_L2, cv2.DIST_MASK_PRECISE))
+    # float32 is enough: d² < 2²⁴ is held exactly, and its error (~10⁻⁷ of it) is far below ½
+    squared = np.rint(cv2.multiply(d, d))
+    return np.asarray(cv2.sqrt(squared), dtype=np.float32)
 
 
 def _passes(
@@ -105,7 +131,7 @@ def _assign(
     for k, members in enumerate(groups, start=1):
         for m in members:
             free = (markers != m).view(np.uint8)
-            d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) - peaks[m]
+            d = exact_distance(free) - np.float32(peaks[m])
             closer = d < best
             best[closer] = d[closer]
             out[closer] = k
@@ -128,7 +154,7 @@ def basins(
         region = inside
     one = region.astype(np.int32)
     pad = np.pad(filled, 1)
-    dist = cv2.distanceTransform(pad, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dist = exact_distance(pad)[1:-1, 1:-1]
     peak = (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8))) & (dist >= _R_MIN_PX) & inside
     n, found = cv2.connectedComponents(peak.view(np.uint8), connectivity=8)
     markers = np.asarray(found, dtype=np.int32)
@@ -189,6 +215,87 @@ def _all_convex(lab: NDArray[np.int32]) -> bool:
     return True
 
 
+def _behind_taller(
+    filled: NDArray[np.uint8], mask: NDArray[np.uint8], heights: NDArray[np.floating]
+) -> bool:
+    """Whether the region's concavity is a taller part standing in front of it: the region
+    ``filled`` (0/1) together with the mask pixels of its convex hull that stand more than
+    ``_FRONT_M`` above the region's top (within 2 px, across the seam the depth steps cut) is
+    convex (solidity ≥ ``_SOLIDITY_MIN``). A gear with a pin leaning over it in the image is
+    a disc with a bite, and its two lobes would pass for two parts; two gears that touch have
+    the table, not a part, in their neck."""
+    inside = filled > 0
+    finite = inside & np.isfinite(heights)
+    if not finite.any():
+        return False
+    h_top = float(np.percentile(heights[finite], 95))
+    outline = cv2.findContours(filled, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)[0]
+    hull = np.zeros_like(filled)
+    cv2.drawContours(hull, [cv2.convexHull(np.vstack(outline))], -1, 1, cv2.FILLED)
+    with np.errstate(invalid="ignore"):
+        taller = (mask > 0) & ~inside & (heights > h_top + _FRONT_M)
+    if not taller.any():
+        return False
+    front = cv2.dilate(taller.view(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    union = (inside | (front & (hull > 0))).astype(np.uint8)
+    pieces = cv2.findContours(union, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]
+    if len(pieces) != 1:
+        return False
+    area = float(cv2.contourArea(cv2.convexHull(pieces[0])))
+    solid = np.zeros_like(union)
+    cv2.drawContours(solid, pieces, -1, 1, cv2.FILLED)
+    return area > 0 and float(np.count_nonzero(solid)) / area >= _SOLIDITY_MIN
+
+
+def plateau_split(
+    filled: NDArray[np.uint8], heights: NDArray[np.floating], step_m: float, min_area: float
+) -> NDArray[np.int32]:
+    """Labels 1 (the tall part) and 2 (a lower one) when the region ``filled`` holds, besides
+    its top layer, a flat top clearly below it; 1 everywhere in the region otherwise.
+
+    A small gear against a tall pin seen at an angle: the pin's side slopes down onto the
+    gear's top, so there is no depth step between them, and the union of the gear's disc and
+    the side's strip has no neck (the strip is no wider where it meets the disc). But the
+    gear's top is a plateau: ``P`` = the flat pixels (3x3 range ≤ ``_FLAT_M``) more than
+    ``step_m`` below the top layer; its level ``L`` is their median and the plateau is the
+    region's pixels within ``band(L) = max(0.1·L, 4 mm)`` of it, at least ``min_area``
+    pixels in one piece. Pixels above ``L + band(L)`` are the tall part (its top and its
+    sides), the rest the lower part. A single part has one top (a gear's bore shows the
+    table, below ``h_m``; a pin's side is a slope, not flat)."""
+    one = (filled > 0).astype(np.int32)
+    inside = (filled > 0) & np.isfinite(heights)
+    if np.count_nonzero(inside) < 2 * min_area:
+        return one
+    h = np.where(inside, heights, np.nan).astype(np.float32)
+    h_top = float(np.percentile(h[inside], 95))
+    lower = inside & (h < h_top - max(_TOP_FRACTION * h_top, _TOP_BAND_M) - step_m)
+    if np.count_nonzero(lower) < min_area:
+        return one
+    square = np.ones((3, 3), np.uint8)
+    hi = cv2.dilate(np.where(inside, h, -np.inf).astype(np.float32), square)
+    lo = cv2.erode(np.where(inside, h, np.inf).astype(np.float32), square)
+    with np.errstate(over="ignore", invalid="ignore"):  # ±inf outside the region
+        flat = lower & (hi - lo <= _FLAT_M)
+    if np.count_nonzero(flat) < min_area / 2:
+        return one
+    level = float(np.median(h[flat]))
+    band = max(_TOP_FRACTION * level, _TOP_BAND_M)
+    plateau = (inside & (np.abs(h - level) <= band)).view(np.uint8)
+    n, _, stats, _ = cv2.connectedComponentsWithStats(plateau, connectivity=8)
+    if n < 2 or stats[1:, cv2.CC_STAT_AREA].max() < min_area:
+        return one
+    with np.errstate(invalid="ignore"):
+        tall = (filled > 0) & (heights > level + band)
+    lab = np.where(filled > 0, np.where(tall, 1, 2), 0).astype(np.int32)
+    for k in (1, 2):  # each part one piece: stray bits (a slope's foot) go to the other one
+        n, comp, stats, _ = cv2.connectedComponentsWithStats((lab == k).view(np.uint8) * 1,
+                                                             connectivity=8)
+        if n > 2:
+            keep = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+            lab[(comp > 0) & (comp != keep)] = 3 - k
+    return lab
+
+
 def top_layer(
     filled: NDArray[np.uint8], heights: NDArray[np.floating]
 ) -> NDArray[np.uint8]:
@@ -218,6 +325,8 @@ def separate_touching(
         return mask, outlines
     contours = outer_contours(mask) if outlines is None else outlines
     a_min = settings.area_min_px * area_scale
+    plateau_min = settings.split_min_px * area_scale
+    step_min = max(settings.step_split_m, _TOP_BAND_M)
     out: NDArray[np.uint8] | None = None
     for c in contours:
         if cv2.contourArea(c) < 2 * a_min or not _concave(c):
@@ -227,9 +336,19 @@ def separate_touching(
         cv2.drawContours(filled, [c.reshape(-1, 1, 2)], -1, 1, cv2.FILLED, offset=(-x, -y))
         top = top_layer(filled, height_m[y : y + h, x : x + w])
         lab = basins(top, settings.shape_neck_ratio, a_min, filled > 0)
-        if lab.max() <= 1:  # one top: a lower part against a taller one, or no two parts
+        # one top (a lower part against a taller one, or no two parts), or a split of the top
+        # layer, most of the region, that leaves a piece that is no part (the few pixels below
+        # the top layer given out in fragments): the whole region is tried
+        if lab.max() <= 1 or (
+            not _all_convex(lab)
+            and np.count_nonzero(top) >= _WHOLE_SHARE * np.count_nonzero(filled)
+        ):
             lab = basins(filled, settings.shape_neck_ratio, a_min)
+        if lab.max() <= 1:
+            lab = plateau_split(filled, height_m[y : y + h, x : x + w], step_min, plateau_min)
         if lab.max() <= 1 or not _all_convex(lab):
+            continue
+        if _behind_taller(filled, mask[y : y + h, x : x + w], height_m[y : y + h, x : x + w]):
             continue
         ring = np.ones((3, 3), np.uint8)
         hi = cv2.dilate(lab.astype(np.float32), ring)
