@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from covillm.grounding import spatial
 from covillm.grounding.spatial import Point
-from tests.grounding.grounding_helpers import scene, steps
+from covillm.grounding.tokens import tokenize
+from covillm.grounding.vocabulary import vocabulary_for
+from tests.grounding.grounding_helpers import CATALOG, scene, steps
 
 SCATTER6 = scene((1, "big gear", 90, 120), (2, "small gear", 300, 70),
                  (3, "medium rectangular pin", 520, 150), (4, "small circular pin", 200, 300),
@@ -100,3 +102,16 @@ def test_right_in_the_middle_is_no_side() -> None:
             "one on the very far right end is the large circular pin. I'd like you to start with "
             "the large circular pin and then do the small rectangular one.")
     assert steps(row, said) == [("big circular pin", 5), ("small rectangular pin", 3)]
+
+
+GRID6 = scene((1, "big gear", 150, 140), (2, "medium gear", 320, 140),
+              (3, "small gear", 490, 140), (4, "big rectangular pin", 150, 340), (5, "medium rectangular pin", 320, 340),
+              (6, "small rectangular pin", 490, 340))
+
+
+def test_a_side_said_alone_then_a_place_across_it_is_that_sides_line() -> None:
+    assert "above" not in tokenize("over on the right-hand side", vocabulary_for(CATALOG))
+    said = ("The middle column has the medium gear at the back and the medium rectangular pin at "
+            "the front. Over on the right-hand side, the small gear is the one at the back. "
+            "Please do the medium gear, then the small gear.")
+    assert steps(GRID6, said) == [("medium gear", 2), ("small gear", 3)]

@@ -59,3 +59,23 @@ def group_line(c: Clause) -> tuple[str, str] | None:
     if loc.h in ("left", "right") and loc.v is None:
         return ("column", loc.h)
     return None
+
+
+def side_scope(c: Clause, nxt: tuple[Clause, str] | None) -> tuple[str, str] | None:
+    """ "On the right-hand side, the small gear is the one at the back": a clause that says one
+    side only, then (after a comma) a clause that names a part with a place of its own across
+    that side: the line on that side, for that place (``None`` when it is not such a pair)."""
+    loc = c.locator
+    if (nxt is None or nxt[1] != "," or c.mentions or c.instr or not nxt[0].mentions
+            or group_count(c) is not None):  # "the pair on the right, ...": a counted group
+        return None
+    if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
+        return None
+    there = nxt[0].locator
+    if loc.h in ("left", "right") and loc.v is None and there.v in ("top", "bottom") and (
+            there.h is None and there.line is None):
+        return ("column", loc.h)
+    if loc.v in ("top", "bottom") and loc.h is None and there.h in ("left", "right") and (
+            there.v is None and there.line is None):
+        return ("row", loc.v)
+    return None

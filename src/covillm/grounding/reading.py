@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import itertools
+
 from covillm.grounding import spatial
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
-from covillm.grounding.groups import along, group_count, group_line, group_scope
+from covillm.grounding.groups import along, group_count, group_line, group_scope, side_scope
 from covillm.grounding.joins import join_clauses
 from covillm.grounding.language import Clustered, Mention, Remaining
 from covillm.grounding.locator import Locator
@@ -80,6 +82,7 @@ class Reading(Ordering):
         prev_sentence = sentence_no = 0
         prev_clause: Clause | None = None
         layout = False
+        following = {id(a): (b, o) for (a, _), (b, o) in itertools.pairwise(clauses)}
         for c, opener in clauses:
             if opener in SENTENCE:
                 sentence_no += 1
@@ -158,6 +161,13 @@ class Reading(Ordering):
                 continue
             if only_line and not c.mentions and not instr:
                 scope = c.locator  # "In the top row, the left one is ..."
+                prev_instr = instr
+                continue
+            side_line = side_scope(c, following.get(id(c)))
+            if side_line is not None:
+                # "Over on the right-hand side, the small gear is the one at the back": the line
+                # on that side, for the place said next
+                scope = Locator(words=list(c.locator.words), line=side_line)
                 prev_instr = instr
                 continue
             if only_line and c.asides:

@@ -221,6 +221,9 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             if at(i) in ("to", "of", "from"):
                 i += 1
             continue
+        if t == "over" and at(i + 1) in ("on", "at", "in", "there", "here", "to", "by"):
+            i += 1  # "over on the right-hand side": where, not above
+            continue
         if t in ("above", "over"):
             out.append("above")
             i += 1
