@@ -105,8 +105,8 @@ def test_right_in_the_middle_is_no_side() -> None:
 
 
 GRID6 = scene((1, "big gear", 150, 140), (2, "medium gear", 320, 140),
-              (3, "small gear", 490, 140), (4, "big rectangular pin", 150, 340), (5, "medium rectangular pin", 320, 340),
-              (6, "small rectangular pin", 490, 340))
+              (3, "small gear", 490, 140), (4, "big rectangular pin", 150, 340),
+              (5, "medium rectangular pin", 320, 340), (6, "small rectangular pin", 490, 340))
 
 
 def test_a_side_said_alone_then_a_place_across_it_is_that_sides_line() -> None:
