@@ -147,13 +147,15 @@ def the_line_again(parsed: list[list[tuple[Clause, str]]]) -> None:
                     break
 
 
-_GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next", "add"})
+_GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next", "add",
+                      "after"})
 
 
 def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
     """Whether a message's instruction goes on from the one before rather than replacing it: it
-    opens with "and" / "then" / "also" / "afterwards" / "add" ("and then the pin too", "add the
-    big pin at the end") or says "too" / "also" / "as well" / "in addition"."""
+    opens with "and" / "then" / "also" / "after" / "add" ("and then the pin too", "After it small
+    gear at the most right", "add the big pin at the end") or says "too" / "also" / "as well" /
+    "in addition"."""
     if not clauses:
         return False
     first = clauses[0][0].tokens

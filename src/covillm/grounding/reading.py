@@ -24,7 +24,7 @@ from covillm.grounding.order import (
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import Comparative, Vocabulary
+from covillm.grounding.vocabulary import LINKERS, Comparative, Vocabulary
 
 
 class Reading(Ordering):
@@ -268,6 +268,13 @@ class Reading(Ordering):
                     rest_first = _first_index(c.tokens, GENERIC) < _first_index(
                         c.tokens, {m.noun for m in targets if m.noun})
                     items.extend([(c, c.locator), *here] if rest_first else [*here, (c, c.locator)])
+                elif (targets and c.tokens[0] in ("after", "before") and last_mention is not None
+                      and last_mention not in targets and _object_it(c.tokens)):
+                    # "After the medium gear on top put it": the part named before goes after
+                    # (before) the one this clause names
+                    here = [(c, m) for m in targets]
+                    it: tuple[Clause, Mention | Locator] = (c, last_mention)
+                    items.extend([*here, it] if c.tokens[0] == "after" else [it, *here])
                 elif targets:
                     for m in targets:
                         items.append((c, m))
@@ -384,3 +391,10 @@ def _dismissal(tokens: list[str]) -> bool:
     return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
         t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
                                                 for t in tokens)
+
+
+def _object_it(tokens: list[str]) -> bool:
+    """Whether "it" is the object after the clause's last part noun ("... put it"), not "it is"."""
+    last = max((i for i, t in enumerate(tokens) if t in NOUNS), default=-1)
+    return any(t == "it" and (i + 1 == len(tokens) or tokens[i + 1] not in LINKERS)
+               for i, t in enumerate(tokens) if i > last >= 0)

@@ -111,3 +111,25 @@ def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[
                 f"{'after' if c.relative_to == 'before' else 'before'}. In which order should I "
                 "assemble them?"))
     return out
+
+
+_COUNTED = {"both": 2, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6}
+
+
+def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
+    """ "Assemble both" (or "all three") when the words give a different number of parts: the
+    count is the operator's own check, so a plan of another size is asked about."""
+    for c, _ in order_clauses:
+        if not c.instr:
+            continue
+        toks = c.tokens
+        for i, t in enumerate(toks):
+            said = t == "both" or (t in _COUNTED and i > 0 and toks[i - 1] in ("all", "the"))
+            if not said or (i + 1 < len(toks) and toks[i + 1] in ("gear", "pin") and t != "both"):
+                continue  # "the two gears": a kind's count, checked where the kind is read
+            if _COUNTED[t] != len(instructed):
+                return [Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                              f"You said {t}, but I have {len(instructed)} part"
+                              f"{'' if len(instructed) == 1 else 's'} to assemble from your words. "
+                              "Which parts do you mean?")]
+    return []
