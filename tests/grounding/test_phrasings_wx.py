@@ -16,8 +16,8 @@ ROW4 = scene((1, "medium gear", 100, 250), (2, "small rectangular pin", 240, 240
 
 
 def test_a_message_opening_with_after_goes_on_from_the_one_before() -> None:
-    assert steps(L_SHAPE, "Firstly the medium gear, it is at bottom between the other two bottom "
-                 "parts.", "After it small gear at the most right.") == [
+    assert steps(L_SHAPE, "Firstly the medium gear, it is in the middle of the bottom row.",
+                 "After it small gear at the most right.") == [
         ("medium gear", 4), ("small gear", 5)]
     assert steps(PAIR, "The small gear at left side, assemble it.",
                  "After it medium round pin at right side, same like before.") == [
