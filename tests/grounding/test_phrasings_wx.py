@@ -36,3 +36,26 @@ def test_both_with_one_part_named_asks() -> None:
     assert steps(ROW4, "the gear on the left is the medium gear",
                  "the gear on the right is the small gear", "assemble both") == [
         ("medium gear", 1), ("small gear", 4)]
+
+
+COLUMN3 = scene((1, "big rectangular pin", 300, 80), (2, "big gear", 320, 230),
+                (3, "medium circular pin", 310, 390))
+BACK_PAIR = scene((1, "big gear", 150, 100), (2, "medium gear", 490, 100),
+                  (3, "medium circular pin", 320, 400))
+
+
+def test_that_in_a_later_message_is_the_part_named_before() -> None:
+    assert steps(ROW4, "the one on the far left is the medium gear", "grab that first",
+                 "then the small gear, it's the last one on the right", "go") == [
+        ("medium gear", 1), ("small gear", 4)]
+
+
+def test_an_id_then_its_name_after_a_comma() -> None:
+    assert steps(BACK_PAIR, "number 1, big gear", "number 3, medium round pin", "gear first",
+                 "then pin") == [("big gear", 1), ("medium circular pin", 3)]
+
+
+def test_thats_all_ends_the_instruction_and_names_no_part() -> None:
+    pair = scene((1, "big circular pin", 330, 120), (2, "medium gear", 310, 360))
+    assert steps(pair, "top one: big round pin", "put it in", "that's all") == [
+        ("big circular pin", 1)]

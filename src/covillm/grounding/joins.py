@@ -91,6 +91,14 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             c.locator = c.locator.refined_by(nxt.locator)
             listed.add(id(nxt))
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "number 1, big gear": an id, then the name of the part there
+        if (nopener == "," and not c.mentions and len(c.locator.selectors) == 1
+                and c.locator.id is not None and not c.instr and len(nxt.mentions) == 1
+                and nxt.locator.empty and not nxt.instr and not nxt.linker
+                and id(c) not in listed and id(nxt) not in listed):
+            nxt.locator = c.locator
+            listed.add(id(c))
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "the small round pin, top right": a name, then its place in a clause of its own
         if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
                 and not nxt.mentions and not nxt.locator.empty and not nxt.instr

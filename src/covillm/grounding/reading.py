@@ -68,7 +68,10 @@ class Reading(Ordering):
         items: list[tuple[Clause, Mention | Locator]] = []
         prev_instr = False
         pending_first: Clause | None = None
-        last_mention: Mention | None = None
+        # "the one on the far left is the medium gear // grab that first": the part named last
+        # in an earlier message, until this one names one
+        last_mention: Mention | None = next((f.mention for f in reversed(facts)
+                                             if f.msg < k and f.mention.noun), None)
         scope: Locator | None = None
         carry: tuple[str, str | int] | None = None  # the row an "and" clause may go on in
         heading = ""  # "Bottom row: A on the left, B on the right": the row for the sentence

@@ -149,6 +149,10 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append(PICTURE_MIDDLE)  # "the centre of the picture": the image's middle
             i += 4
             continue
+        if t == "that" and at(i + 1) in ("is", "'s") and at(i + 2) in ("all", "it") and at(
+                i + 3) in ("", ".", ",", "!", ";"):
+            i += 3  # "that's all", "that's it": the instruction ends, no part is meant
+            continue
         lone = _isolation(w, i)
         if lone:  # "by itself", "on its own", "farthest from the others": one token
             out.append(ALONE)
