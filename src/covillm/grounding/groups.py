@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from covillm.grounding.locator import Locator
 from covillm.grounding.parse import Clause
+from covillm.grounding.vocabulary import GROUP_COUNTS
 
 
 def along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
@@ -27,12 +28,11 @@ def along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
     return False
 
 
-_COUNTS = {"two": 2, "pair": 2, "both": 2, "three": 3, "four": 4, "five": 5}
 
 
 def group_count(c: Clause) -> int | None:
     """How many parts a clause says a group holds ("the two on the left" → 2), if it says."""
-    return next((_COUNTS[t] for t in c.tokens if t in _COUNTS), None)
+    return next((GROUP_COUNTS[t] for t in c.tokens if t in GROUP_COUNTS), None)
 
 
 def group_scope(c: Clause, line: tuple[str, str]) -> Locator:
@@ -52,7 +52,7 @@ def group_line(c: Clause) -> tuple[str, str] | None:
     loc = c.locator
     if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
         return None
-    if not (c.asides or any(t in _COUNTS for t in c.tokens)):
+    if not (c.asides or any(t in GROUP_COUNTS for t in c.tokens)):
         return None
     if loc.v in ("top", "bottom") and loc.h is None:
         return ("row", loc.v)

@@ -8,6 +8,7 @@ clause of its own; a heading that names one side ("On the left:") becomes that s
 
 from __future__ import annotations
 
+from covillm.grounding.language import Side
 from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, PluralNoun
 
 SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&", "except"}
@@ -181,7 +182,6 @@ def list_markers(tokens: list[str]) -> list[str]:
 
 _COUNTING = {"counting", "count", "counted", "numbering", "numbered", "going"}
 _SIDES = {"left", "right", "top", "bottom"}
-_OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
 _FILLERS = {"one", "part", "piece"}
 _NOT_BARE = {"from", "row", "column", "to", "in", "on", "at", "biggest", "smallest", "near",
              *_SIDES, "middle"}
@@ -205,7 +205,7 @@ def counting_scope(tokens: list[str]) -> list[str]:
                 if (i + 1 < len(tokens) and tokens[i] == ":" and tokens[i + 1] not in ORDINALS
                         and tokens[i + 1] != "the"):
                     # "Counting from the left: A, B, C": a listing from that side
-                    out += ["from", side, "to", _OPPOSITE[side], ":"]
+                    out += ["from", side, "to", Side(side).opposite.value, ":"]
                     side = None
                     i += 1
                     continue

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import re
 
+from covillm.grounding.language import Side
+
 CORNERS: dict[str, tuple[str, ...]] = {
     "tl": ("top", "left"), "tr": ("top", "right"), "bl": ("bottom", "left"),
     "br": ("bottom", "right"),
@@ -31,7 +33,7 @@ def expand(word: str) -> tuple[str, ...]:
 _NAME = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 _PLACE = frozenset({"left", "right", "top", "bottom", "middle", "corner"})
 _ID = re.compile(r"id\d+|\d")
-_OPPOSITE = {"left": "right", "right": "left", "top": "bottom", "bottom": "top"}
+_SIDES = frozenset(s.value for s in Side)
 _ENDS = frozenset({".", ";", "!", "?", "\n"})
 _ORDER_WORDS = frozenset({"order", "sequence", "then"})
 
@@ -52,7 +54,7 @@ def _sentence(t: list[str], a: int, b: int) -> None:
     for i in arrows:
         prev = t[i - 1] if i > a else ""
         nxt = t[i + 1] if i + 1 < b else ""
-        if len(arrows) == 1 and _OPPOSITE.get(prev) == nxt:
+        if len(arrows) == 1 and prev in _SIDES and Side(prev).opposite.value == nxt:
             t[i] = "to"  # "left -> right": a direction
             continue
         ordering = (len(arrows) >= 2 or prev in ("gear", "pin")

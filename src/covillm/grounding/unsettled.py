@@ -24,6 +24,7 @@ from covillm.grounding.ellipsis import plural_kinds
 from covillm.grounding.language import Mention
 from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact
+from covillm.grounding.vocabulary import GROUP_COUNTS
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,6 @@ def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[
     return out
 
 
-_COUNTED = {"both": 2, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6}
 
 
 def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
@@ -124,10 +124,10 @@ def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -
             continue
         toks = c.tokens
         for i, t in enumerate(toks):
-            said = t == "both" or (t in _COUNTED and i > 0 and toks[i - 1] in ("all", "the"))
+            said = t == "both" or (t in GROUP_COUNTS and i > 0 and toks[i - 1] in ("all", "the"))
             if not said or (i + 1 < len(toks) and toks[i + 1] in ("gear", "pin") and t != "both"):
                 continue  # "the two gears": a kind's count, checked where the kind is read
-            if _COUNTED[t] != len(instructed):
+            if GROUP_COUNTS[t] != len(instructed):
                 return [Issue(IssueCode.AMBIGUOUS_REFERENCE,
                               f"You said {t}, but I have {len(instructed)} part"
                               f"{'' if len(instructed) == 1 else 's'} to assemble from your words. "

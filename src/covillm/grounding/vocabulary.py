@@ -87,6 +87,8 @@ ORDINALS = {
 }
 NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7,
                 "eight": 8, "nine": 9, "ten": 10}
+GROUP_COUNTS = {**{w: n for w, n in NUMBER_WORDS.items() if n >= 2}, "pair": 2, "both": 2}
+"""How many parts a group is said to hold: "the two on the left", "the pair", "both"."""
 ID_PREFIXES = {"part", "number", "no", "nr", "num", "id", "detection", "object", "item", "label",
                "labelled", "labeled", "marked", "tagged", "tag", "blob", "piece", "box", "index",
                "obj", "det"}
