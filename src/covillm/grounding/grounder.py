@@ -52,7 +52,13 @@ from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pendin
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.unsettled import Unsettled, broken_precedence, miscounted, unsettled
+from covillm.grounding.unsettled import (
+    Unsettled,
+    broken_precedence,
+    first_of_one,
+    miscounted,
+    unsettled,
+)
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -371,6 +377,7 @@ class Grounder(Instructing):
 
         issues.extend(broken_precedence(order_clauses, instructed, lambda m: resolve(m)[0]))
         issues.extend(miscounted(order_clauses, instructed))
+        issues.extend(first_of_one(order_clauses, instructed))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

@@ -156,7 +156,7 @@ def the_line_again(parsed: list[list[tuple[Clause, str]]]) -> None:
 
 
 _GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next", "add",
-                      "after"})
+                      "after", "addendum", "additionally"})
 
 
 def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
@@ -168,5 +168,8 @@ def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
         return False
     first = clauses[0][0].tokens
     tokens = [t for c, _ in clauses for t in c.tokens]
+    marks = [int(t[4:]) for t in tokens if t.startswith("list") and t[4:].isdigit()]
+    if marks and marks[0] > 1:
+        return True  # "Step 2: #1 after it": the numbered steps go on
     return first[0] in _GOES_ON or bool(set(tokens) & {"too", "also"}) or (
         "as" in tokens and "well" in tokens) or ("in" in tokens and "addition" in tokens)

@@ -24,7 +24,7 @@ from covillm.grounding.order import (
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import LINKERS, Comparative, Vocabulary
+from covillm.grounding.vocabulary import LINKERS, VERBS, Comparative, Vocabulary
 
 
 class Reading(Ordering):
@@ -271,6 +271,13 @@ class Reading(Ordering):
                     rest_first = _first_index(c.tokens, GENERIC) < _first_index(
                         c.tokens, {m.noun for m in targets if m.noun})
                     items.extend([(c, c.locator), *here] if rest_first else [*here, (c, c.locator)])
+                elif (targets and c.tokens[0] in ("it", "that", "this") and last_mention is not None
+                      and last_mention not in targets and (set(c.tokens) & {"before", "after"})):
+                    # "It goes in before both pins": the part named before, then (or after) these
+                    here = [(c, m) for m in targets]
+                    before = _first_index(c.tokens, {"before"}) < _first_index(c.tokens, {"after"})
+                    items.extend([(c, last_mention), *here] if before else
+                                 [*here, (c, last_mention)])
                 elif (targets and c.tokens[0] in ("after", "before") and last_mention is not None
                       and last_mention not in targets and _object_it(c.tokens)):
                     # "After the medium gear on top put it": the part named before goes after
@@ -288,8 +295,9 @@ class Reading(Ordering):
                     items.append((c, c.locator))  # not "then the other two": the rest
                 elif (not c.mentions and not located and not c.numbers and not items
                       and last_mention is not None and not IN_ORDER.search(" ".join(c.tokens))
-                      and any(t in ("it", "that", "this") for t in c.tokens)):
-                    items.append((c, last_mention))  # "assemble just that one"
+                      and (any(t in ("it", "that", "this") for t in c.tokens)
+                           or _bare_step(c.tokens))):
+                    items.append((c, last_mention))  # "assemble just that one", "Install first."
                 elif c.numbers and not c.mentions:
                     for n in c.numbers:  # "assemble 3, 1, 4"
                         items.append((c, Locator(words=[f"part {n}"], id=n)))
@@ -401,3 +409,9 @@ def _object_it(tokens: list[str]) -> bool:
     last = max((i for i, t in enumerate(tokens) if t in NOUNS), default=-1)
     return any(t == "it" and (i + 1 == len(tokens) or tokens[i + 1] not in LINKERS)
                for i, t in enumerate(tokens) if i > last >= 0)
+
+
+def _bare_step(tokens: list[str]) -> bool:
+    """ "Install first.", "put in next": a verb and a step word, no object (the part just named)."""
+    words = [t for t in tokens if t not in ("please", "in", "it")]
+    return 1 < len(words) <= 2 and words[0] in VERBS and words[-1] in ("first", "next", "last")

@@ -133,3 +133,12 @@ def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -
                               f"{'' if len(instructed) == 1 else 's'} to assemble from your words. "
                               "Which parts do you mean?")]
     return []
+
+
+def first_of_one(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
+    """ "Do the front one first." with one part to assemble: "first" promises a next step the
+    words do not give, so ask for it rather than plan one part."""
+    if len(instructed) == 1 and any(c.instr and c.position == "first" for c, _ in order_clauses):
+        return [Issue(IssueCode.AMBIGUOUS_ORDER,
+                      f"You said to do the {instructed[0]} first. What comes after it?")]
+    return []
