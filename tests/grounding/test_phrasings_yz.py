@@ -38,3 +38,29 @@ def test_first_with_one_part_asks_what_comes_next() -> None:
     said = ("The part at the back-right end is the medium circular pin, and the one at the "
             "front-left end is the big rectangular pin. Do the front one first.")
     assert steps(DIAGONAL, said) == [("big rectangular pin", 4), ("medium circular pin", 1)]
+
+
+ROW4 = scene((1, "big gear", 120, 240), (2, "small circular pin", 260, 235),
+             (3, "medium rectangular pin", 400, 245), (4, "medium gear", 530, 240))
+SQUARE = scene((1, "medium gear", 150, 120), (2, "small rectangular pin", 450, 120),
+               (3, "big circular pin", 150, 360), (4, "small gear", 450, 360))
+
+
+def test_a_work_order_of_steps_each_with_its_part_and_its_place_in_the_order() -> None:
+    said = ("Step 1: Leftmost part = big gear. Install first.\nStep 2: Rightmost part = medium "
+            "gear. Install second.\nStep 3: Part directly left of the medium gear = medium "
+            "rectangular pin. Install last.")
+    assert steps(ROW4, said) == [("big gear", 1), ("medium gear", 4),
+                                 ("medium rectangular pin", 3)]
+    said = ("Step 1: Top-left = medium gear. First.\nStep 2: Bottom-right = small gear. Second.\n"
+            "Step 3: Top-right = small rectangular pin. Last.")
+    assert steps(SQUARE, said) == [("medium gear", 1), ("small gear", 4),
+                                   ("small rectangular pin", 2)]
+
+
+def test_checks_and_long_numbers_name_no_part() -> None:
+    said = ("Work order 4471.\nStep 1: #4 big gear.\nStep 2: #1 medium gear.\nVerify each one "
+            "seats before starting the next.")
+    sq = scene((1, "medium gear", 150, 120), (2, "small rectangular pin", 450, 120),
+               (3, "big circular pin", 150, 360), (4, "big gear", 450, 360))
+    assert steps(sq, said) == [("big gear", 4), ("medium gear", 1)]

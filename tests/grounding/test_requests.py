@@ -39,7 +39,7 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_v.jsonl", 24),
                                                 ("requests_w.jsonl", 26),
                                                 ("requests_x.jsonl", 28),
-                                                ("requests_y.jsonl", 16),
+                                                ("requests_y.jsonl", 21),
                                                 ("requests_z.jsonl", 19)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)

@@ -146,7 +146,8 @@ class ClauseParser(MentionReader):
                 loc.words.append(f"part {loc.id}")
                 self.i += 1
             elif t.isdigit():
-                self.numbers.append(int(t))
+                if len(t) <= 2:  # "work order 4471" names no part
+                    self.numbers.append(int(t))
                 self.i += 1
             elif t in _SIZE | _SHAPE | _NOUN or t in UNKNOWN_PART_WORDS or (
                 t in UNKNOWN_SHAPE_WORDS | UNKNOWN_SIZE_WORDS

@@ -24,7 +24,7 @@ from covillm.grounding.order import (
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import LINKERS, VERBS, Comparative, Vocabulary
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, Comparative, Vocabulary
 
 
 class Reading(Ordering):
@@ -248,6 +248,7 @@ class Reading(Ordering):
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
             if instr:
+                step_only = _bare_step(c.tokens, following.get(id(c)))
                 n_items = len(items)
                 rank = c.ranks[0] if c.ranks else None
                 told = (_told_by_ordinal(rank, facts)
@@ -293,10 +294,10 @@ class Reading(Ordering):
                     if group is not None:  # "assemble the bottom two from right to left"
                         c.locator = Locator(words=list(c.locator.words), line=group)
                     items.append((c, c.locator))  # not "then the other two": the rest
-                elif (not c.mentions and not located and not c.numbers and not items
+                elif (not c.mentions and not located and not c.numbers
+                      and (not items or step_only)
                       and last_mention is not None and not IN_ORDER.search(" ".join(c.tokens))
-                      and (any(t in ("it", "that", "this") for t in c.tokens)
-                           or _bare_step(c.tokens))):
+                      and (any(t in ("it", "that", "this") for t in c.tokens) or step_only)):
                     items.append((c, last_mention))  # "assemble just that one", "Install first."
                 elif c.numbers and not c.mentions:
                     for n in c.numbers:  # "assemble 3, 1, 4"
@@ -397,8 +398,14 @@ def _corrects(tokens: list[str]) -> bool:
 _NEED = {"need", "needed", "want", "wanted", "required", "necessary", "use", "used", "touch"}
 
 
+_CHECKS = frozenset({"verify", "check", "confirm", "inspect", "ensure"})
+
+
 def _dismissal(tokens: list[str]) -> bool:
-    """ "The other two are not needed", "the rest you don't need": says nothing to plan."""
+    """ "The other two are not needed", "the rest you don't need", "Verify seating": says
+    nothing to plan."""
+    if tokens and tokens[0] in _CHECKS and not set(tokens) & NOUNS:
+        return True
     return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
         t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
                                                 for t in tokens)
@@ -411,7 +418,11 @@ def _object_it(tokens: list[str]) -> bool:
                for i, t in enumerate(tokens) if i > last >= 0)
 
 
-def _bare_step(tokens: list[str]) -> bool:
-    """ "Install first.", "put in next": a verb and a step word, no object (the part just named)."""
+def _bare_step(tokens: list[str], nxt: tuple[Clause, str] | None) -> bool:
+    """ "Install first.", "Second.", "put in last": a step word (after a verb, or a sentence of its
+    own) and no object: the step of the part just named."""
     words = [t for t in tokens if t not in ("please", "in", "it")]
-    return 1 < len(words) <= 2 and words[0] in VERBS and words[-1] in ("first", "next", "last")
+    step = bool(words) and (words[-1] in ("first", "next", "last") or words[-1] in ORDINALS)
+    if len(words) == 1:
+        return step and (nxt is None or nxt[1] in SENTENCE)
+    return step and len(words) == 2 and words[0] in VERBS
