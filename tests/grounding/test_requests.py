@@ -35,12 +35,14 @@ def _load(name: str) -> list[dict[str, object]]:
                                                 ("requests_r.jsonl", 36),
                                                 ("requests_s.jsonl", 32),
                                                 ("requests_t.jsonl", 31),
-                                                ("requests_u.jsonl", 27),
+                                                ("requests_u.jsonl", 29),
                                                 ("requests_v.jsonl", 24),
                                                 ("requests_w.jsonl", 26),
                                                 ("requests_x.jsonl", 28),
                                                 ("requests_y.jsonl", 21),
-                                                ("requests_z.jsonl", 19)])
+                                                ("requests_z.jsonl", 19),
+                                                ("requests_aa.jsonl", 29),
+                                                ("requests_ab.jsonl", 23)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -57,6 +57,7 @@ from covillm.grounding.unsettled import (
     broken_precedence,
     first_of_one,
     miscounted,
+    unchecked_rule,
     unsettled,
 )
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
@@ -361,7 +362,9 @@ class Grounder(Instructing):
                     IssueCode.AMBIGUOUS_ORDER,
                     f"You said what comes {(opener == 'then' and 'next') or 'last'}, but not what "
                     "comes first. In which order should I assemble the parts?"))
-        left_out = self._left_out(order_clauses, points, by_id, assign, resolve)
+        # "... // actually skip #2": what is left out, said with the instruction or after it
+        since = [x for msg in parsed[instr_msgs[-1][0]:] for x in msg] if instr_msgs else []
+        left_out = self._left_out(since, points, by_id, assign, resolve)
         instructed = [n for n in instructed if assign.get(n) not in left_out]
         if all_parts:
             if sort:
@@ -378,6 +381,7 @@ class Grounder(Instructing):
         issues.extend(broken_precedence(order_clauses, instructed, lambda m: resolve(m)[0]))
         issues.extend(miscounted(order_clauses, instructed))
         issues.extend(first_of_one(order_clauses, instructed))
+        issues.extend(unchecked_rule(since))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

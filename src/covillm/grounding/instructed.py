@@ -165,6 +165,9 @@ class Instructing(Reading, Resolving):
                 name, _iss = resolve(m)
                 if name in assign:
                     out.add(assign[name])
+                elif isinstance(m.noun, PluralNoun) or name is None:
+                    # "everything except the pins": every named part of that kind
+                    out.update(d for n, d in assign.items() if self._fits(m, n))
             if c.mentions or c.locator.empty:
                 continue
             count = next((NUMBER_WORDS[t] for t in c.tokens if t in NUMBER_WORDS), None)

@@ -41,7 +41,8 @@ _SORT = re.compile(
     r"( to| towards| through| ->) (the )?(left|right|top|bottom|biggest|smallest|big|small)\b"
 )
 _SORT_UPDOWN = re.compile(
-    r"\b(?:from )?(?:the )?(bottom(?= up)|top(?= down)) (?:up|upwards|down|downwards)\b")
+    r"\b(?:from )?(?:the )?(bottom(?= up| backward)|top(?= down| forward)) "
+    r"(?:up|upwards|down|downwards|backwards?|forwards?)\b")
 
 
 _DIAGONAL = re.compile(

@@ -15,7 +15,9 @@ from covillm.grounding.vocabulary import ORDINALS, PluralNoun
 SIDES = frozenset({"left", "right", "top", "bottom", "middle"})
 SIZE_ENDS = frozenset({"biggest", "smallest", "big", "small"})
 _TO = ("to", "->", "towards", "through")
-_UPDOWN = {("top", "down"), ("top", "downwards"), ("bottom", "up"), ("bottom", "upwards")}
+_UPDOWN = {("top", "down"), ("top", "downwards"), ("bottom", "up"), ("bottom", "upwards"),
+           ("bottom", "backwards"), ("bottom", "backward"), ("top", "forwards"),
+           ("top", "forward")}  # "from the front backwards": the operator's side is the bottom
 _NOUNS = frozenset({"gear", "pin"})
 
 

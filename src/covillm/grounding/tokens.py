@@ -153,6 +153,11 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
                 i + 3) in ("", ".", ",", "!", ";"):
             i += 3  # "that's all", "that's it": the instruction ends, no part is meant
             continue
+        if (t, at(i + 1), at(i + 2)) in (("at", "the", "end"), ("at", "the", "very")) and (
+                at(i + 2) == "end" or at(i + 3) == "end"):
+            out.append("last")  # "add the big gear at the end": its step is the last
+            i += 3 if at(i + 2) == "end" else 4
+            continue
         lone = _isolation(w, i)
         if lone:  # "by itself", "on its own", "farthest from the others": one token
             out.append(ALONE)
@@ -206,11 +211,13 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += 2
             continue
         # "everything except / apart from / other than / but the gear": what is left out
-        if (t, at(i + 1)) in (("apart", "from"), ("other", "than"), ("except", "for")):
-            out.append("except")
+        if (t, at(i + 1)) in (("apart", "from"), ("other", "than"), ("except", "for"),
+                              ("leave", "out")):
+            out.append("except")  # "leave out #2": what is left out
             i += 2
             continue
-        if t == "excluding" or (t == "but" and at(i - 1) in ("all", "everything", "them")):
+        if t in ("excluding", "skip", "omit", "exclude", "without") or (
+                t == "but" and at(i - 1) in ("all", "everything", "them")):
             out.append("except")
             i += 1
             continue

@@ -24,7 +24,7 @@ from covillm.grounding.ellipsis import plural_kinds
 from covillm.grounding.language import Mention
 from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact
-from covillm.grounding.vocabulary import GROUP_COUNTS
+from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,31 @@ def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[
     before it": a part said to come before (after) the part named just before it, where the
     order read puts it the other way, is a contradiction to ask about, not a plan."""
     out: list[Issue] = []
+    for c, _ in order_clauses:
+        kinds = [m for m in c.mentions if isinstance(m.noun, PluralNoun) or (
+            m.size is None and m.noun in ("gear", "pin"))]
+        if c.position in ("first", "last") and len(kinds) == 1 and len(c.mentions) == 1:
+            # "pins first": every instructed part of that kind before (after) the others
+            kind = kinds[0]
+            mine = [i for i, n in enumerate(instructed) if n.endswith(str(kind.noun))
+                    and (kind.shape is None or kind.shape in n)]
+            rest = [i for i in range(len(instructed)) if i not in mine]
+            if mine and rest and ((c.position == "first" and max(mine) > min(rest))
+                                  or (c.position == "last" and min(mine) < max(rest))):
+                out.append(Issue(IssueCode.AMBIGUOUS_ORDER,
+                                 f"You said the {kind.noun}s {c.position}, but the order I read "
+                                 "mixes them with the others. In which order should I assemble "
+                                 "them?"))
     for j, (c, _) in enumerate(order_clauses):
+        if c.relative_to is None and len(c.mentions) == 2 and "before" in c.tokens:
+            # "big rectangular before small circular": the first named comes first
+            x, y = name_of(c.mentions[0]), name_of(c.mentions[1])
+            if x and y and x != y and x in instructed and y in instructed and (
+                    instructed.index(x) > instructed.index(y)):
+                out.append(Issue(IssueCode.AMBIGUOUS_ORDER,
+                                 f"You said the {x} comes before the {y}, but the order I read "
+                                 "puts it after. In which order should I assemble them?"))
+            continue
         if c.relative_to is None or not c.mentions:
             continue
         earlier = [m for x, _ in order_clauses[:j] for m in x.mentions]
@@ -125,8 +149,17 @@ def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -
         toks = c.tokens
         for i, t in enumerate(toks):
             said = t == "both" or (t in GROUP_COUNTS and i > 0 and toks[i - 1] in ("all", "the"))
-            if not said or (i + 1 < len(toks) and toks[i + 1] in ("gear", "pin") and t != "both"):
-                continue  # "the two gears": a kind's count, checked where the kind is read
+            kind = toks[i + 1] if i + 1 < len(toks) and toks[i + 1] in ("gear", "pin") else None
+            if said and kind is not None and t != "both":
+                # "assemble the three gears" with two gears named
+                if GROUP_COUNTS[t] != sum(n.endswith(kind) for n in instructed):
+                    return [Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                                  f"You said {t} {kind}s, but I have "
+                                  f"{sum(n.endswith(kind) for n in instructed)} from your words. "
+                                  "Which parts do you mean?")]
+                continue
+            if not said:
+                continue
             if GROUP_COUNTS[t] != len(instructed):
                 return [Issue(IssueCode.AMBIGUOUS_REFERENCE,
                               f"You said {t}, but I have {len(instructed)} part"
@@ -141,4 +174,21 @@ def first_of_one(order_clauses: list[tuple[Clause, str]], instructed: list[str])
     if len(instructed) == 1 and any(c.instr and c.position == "first" for c, _ in order_clauses):
         return [Issue(IssueCode.AMBIGUOUS_ORDER,
                       f"You said to do the {instructed[0]} first. What comes after it?")]
+    return []
+
+
+_NEGATED_STEP = frozenset({"first", "last", "start", "begin", "before", "after", "go", "goes"})
+
+
+def unchecked_rule(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
+    """ "Never start with a gear", "the gear must not go first": a rule about the order that the
+    grounder does not read would be ignored by a plan; ask instead."""
+    for c, _ in order_clauses:
+        toks = c.tokens
+        if "never" in toks or any(
+                t in ("not", "don't", "dont", "mustn't", "shouldn't") and set(toks[i + 1:i + 4])
+                & _NEGATED_STEP for i, t in enumerate(toks)):
+            return [Issue(IssueCode.AMBIGUOUS_ORDER,
+                          f"I cannot check the rule '{' '.join(toks)}'. Please tell me the order "
+                          "step by step.")]
     return []
