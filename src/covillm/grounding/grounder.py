@@ -52,14 +52,7 @@ from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pendin
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.unsettled import (
-    Unsettled,
-    broken_precedence,
-    first_of_one,
-    miscounted,
-    unchecked_rule,
-    unsettled,
-)
+from covillm.grounding.unsettled import Unsettled, order_checks, unsettled
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -378,10 +371,7 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
-        issues.extend(broken_precedence(order_clauses, instructed, lambda m: resolve(m)[0]))
-        issues.extend(miscounted(order_clauses, instructed))
-        issues.extend(first_of_one(order_clauses, instructed))
-        issues.extend(unchecked_rule(since))
+        issues.extend(order_checks(order_clauses, since, instructed, lambda m: resolve(m)[0]))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

@@ -5,6 +5,15 @@ from __future__ import annotations
 import itertools
 
 from covillm.grounding import spatial
+from covillm.grounding.clause_kinds import (
+    bare_step,
+    corrects,
+    dismissal,
+    first_index,
+    merge_mentions,
+    object_it,
+    told_by_ordinal,
+)
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
@@ -24,7 +33,7 @@ from covillm.grounding.order import (
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, Comparative, Vocabulary
+from covillm.grounding.vocabulary import Comparative, Vocabulary
 
 
 class Reading(Ordering):
@@ -89,7 +98,7 @@ class Reading(Ordering):
         for c, opener in clauses:
             if opener in SENTENCE:
                 sentence_no += 1
-            if id(c) in listed or c.negated or _dismissal(c.tokens):
+            if id(c) in listed or c.negated or dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is
             if opener in SENTENCE:
                 scope = None
@@ -135,7 +144,7 @@ class Reading(Ordering):
             # "the pin at the top right is the small circular one": one part, two names
             if (len(c.mentions) == 2 and c.linker and "before" not in c.tokens
                     and "after" not in c.tokens and not any(m.unknown for m in c.mentions)):
-                merged = _merge_mentions(*c.mentions)
+                merged = merge_mentions(*c.mentions)
                 if merged is not None:
                     c.mentions = [merged]
             # "the gear is top left, it's the medium one": more words for the part just named;
@@ -145,7 +154,7 @@ class Reading(Ordering):
             if (c.tokens[0] in ("it", "that", "this", "which") and c.linker and c.locator.empty
                     and len(c.mentions) == 1 and named is not None):
                 last_mention = named
-                merged = _merge_mentions(last_mention, c.mentions[0])
+                merged = merge_mentions(last_mention, c.mentions[0])
                 if merged is not None:
                     last_mention.size, last_mention.shape, last_mention.noun = (
                         merged.size, merged.shape, merged.noun)
@@ -228,7 +237,7 @@ class Reading(Ordering):
             elif (located and not c.mentions and c.tokens[0] in ("which", "that", "who", "it")
                   and last_mention is not None):
                 facts.append(Fact(last_mention, c.locator, k))  # "..., which is at the left"
-            elif (located and not c.mentions and not instr and _corrects(c.tokens)
+            elif (located and not c.mentions and not instr and corrects(c.tokens)
                   and facts and facts[-1].msg == k):
                 facts[-1].locator = c.locator  # "top left, sorry, I mean bottom left"
             elif (located and not c.mentions and not instr and opener == "," and facts
@@ -248,10 +257,10 @@ class Reading(Ordering):
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
             if instr:
-                step_only = _bare_step(c.tokens, following.get(id(c)))
+                step_only = bare_step(c.tokens, following.get(id(c)))
                 n_items = len(items)
                 rank = c.ranks[0] if c.ranks else None
-                told = (_told_by_ordinal(rank, facts)
+                told = (told_by_ordinal(rank, facts)
                         if rank is not None and rank > 0 and not c.mentions and not located
                         and not c.numbers and ({"one", "part", "piece"} & set(c.tokens)
                                                or c.tokens[-2:-1] == ["the"]) else None)
@@ -269,18 +278,18 @@ class Reading(Ordering):
                         t in ("after", "before", "then") for t in c.tokens):
                     # "do the other one after the circular pin": two items, in the text's order
                     here: list[tuple[Clause, Mention | Locator]] = [(c, m) for m in targets]
-                    rest_first = _first_index(c.tokens, GENERIC) < _first_index(
+                    rest_first = first_index(c.tokens, GENERIC) < first_index(
                         c.tokens, {m.noun for m in targets if m.noun})
                     items.extend([(c, c.locator), *here] if rest_first else [*here, (c, c.locator)])
                 elif (targets and c.tokens[0] in ("it", "that", "this") and last_mention is not None
                       and last_mention not in targets and (set(c.tokens) & {"before", "after"})):
                     # "It goes in before both pins": the part named before, then (or after) these
                     here = [(c, m) for m in targets]
-                    before = _first_index(c.tokens, {"before"}) < _first_index(c.tokens, {"after"})
+                    before = first_index(c.tokens, {"before"}) < first_index(c.tokens, {"after"})
                     items.extend([(c, last_mention), *here] if before else
                                  [*here, (c, last_mention)])
                 elif (targets and c.tokens[0] in ("after", "before") and last_mention is not None
-                      and last_mention not in targets and _object_it(c.tokens)):
+                      and last_mention not in targets and object_it(c.tokens)):
                     # "After the medium gear on top put it": the part named before goes after
                     # (before) the one this clause names
                     here = [(c, m) for m in targets]
@@ -357,72 +366,3 @@ def _completed(m: Mention, facts: list[Fact], k: int) -> Fact | None:
     fits = [f for f in facts if f.msg == k and f.mention.size is None and f.mention.noun == m.noun
             and f.mention.shape in (None, m.shape) and not f.mention.unknown]
     return fits[0] if len(fits) == 1 else None
-
-
-def _told_by_ordinal(k: int, facts: list[Fact]) -> Mention | None:
-    """ "the third one" with nothing else said: the one part a fact placed by the rank ``k``
-    ("the third part of the top row is ..."), if exactly one fact did."""
-    told = [f.mention for f in facts if f.locator.ordinal is not None
-            and f.locator.ordinal[0] == k and not f.mention.unknown]
-    return told[0] if len(told) == 1 else None
-
-
-def _first_index(tokens: list[str], words: set[str]) -> int:
-    return next((i for i, t in enumerate(tokens) if t in words), len(tokens))
-
-
-def _merge_mentions(a: Mention, b: Mention) -> Mention | None:
-    """One mention from two names of the same part, when no attribute disagrees."""
-    out = Mention()
-    for attr in ("size", "shape", "noun"):
-        x, y = getattr(a, attr), getattr(b, attr)
-        if attr == "noun" and "*" in (x, y):
-            x, y = (None if x == "*" else x), (None if y == "*" else y)
-        if x is not None and y is not None and x != y:
-            return None
-        setattr(out, attr, x if x is not None else y)
-    if out.noun is None or out.noun in ("it", "it2", "them"):
-        return None
-    return out
-
-
-CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correction", "wait",
-                         "oops", "instead", "scratch"})
-"""Words that take back the place just said: "top left, sorry, I mean bottom left"."""
-
-
-def _corrects(tokens: list[str]) -> bool:
-    return any(t in CORRECTIONS for t in tokens[:3])
-
-
-_NEED = {"need", "needed", "want", "wanted", "required", "necessary", "use", "used", "touch"}
-
-
-_CHECKS = frozenset({"verify", "check", "confirm", "inspect", "ensure"})
-
-
-def _dismissal(tokens: list[str]) -> bool:
-    """ "The other two are not needed", "the rest you don't need", "Verify seating": says
-    nothing to plan."""
-    if tokens and tokens[0] in _CHECKS and not set(tokens) & NOUNS:
-        return True
-    return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
-        t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
-                                                for t in tokens)
-
-
-def _object_it(tokens: list[str]) -> bool:
-    """Whether "it" is the object after the clause's last part noun ("... put it"), not "it is"."""
-    last = max((i for i, t in enumerate(tokens) if t in NOUNS), default=-1)
-    return any(t == "it" and (i + 1 == len(tokens) or tokens[i + 1] not in LINKERS)
-               for i, t in enumerate(tokens) if i > last >= 0)
-
-
-def _bare_step(tokens: list[str], nxt: tuple[Clause, str] | None) -> bool:
-    """ "Install first.", "Second.", "put in last": a step word (after a verb, or a sentence of its
-    own) and no object: the step of the part just named."""
-    words = [t for t in tokens if t not in ("please", "in", "it")]
-    step = bool(words) and (words[-1] in ("first", "next", "last") or words[-1] in ORDINALS)
-    if len(words) == 1:
-        return step and (nxt is None or nxt[1] in SENTENCE)
-    return step and len(words) == 2 and words[0] in VERBS

@@ -192,3 +192,14 @@ def unchecked_rule(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
                           f"I cannot check the rule '{' '.join(toks)}'. Please tell me the order "
                           "step by step.")]
     return []
+
+
+def order_checks(order_clauses: list[tuple[Clause, str]], since: list[tuple[Clause, str]],
+                 instructed: list[str], name_of: Callable[[Mention], str | None]) -> list[Issue]:
+    """Every check of the order read against what the words said of it: precedences
+    (:func:`broken_precedence`), counts (:func:`miscounted`), a "first" with one part
+    (:func:`first_of_one`) and rules not read (:func:`unchecked_rule`, over every clause said
+    with the instruction or after it)."""
+    return [*broken_precedence(order_clauses, instructed, name_of),
+            *miscounted(order_clauses, instructed), *first_of_one(order_clauses, instructed),
+            *unchecked_rule(since)]

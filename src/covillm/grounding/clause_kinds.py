@@ -1,0 +1,83 @@
+"""What one clause is, read from its tokens alone: a correction ("sorry, I mean …"), a dismissal
+("the other two are not needed", "Verify seating"), a bare step ("Install second."), an object
+"it" ("… put it"), and the small helpers the reading shares (two names of one part merged, the
+part an ordinal named).
+"""
+
+from __future__ import annotations
+
+from covillm.grounding.language import Mention
+from covillm.grounding.mentions import NOUNS
+from covillm.grounding.parse import Clause
+from covillm.grounding.resolve import Fact
+from covillm.grounding.segment import SENTENCE
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS
+
+
+def told_by_ordinal(k: int, facts: list[Fact]) -> Mention | None:
+    """ "the third one" with nothing else said: the one part a fact placed by the rank ``k``
+    ("the third part of the top row is ..."), if exactly one fact did."""
+    told = [f.mention for f in facts if f.locator.ordinal is not None
+            and f.locator.ordinal[0] == k and not f.mention.unknown]
+    return told[0] if len(told) == 1 else None
+
+
+def first_index(tokens: list[str], words: set[str]) -> int:
+    return next((i for i, t in enumerate(tokens) if t in words), len(tokens))
+
+
+def merge_mentions(a: Mention, b: Mention) -> Mention | None:
+    """One mention from two names of the same part, when no attribute disagrees."""
+    out = Mention()
+    for attr in ("size", "shape", "noun"):
+        x, y = getattr(a, attr), getattr(b, attr)
+        if attr == "noun" and "*" in (x, y):
+            x, y = (None if x == "*" else x), (None if y == "*" else y)
+        if x is not None and y is not None and x != y:
+            return None
+        setattr(out, attr, x if x is not None else y)
+    if out.noun is None or out.noun in ("it", "it2", "them"):
+        return None
+    return out
+
+
+CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correction", "wait",
+                         "oops", "instead", "scratch"})
+"""Words that take back the place just said: "top left, sorry, I mean bottom left"."""
+
+
+def corrects(tokens: list[str]) -> bool:
+    return any(t in CORRECTIONS for t in tokens[:3])
+
+
+_NEED = {"need", "needed", "want", "wanted", "required", "necessary", "use", "used", "touch"}
+
+
+_CHECKS = frozenset({"verify", "check", "confirm", "inspect", "ensure"})
+
+
+def dismissal(tokens: list[str]) -> bool:
+    """ "The other two are not needed", "the rest you don't need", "Verify seating": says
+    nothing to plan."""
+    if tokens and tokens[0] in _CHECKS and not set(tokens) & NOUNS:
+        return True
+    return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
+        t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
+                                                for t in tokens)
+
+
+def object_it(tokens: list[str]) -> bool:
+    """Whether "it" is the object after the clause's last part noun ("... put it"), not "it is"."""
+    last = max((i for i, t in enumerate(tokens) if t in NOUNS), default=-1)
+    return any(t == "it" and (i + 1 == len(tokens) or tokens[i + 1] not in LINKERS)
+               for i, t in enumerate(tokens) if i > last >= 0)
+
+
+def bare_step(tokens: list[str], nxt: tuple[Clause, str] | None) -> bool:
+    """ "Install first.", "Second.", "put in last": a step word (after a verb, or a sentence of its
+    own) and no object: the step of the part just named."""
+    words = [t for t in tokens if t not in ("please", "in", "it")]
+    step = bool(words) and (words[-1] in ("first", "next", "last") or words[-1] in ORDINALS)
+    if len(words) == 1:
+        return step and (nxt is None or nxt[1] in SENTENCE)
+    return step and len(words) == 2 and words[0] in VERBS
