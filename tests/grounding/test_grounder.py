@@ -296,3 +296,21 @@ def test_an_instruction_that_opens_with_then_asks_what_comes_first() -> None:
     assert steps(sc, "The small gear is the leftmost part. Assemble it, then the medium "
                      "circular pin, the rightmost.") == [("small gear", 2),
                                                          ("medium circular pin", 3)]
+
+
+def test_a_shared_grounder_is_never_written_by_a_call() -> None:
+    # one grounder per catalog serves every caller (the console plans on worker threads): the
+    # picture's centre of one call must not be left on it for the next
+    from concurrent.futures import ThreadPoolExecutor
+
+    from covillm.grounding import Grounder
+
+    g = Grounder(CATALOG)
+    before = dict(vars(g))
+    sc = scene((1, "big gear", 100, 100), (2, "small gear", 320, 240), (3, "small circular pin",
+                                                                         560, 400))
+    text = "The part in the centre of the picture is the small gear. Assemble it."
+    with ThreadPoolExecutor(4) as pool:
+        got = list(pool.map(lambda _: g.ground(sc.detections, [text]).steps, range(16)))
+    assert got == [(("small gear", 2),)] * 16
+    assert vars(g) == before

@@ -19,6 +19,7 @@ cannot parse become non-blocking issues: still a question, never a silently shor
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 
 from covillm.catalog import Catalog
@@ -84,33 +85,25 @@ class Grounder(Instructing):
             tokenize(message, self.vocab)))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
-    def _compared(self, m: Mention, full: list[str]) -> tuple[str | None, Issue | None]:
-        """ "The smaller gear", "the bigger of the two": of exactly two named parts of that kind,
-        the one with the smaller (bigger) top face in the catalog."""
-        kind = Mention(shape=m.shape, noun=m.noun)
-        fits = [n for n in full if self._fits(kind, n)]
-        if len(fits) != 2:
-            return None, Issue(
-                IssueCode.AMBIGUOUS_REFERENCE,
-                f"'the {'smaller' if m.size == 'small' else 'bigger'} {kind.text}' compares two "
-                f"parts, but you named {len(fits)} that fit. Which one do you mean?")
-        area = {n: self._footprint(n) for n in fits}
-        a, b = sorted(fits, key=lambda n: area[n])
-        if area[a] == area[b]:
-            return None, Issue(IssueCode.AMBIGUOUS_REFERENCE,
-                               f"The {a} and the {b} are the same size. Which one do you mean?")
-        return (a if m.size == "small" else b), None
-
     # ---------------------------------------------------------------- main
     def ground(self, detections: DetectionsFile, messages: Sequence[str]) -> Grounding:
+        """Ground ``messages`` (oldest first) on ``detections``.
+
+        One grounder serves every call for its catalog (the console plans on worker threads), so
+        the one value a call adds, the picture's centre, is set on a shallow copy for that call:
+        the shared grounder is never written to."""
+        call = copy.copy(self)
+        size = detections.frame.intrinsics
+        call.centre = (size.width / 2, size.height / 2)
+        return call._ground(detections, messages)
+
+    def _ground(self, detections: DetectionsFile, messages: Sequence[str]) -> Grounding:
         if isinstance(messages, str):
             messages = [messages]
         messages = [m for m in messages if m and m.strip()]
         if not messages:
             raise GroundingError("no operator message given")
         points = spatial.points_of(detections)
-        size = detections.frame.intrinsics
-        self.centre = (size.width / 2, size.height / 2)
         by_id = {p.id: p for p in points}
         issues: list[Issue] = []
         parsed = [self.clauses(m) for m in messages]
@@ -371,7 +364,8 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
-        issues.extend(order_checks(order_clauses, since, instructed, lambda m: resolve(m)[0]))
+        issues.extend(order_checks(order_clauses, since, instructed, lambda m: resolve(m)[0],
+                                  self._fits))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

@@ -60,6 +60,23 @@ class Reading(Ordering):
         return (m.noun in (noun, "*") and (m.size is None or m.size == size)
                 and (m.shape is None or (noun == "gear" and m.noun != "*") or m.shape == shape))
 
+    def _compared(self, m: Mention, full: list[str]) -> tuple[str | None, Issue | None]:
+        """ "The smaller gear", "the bigger of the two": of exactly two named parts of that kind,
+        the one with the smaller (bigger) top face in the catalog."""
+        kind = Mention(shape=m.shape, noun=m.noun)
+        fits = [n for n in full if self._fits(kind, n)]
+        if len(fits) != 2:
+            return None, Issue(
+                IssueCode.AMBIGUOUS_REFERENCE,
+                f"'the {'smaller' if m.size == 'small' else 'bigger'} {kind.text}' compares two "
+                f"parts, but you named {len(fits)} that fit. Which one do you mean?")
+        area = {n: self._footprint(n) for n in fits}
+        a, b = sorted(fits, key=lambda n: area[n])
+        if area[a] == area[b]:
+            return None, Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                               f"The {a} and the {b} are the same size. Which one do you mean?")
+        return (a if m.size == "small" else b), None
+
     def _latest(self, m: Mention, seen: list[Mention]) -> Mention:
         """ "that pin": the part named last that ``m`` fits (``m`` itself when none does)."""
         for x in reversed(seen):

@@ -93,7 +93,8 @@ def unsettled(s: Unsettled, order_clauses: list[tuple[Clause, str]],
 
 
 def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[str],
-                      name_of: Callable[[Mention], str | None]) -> list[Issue]:
+                      name_of: Callable[[Mention], str | None],
+                      fits: Callable[[Mention, str], bool]) -> list[Issue]:
     """ "Actually the small gear has to go in first, and the medium gear still has to come
     before it": a part said to come before (after) the part named just before it, where the
     order read puts it the other way, is a contradiction to ask about, not a plan."""
@@ -104,8 +105,7 @@ def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[
         if c.position in ("first", "last") and len(kinds) == 1 and len(c.mentions) == 1:
             # "pins first": every instructed part of that kind before (after) the others
             kind = kinds[0]
-            mine = [i for i, n in enumerate(instructed) if n.endswith(str(kind.noun))
-                    and (kind.shape is None or kind.shape in n)]
+            mine = [i for i, n in enumerate(instructed) if fits(kind, n)]
             rest = [i for i in range(len(instructed)) if i not in mine]
             if mine and rest and ((c.position == "first" and max(mine) > min(rest))
                                   or (c.position == "last" and min(mine) < max(rest))):
@@ -138,9 +138,8 @@ def broken_precedence(order_clauses: list[tuple[Clause, str]], instructed: list[
     return out
 
 
-
-
-def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
+def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str],
+               fits: Callable[[Mention, str], bool]) -> list[Issue]:
     """ "Assemble both" (or "all three") when the words give a different number of parts: the
     count is the operator's own check, so a plan of another size is asked about."""
     for c, _ in order_clauses:
@@ -152,10 +151,10 @@ def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str]) -
             kind = toks[i + 1] if i + 1 < len(toks) and toks[i + 1] in ("gear", "pin") else None
             if said and kind is not None and t != "both":
                 # "assemble the three gears" with two gears named
-                if GROUP_COUNTS[t] != sum(n.endswith(kind) for n in instructed):
+                have = sum(fits(Mention(noun=kind), n) for n in instructed)
+                if GROUP_COUNTS[t] != have:
                     return [Issue(IssueCode.AMBIGUOUS_REFERENCE,
-                                  f"You said {t} {kind}s, but I have "
-                                  f"{sum(n.endswith(kind) for n in instructed)} from your words. "
+                                  f"You said {t} {kind}s, but I have {have} from your words. "
                                   "Which parts do you mean?")]
                 continue
             if not said:
@@ -195,11 +194,12 @@ def unchecked_rule(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
 
 
 def order_checks(order_clauses: list[tuple[Clause, str]], since: list[tuple[Clause, str]],
-                 instructed: list[str], name_of: Callable[[Mention], str | None]) -> list[Issue]:
+                 instructed: list[str], name_of: Callable[[Mention], str | None],
+                 fits: Callable[[Mention, str], bool]) -> list[Issue]:
     """Every check of the order read against what the words said of it: precedences
     (:func:`broken_precedence`), counts (:func:`miscounted`), a "first" with one part
     (:func:`first_of_one`) and rules not read (:func:`unchecked_rule`, over every clause said
     with the instruction or after it)."""
-    return [*broken_precedence(order_clauses, instructed, name_of),
-            *miscounted(order_clauses, instructed), *first_of_one(order_clauses, instructed),
+    return [*broken_precedence(order_clauses, instructed, name_of, fits),
+            *miscounted(order_clauses, instructed, fits), *first_of_one(order_clauses, instructed),
             *unchecked_rule(since)]
