@@ -59,3 +59,14 @@ def test_add_in_a_later_message_goes_on_from_the_order_before() -> None:
     first = "btm R = sm circ pin; top = med gear. sm pin then gear"
     assert steps(TRIANGLE, first, "add lg circ pin (btm L) at the end") == [
         ("small circular pin", 3), ("medium gear", 1), ("big circular pin", 2)]
+
+
+def test_spelled_numbers_between_order_marks_are_ids() -> None:
+    sc = scene((1, "medium circular pin", 540, 70), (2, "big gear", 400, 180),
+               (3, "small gear", 260, 290), (4, "big rectangular pin", 120, 400))
+    assert steps(sc, "Number three is the small gear, number one is the medium round pin, and "
+                     "number two is the big gear. Go in the order two, three, one.") == [
+        ("big gear", 2), ("small gear", 3), ("medium circular pin", 1)]
+    # a count in an order is not an id
+    assert "id2" not in _tokens("order: two gears, then the pin")
+    assert "id1" not in _tokens("then the big one, then the small one")

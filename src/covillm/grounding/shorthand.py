@@ -6,7 +6,8 @@
 - an arrow orders ("btm -> mid -> top", "big gear -> med gear", "#1 -> #3") unless it links a
   place or an id to a part's name ("top left -> small gear", "#3 -> small gear"): then it stays
   the linker ``->`` (:func:`orders`);
-- bare numbers in an order are the overlay's ids: "order 2,1,5", "3 then 1", "1 -> 2 -> 4".
+- bare numbers in an order are the overlay's ids: "order 2,1,5", "3 then 1", "1 -> 2 -> 4",
+  spelled too ("in the order two, three, one").
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import re
 
 from covillm.grounding.language import Side
+from covillm.grounding.vocabulary import NUMBER_WORDS
 
 CORNERS: dict[str, tuple[str, ...]] = {
     "tl": ("top", "left"), "tr": ("top", "right"), "bl": ("bottom", "left"),
@@ -65,7 +67,8 @@ def _sentence(t: list[str], a: int, b: int) -> None:
     said = set(t[a:b])
     if not said & _ORDER_WORDS:
         return
-    numbers = [i for i in range(a, b) if t[i].isdigit() and len(t[i]) == 1]
+    numbers = [i for i in range(a, b) if (t[i].isdigit() and len(t[i]) == 1)
+               or NUMBER_WORDS.get(t[i], 10) < 10]
     if len(numbers) < 2:
         return
     # every number stands between order marks: "order 2 , 1 , 5", "3 then 1"
@@ -73,4 +76,4 @@ def _sentence(t: list[str], a: int, b: int) -> None:
     if all((i == a or t[i - 1] in seps) and (i + 1 == b or t[i + 1] in seps | _ENDS)
            for i in numbers):
         for i in numbers:
-            t[i] = f"id{t[i]}"
+            t[i] = f"id{NUMBER_WORDS.get(t[i], t[i])}"
