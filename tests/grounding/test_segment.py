@@ -31,3 +31,19 @@ def test_a_colon_after_an_instruction_for_a_row_parts_the_clauses() -> None:
                                    ["the", "small", "gear", "is", "the", "left", "one"]]
     # a heading without a verb stays one clause: "Top row: A on the left"
     assert len(split(["top", "row", ":", "the", "small", "gear", "on", "the", "left"])) == 1
+
+
+def test_speech_without_punctuation_ends_an_item_after_its_place() -> None:
+    def clauses(text: str) -> list[str]:
+        return [" ".join(c) for c, _ in split(text.split(" "))]
+
+    # the name came first, so its place ends the item
+    assert clauses("so small gear bottom right medium gear top left") == [
+        "so small gear bottom right", "medium gear top left"]
+    # a place said before the name opens the next item
+    assert clauses("the big gear top right is the medium gear") == [
+        "the big gear", "top right is the medium gear"]
+    # "so" between two statements parts them; "the gear is small" is one clause
+    assert clauses("all the gear smallest to biggest so small gear") == [
+        "all the gear smallest to biggest", "so small gear"]
+    assert clauses("the gear is small") == ["the gear is small"]

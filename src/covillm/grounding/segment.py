@@ -27,7 +27,7 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
     for i, t in enumerate(tokens):
         if cur and depth <= 0 and _run_on(cur, tokens, i):
             out.append((cur, opener))  # speech without punctuation: a clause starts here
-            cur, opener = [], "," if tokens[i] not in _ASSEMBLE else "."
+            cur, opener = [], "," if tokens[i] not in _ASSEMBLE | {"so"} else "."
         depth += {"(": 1, ")": -1}.get(t, 0)
         if t == "between":
             in_between = True
@@ -127,6 +127,8 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     if not set(cur) & _NOUN:
         return False
     at = [*tokens[i:i + 3], "", ""]
+    if at[0] == "so" and at[1] not in ("that", "far", "much", "many"):
+        return True  # "all the gears smallest to biggest so small gear front right ..."
     if cur[-1] in _NOUN:
         # right after a part's name: an assembly verb ("... medium square pin do them right to
         # left") or a place that opens a description ("... big gear top right is the medium
@@ -137,10 +139,20 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
             j = i
             while j < len(tokens) and tokens[j] in _PLACE_GOES_ON | _PLACES and tokens[j] != "is":
                 j += 1
-            # "..., small circular pin top left, ...": the place ends the item, it is the name's
+            # "..., small circular pin top left, ...": the place ends the item, it is the name's;
+            # so it does before the next name when this item gave its name first ("small gear
+            # front right medium gear back left"): the clause ends after the place
+            if j < len(tokens) and tokens[j] in _NAME_WORDS and not _place_first(cur):
+                return False
             return j < len(tokens) and tokens[j] not in SEP
         if at[0] in ORDINALS and at[0] != "first" and at[1] in ("from", "one", "part"):
             return True
+    if at[0] in _NAME_WORDS and cur[-1] in _PLACES | {"corner"} and not _place_first(cur):
+        k = len(cur)
+        while k > 0 and cur[k - 1] in _PLACES | {"corner"}:
+            k -= 1
+        if k > 0 and cur[k - 1] in _NOUN:
+            return True  # "... small gear front right | medium gear back left"
     if not set(cur) & LINKERS:
         return False
     if at[0] in _PLACES and at[1] in ("one", "part") and at[2] in LINKERS:
@@ -148,6 +160,13 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     return at[0] in _ASSEMBLE and cur[-1] in _NOUN | {"one"}
 
 
+def _place_first(cur: list[str]) -> bool:
+    """Whether the clause said a place before its first part name ("top left small gear")."""
+    first = next((k for k, t in enumerate(cur) if t in _NAME_WORDS), len(cur))
+    return any(t in _PLACES for t in cur[:first])
+
+
+_NAME_WORDS = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 _PLACE_GOES_ON = frozenset({"one", "part", "is", "left", "right", "top", "bottom", "middle",
                             "row", "column", "corner"})
 

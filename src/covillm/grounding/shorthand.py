@@ -6,7 +6,7 @@
 - an arrow orders ("btm -> mid -> top", "big gear -> med gear", "#1 -> #3") unless it links a
   place or an id to a part's name ("top left -> small gear", "#3 -> small gear"): then it stays
   the linker ``->`` (:func:`orders`);
-- bare numbers in an order are the overlay's ids: "order 2,1,5", "3 then 1", "1 -> 2 -> 4",
+- bare numbers in an order are the overlay's ids: "order 2,1,5", "do 3 first then 1", "1 -> 2 -> 4",
   spelled too ("in the order two, three, one").
 """
 
@@ -38,6 +38,8 @@ _ID = re.compile(r"id\d+|\d")
 _SIDES = frozenset(s.value for s in Side)
 _ENDS = frozenset({".", ";", "!", "?", "\n"})
 _ORDER_WORDS = frozenset({"order", "sequence", "then"})
+_VERBS = frozenset({"do", "install", "assemble", "insert", "put", "start", "begin", "with"})
+_POSITIONS = frozenset({"first", "last", "next", "second", "third"})
 
 
 def orders(tokens: list[str]) -> list[str]:
@@ -73,7 +75,7 @@ def _sentence(t: list[str], a: int, b: int) -> None:
         return
     # every number stands between order marks: "order 2 , 1 , 5", "3 then 1"
     seps = {",", "then", "and", ":", "order", "sequence"}
-    if all((i == a or t[i - 1] in seps) and (i + 1 == b or t[i + 1] in seps | _ENDS)
-           for i in numbers):
+    if all((i == a or t[i - 1] in seps | _VERBS) and (i + 1 == b or t[i + 1] in seps | _ENDS
+                                                      | _POSITIONS) for i in numbers):
         for i in numbers:
             t[i] = f"id{NUMBER_WORDS.get(t[i], t[i])}"
