@@ -81,3 +81,16 @@ def bare_step(tokens: list[str], nxt: tuple[Clause, str] | None) -> bool:
     if len(words) == 1:
         return step and (nxt is None or nxt[1] in SENTENCE)
     return step and len(words) == 2 and words[0] in VERBS
+
+
+def lead_item(order_clauses: list[tuple[Clause, str]], at: int) -> Mention | None:
+    """ "the big gear in the top right corner then the small pin bottom left": the clause just
+    before an order that opens with "then" is its first step when it is a bare item, one part's
+    name and place with no "is" and no instruction of its own (a statement, "the gear is the
+    leftmost; then the pin", leaves the first step unsaid)."""
+    if at <= 0:
+        return None
+    c, opener = order_clauses[at - 1]
+    if c.instr or c.linker or len(c.mentions) != 1 or c.locator.empty or opener == "then":
+        return None
+    return c.mentions[0]

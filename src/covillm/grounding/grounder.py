@@ -24,6 +24,7 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
+from covillm.grounding.clause_kinds import lead_item
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.ellipsis import (
     complete_kinds,
@@ -343,7 +344,11 @@ class Grounder(Instructing):
             # asked only when nothing else is: an unknown first part ("the bearing, then B")
             # already makes its own question
             opener = next((o for c, o in order_clauses if c is seq[0][0]), None)
-            if opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
+            lead = lead_item(order_clauses, at) if at is not None else None
+            lead_name, _ = resolve(lead) if lead is not None else (None, None)
+            if opener == "then" and lead_name in assign and lead_name not in instructed:
+                instructed.insert(0, lead_name)  # "A top right then B": A is the first step
+            elif opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
                 issues.append(Issue(
                     IssueCode.AMBIGUOUS_ORDER,
                     f"You said what comes {(opener == 'then' and 'next') or 'last'}, but not what "
