@@ -15,3 +15,25 @@ def test_a_bare_item_before_then_is_the_first_step() -> None:
     # a statement before "then" does not say what comes first
     assert steps(CORNERS, "The big gear is top right; then the small rectangular pin bottom "
                           "left.") is None
+
+
+GRID6 = scene((1, "big gear", 130, 130), (2, "small rectangular pin", 330, 110),
+              (3, "medium circular pin", 520, 140), (4, "small gear", 150, 330),
+              (5, "big rectangular pin", 340, 350), (6, "medium gear", 510, 340))
+
+
+def test_a_short_name_its_place_and_the_full_name_are_one_part() -> None:
+    assert steps(GRID6, "the gear in the bottom left small gear then the gear in the bottom "
+                        "right medium gear") == [("small gear", 4), ("medium gear", 6)]
+
+
+def test_a_sorted_group_whose_items_follow_in_that_order() -> None:
+    text = ("All three gears, biggest first, big gear top left, then medium gear bottom right, "
+            "then the small gear bottom left.")
+    assert steps(GRID6, text) == [("big gear", 1), ("medium gear", 6), ("small gear", 4)]
+    # without punctuation: the group ends at its "first"
+    assert steps(GRID6, "gears all three biggest first big gear top left then medium gear "
+                        "bottom right then the small gear bottom left") == [
+        ("big gear", 1), ("medium gear", 6), ("small gear", 4)]
+    # items against the group's sort: asked
+    assert steps(GRID6, text.replace("biggest first", "smallest first")) is None

@@ -33,7 +33,7 @@ from covillm.grounding.order import (
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
 from covillm.grounding.resolve import Fact, Resolver
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import Comparative, Vocabulary
+from covillm.grounding.vocabulary import Comparative, PluralNoun, Vocabulary
 
 
 class Reading(Ordering):
@@ -164,6 +164,14 @@ class Reading(Ordering):
                 merged = merge_mentions(*c.mentions)
                 if merged is not None:
                     c.mentions = [merged]
+            elif (len(c.mentions) == 2 and not c.linker and not c.locator.empty
+                  and c.mentions[0].size is None and not isinstance(c.mentions[0].noun, PluralNoun)
+                  and self._canonical(c.mentions[1]) and not {"before", "after"} & set(c.tokens)):
+                # "the gear in the bottom left medium gear" (speech, no "is"): one part, named
+                # twice around its place
+                merged = merge_mentions(*c.mentions)
+                if merged is not None:
+                    c.mentions = [c.mentions[1]]
             # "the gear is top left, it's the medium one": more words for the part just named;
             # "then the gear above it, which is medium": for the clause's own part
             named = (prev_clause.mentions[-1] if c.tokens[0] == "which" and prev_clause

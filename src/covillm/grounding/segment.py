@@ -129,6 +129,8 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     at = [*tokens[i:i + 3], "", ""]
     if at[0] == "so" and at[1] not in ("that", "far", "much", "many"):
         return True  # "all the gears smallest to biggest so small gear front right ..."
+    if cur[-1] in ("first", "last") and at[0] in _NAME_WORDS - _NOUN:
+        return True  # "gears all three biggest first | big gear top left then ..."
     if cur[-1] in _NOUN:
         # right after a part's name: an assembly verb ("... medium square pin do them right to
         # left") or a place that opens a description ("... big gear top right is the medium
