@@ -26,6 +26,7 @@ from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
 from covillm.grounding.clause_kinds import lead_item
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
+from covillm.grounding.disfluency import fluent
 from covillm.grounding.ellipsis import (
     complete_kinds,
     distribute_pairs,
@@ -83,7 +84,7 @@ class Grounder(Instructing):
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
         tokens = list_markers(counting_scope(complete_kinds(distribute_pairs(
-            tokenize(message, self.vocab)))))
+            fluent(tokenize(message, self.vocab))))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main

@@ -75,12 +75,12 @@ class Instructing(Reading, Resolving):
                         and all(n in assign for n in fits)):
                     said = find_sort(" ".join(c.tokens)) or (start, start)  # "clockwise from …"
                     by_sort = self._sorted(fits, assign, by_id, said, issues)
-                    own = [n for x, m in seq[at + 1:] if x is not c and isinstance(m, Mention)
-                           for n in [resolve(m)[0]] if n in fits]
-                    if sorted(own) == sorted(by_sort):
+                    items = [n for x, m in seq[at + 1:] if x is not c and isinstance(m, Mention)
+                             for n in [resolve(m)[0]] if n in fits]
+                    if sorted(items) == sorted(by_sort):
                         # "gears all three biggest first: big gear ..., then medium ..., then
                         # small ...": the group's items say its order; they must agree with it
-                        if own != by_sort:
+                        if items != by_sort:
                             issues.append(Issue(IssueCode.AMBIGUOUS_ORDER, (
                                 f"You said the {it.noun}s '{' '.join(c.tokens)}', but named them "
                                 "in another order. In which order should I assemble them?")))

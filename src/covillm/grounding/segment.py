@@ -67,6 +67,8 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
                             opener))
             cur, opener = [], ","
             continue
+        if t == "," and cur and cur[-1] in ("one", "part") and tokens[i + 1:i + 2] == ["is"]:
+            continue  # "the bottom one, is the small pin": the comma of a pause, one clause
         if t in SEP and depth <= 0:
             if cur:
                 out.append((cur, opener))
@@ -237,6 +239,8 @@ def counting_scope(tokens: list[str]) -> list[str]:
         i += 1
         if side is None or not (t in ORDINALS or t == "last"):
             continue
+        if t in ("first", "last") and len(out) >= 2 and out[-2] in ("gear", "pin"):
+            continue  # "the rectangular pin first": the step, not a rank in the line
         j = i
         while j < len(tokens) and tokens[j] in _FILLERS:
             j += 1
