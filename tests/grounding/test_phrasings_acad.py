@@ -37,3 +37,23 @@ def test_a_sorted_group_whose_items_follow_in_that_order() -> None:
         ("big gear", 1), ("medium gear", 6), ("small gear", 4)]
     # items against the group's sort: asked
     assert steps(GRID6, text.replace("biggest first", "smallest first")) is None
+
+
+SPREAD = scene((1, "big gear", 500, 380), (2, "small circular pin", 420, 420),
+               (3, "medium rectangular pin", 560, 300), (4, "small gear", 150, 120),
+               (5, "big rectangular pin", 260, 160))
+
+
+def test_a_place_then_the_full_name_without_is() -> None:
+    assert steps(SPREAD, "the second from the left, the big rectangular pin. do it.") == [
+        ("big rectangular pin", 5)]
+    # a short name and its place, then the full name
+    assert steps(SPREAD, "the gear at the top left, small gear, then the pin right of it, the "
+                         "big rectangular pin") == [("small gear", 4), ("big rectangular pin", 5)]
+
+
+def test_a_side_said_before_the_count() -> None:
+    assert steps(SPREAD, "from the right, the second one is the big gear. do it") == [
+        ("big gear", 1)]
+    assert steps(SPREAD, "from the left, the second one, that's the big rectangular pin. do "
+                         "it") == [("big rectangular pin", 5)]

@@ -106,12 +106,23 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                 and id(c) not in listed):
             c.locator = nxt.locator
             listed.add(id(nxt))
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "then the pin on the left, the big rectangular pin": a short name and its place, then
+        # the full name of that part
+        if (nopener == "," and len(c.mentions) == 1 and c.mentions[0].size is None
+                and not c.locator.empty and _apposed(nxt) and nxt.locator.empty
+                and c.mentions[0].noun in (nxt.mentions[0].noun, "*")
+                and c.mentions[0].shape in (None, nxt.mentions[0].shape)
+                and id(c) not in listed and id(nxt) not in listed):
+            c.mentions = list(nxt.mentions)
+            listed.add(id(nxt))
     for j, ((c, _), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
         # "the one in the middle, that's the small rectangular pin": a place, then its name;
         # "next to the big pin, on its right, is the medium gear": the nearer words refine
         if (nopener in (",", ";") and not c.mentions and not c.locator.empty and not c.instr
-                and id(c) not in listed and nxt.tokens[0] in ("it", "that", "this", "is")
-                and nxt.linker and len(nxt.mentions) == 1 and nxt.locator.empty):
+                and id(c) not in listed and len(nxt.mentions) == 1 and nxt.locator.empty
+                and ((nxt.tokens[0] in ("it", "that", "this", "is") and nxt.linker)
+                     or _apposed(nxt))):
             nxt.locator = c.locator
             listed.add(id(c))
             before = clauses[j - 1][0] if j > 0 else None
@@ -131,6 +142,15 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                   and before.locator.relation is None and id(before) not in listed):
                 listed.add(id(before))  # "the part at the back, on its own, is the medium gear"
                 nxt.locator = before.locator.refined_by(c.locator)
+
+
+def _apposed(c: Clause) -> bool:
+    """ "the second from the left, the big rectangular pin": a clause that is only one full
+    name (its size and noun said), after a place."""
+    m = c.mentions[0] if len(c.mentions) == 1 else None
+    return (m is not None and not c.linker and not c.instr and not c.asides
+            and m.size is not None and m.noun in ("gear", "pin") and not m.unknown
+            and c.tokens[0] in ("the", "a", m.size))
 
 
 _THE = frozenset({"the", "that", "this", "same"})

@@ -219,6 +219,8 @@ def counting_scope(tokens: list[str]) -> list[str]:
     i = 0
     while i < len(tokens):
         t = tokens[i]
+        if t == "from" and _fronted_side(tokens, i):
+            t, i = "counting", i - 1  # "from the right, the second one is ...": counting
         nxt = tokens[i + 1: i + 4]
         if t in _COUNTING and nxt[:1] == ["from"]:
             rest = nxt[1:] if nxt[1:2] != ["the"] else nxt[2:]
@@ -252,6 +254,17 @@ def counting_scope(tokens: list[str]) -> list[str]:
         out.extend(["from", "the", side])
         i = j
     return out
+
+
+def _fronted_side(tokens: list[str], i: int) -> bool:
+    """Whether ``tokens[i]`` ("from") opens a clause with a side and a pause before an ordinal:
+    "from the right, the second one", "and from the left: the third"."""
+    if i > 0 and tokens[i - 1] not in (",", ".", ";", ":", "and", "\n"):
+        return False
+    k = i + 1 + (tokens[i + 1:i + 2] == ["the"])
+    if k >= len(tokens) or tokens[k] not in _SIDES or tokens[k + 1:k + 2] not in ([","], [":"]):
+        return False
+    return any(t in ORDINALS or t == "last" for t in tokens[k + 2:k + 5])
 
 
 def _in_verb_sentence(tokens: list[str], i: int) -> bool:
