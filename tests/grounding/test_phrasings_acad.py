@@ -57,3 +57,24 @@ def test_a_side_said_before_the_count() -> None:
         ("big gear", 1)]
     assert steps(SPREAD, "from the left, the second one, that's the big rectangular pin. do "
                          "it") == [("big rectangular pin", 5)]
+
+
+PINS = scene((1, "small rectangular pin", 150, 420), (2, "medium rectangular pin", 480, 410),
+             (3, "big rectangular pin", 300, 120), (4, "medium gear", 140, 180))
+
+
+def test_names_said_first_and_placed_later_are_an_introduction() -> None:
+    text = ("small, medium and big rectangular pins. the big one is at the back, the "
+            "small one is front left and the medium, front right. do small, medium, big.")
+    assert steps(PINS, text) == [("small rectangular pin", 1), ("medium rectangular pin", 2),
+                                 ("big rectangular pin", 3)]
+    # a name never placed is still asked about
+    assert steps(PINS, "the medium gear. the big rectangular pin is at the back. do both.") is None
+
+
+def test_sides_said_within_a_kind_no_place_can_bound_are_asked() -> None:
+    # "the right one" of the two round pins is not the rightmost part (#4, a gear)
+    sc = scene((1, "medium circular pin", 200, 200), (2, "big circular pin", 420, 210),
+               (3, "medium gear", 310, 380), (4, "small gear", 560, 80))
+    assert steps(sc, "the two round pins, the right one is the big circular pin and the left "
+                     "one is the medium circular pin. do the medium then the big.") is None

@@ -37,7 +37,7 @@ from covillm.grounding.instructed import Instructing
 from covillm.grounding.joins import adds_to, the_line_again
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
-from covillm.grounding.naming import names_in
+from covillm.grounding.naming import names_in, only_names
 from covillm.grounding.order import (
     ANY_ORDER,
     BY_SIZE,
@@ -372,6 +372,8 @@ class Grounder(Instructing):
 
         issues.extend(order_checks(order_clauses, since, instructed, lambda m: resolve(m)[0],
                                   self._fits))
+        unparsed = [u for u in unparsed if not only_names(u.split(), assign, self.vocab,
+                                                          self.catalog)]
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

@@ -15,7 +15,7 @@ trace is held to its own quotes: a step quoted as "rectangular pin" cannot be a 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
 
 from covillm.catalog import Catalog
@@ -81,3 +81,18 @@ def naming_clauses(words: str, catalog: Catalog) -> Spans:
     """The spans of the clauses of ``words`` (:func:`~covillm.grounding.clauses.clauses`) that
     name a part."""
     return tuple((b, e) for b, e in clauses(words) if named(words[b:e], catalog))
+
+
+_CARRY_NOTHING = frozenset({"the", "a", "an", "and", "also", "all", "both", "two", "three",
+                            "four", "five", "six", "one", ":"})
+
+
+def only_names(tokens: Sequence[str], assign: Mapping[str, int], vocab: Vocabulary,
+               catalog: Catalog) -> bool:
+    """Whether ``tokens`` only name parts ("three rectangular pins, small, medium and big") that
+    the words place elsewhere: an introduction, nothing unread. A kind ("the two round pins")
+    is not: the places said after it may count within that kind, which no place here can."""
+    names = names_in(tokens, vocab, catalog)
+    words = set(vocab.nouns) | set(vocab.sizes) | set(vocab.shapes) | _CARRY_NOTHING
+    return bool(names) and all(t in words for t in tokens) and all(
+        len(n) == 1 and next(iter(n)) in assign for n in names)
