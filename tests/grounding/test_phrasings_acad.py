@@ -78,3 +78,23 @@ def test_sides_said_within_a_kind_no_place_can_bound_are_asked() -> None:
                (3, "medium gear", 310, 380), (4, "small gear", 560, 80))
     assert steps(sc, "the two round pins, the right one is the big circular pin and the left "
                      "one is the medium circular pin. do the medium then the big.") is None
+
+
+TRIO = scene((1, "medium gear", 320, 240), (2, "medium circular pin", 560, 100),
+             (3, "big circular pin", 80, 90), (4, "small rectangular pin", 100, 420))
+
+
+def test_an_order_said_over_two_messages_goes_on() -> None:
+    # the first message is a bare item, the second goes on from it
+    assert steps(TRIO, "small rectangular pin bottom left",
+                 "and after that the medium gear in the middle too") == [
+        ("small rectangular pin", 4), ("medium gear", 1)]
+    # "then ..." opening the instruction of a later message adds to the earlier one
+    assert steps(TRIO, "medium gear first", "the one in the middle then the medium circular pin "
+                                            "top right") == [
+        ("medium gear", 1), ("medium circular pin", 2)]
+
+
+def test_just_that_one_is_its_own_instruction_in_speech() -> None:
+    assert steps(TRIO, "the round one on the top right the medium circular pin just that one "
+                       "nothing else") == [("medium circular pin", 2)]

@@ -59,10 +59,6 @@ from covillm.grounding.unsettled import Unsettled, order_checks, unsettled
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
-_SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
-                             "second", "third", "fourth", "lastly"})
-"""Words that give an order of their own, beside a sort phrase."""
-
 
 class Grounder(Instructing):
     """Parses operator messages against one catalog (reuse it: the vocabulary is built once)."""
@@ -185,9 +181,11 @@ class Grounder(Instructing):
         seq: list[tuple[Clause, Mention | Locator]] = []
         sort: tuple[str, str] | None = None
         quantified = False
+        goes_on = False
         if instr_msgs:
             k, items = instr_msgs[-1]
-            if len(instr_msgs) > 1 and adds_to(parsed[k]):
+            goes_on = adds_to(parsed[k]) or (bool(items) and items[0][0].tokens[0] == "then")
+            if len(instr_msgs) > 1 and goes_on:
                 items = [*instr_msgs[-2][1], *items]  # "... // and then the pin too"
             text = " ".join(" ".join(c.tokens) for c, _ in parsed[k])
             seq = self._order(items)
@@ -329,23 +327,16 @@ class Grounder(Instructing):
                     f"The {instructed[0]} goes first; in which order should the "
                     f"{' and the '.join(rest)} follow?"))
         at = next((i for i, (c, _) in enumerate(order_clauses) if seq and c is seq[0][0]), None)
-        after = "" if at is None else " ".join(" ".join(c.tokens) for c, _ in order_clauses[at:])
-        sort_after = find_sort(after)  # a sort said from the instruction on, not a listing's
-        if (sort_after and not all_parts and len(instructed) >= 2
-                and all(n in assign for n in instructed)
-                and not _SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())):
-            # "Take all four: A, B, C, D. Go by size, largest first": with no order words of
-            # their own, the parts the words list are ordered by the sort
-            scratch: list[Issue] = []
-            by_sort = self._sorted(list(instructed), assign, by_id, sort_after, scratch)
-            if by_sort != instructed:
-                instructed = by_sort
-                issues.extend(scratch)
+        if not all_parts and at is not None:
+            instructed = self._sorted_after(order_clauses[at:], instructed, assign, by_id, issues)
         if seq and not all_parts and not any(i.blocking for i in issues):
             # asked only when nothing else is: an unknown first part ("the bearing, then B")
             # already makes its own question
             opener = next((o for c, o in order_clauses if c is seq[0][0]), None)
-            lead = lead_item(order_clauses, at) if at is not None else None
+            k = instr_msgs[-1][0]
+            before = parsed[k - 1] if k > 0 and at == 0 and goes_on else []
+            lead = (lead_item([*before, *order_clauses], len(before) + at) if at is not None
+                    else None)  # "A bottom left // and after that B": A first
             lead_name, _ = resolve(lead) if lead is not None else (None, None)
             if opener == "then" and lead_name in assign and lead_name not in instructed:
                 instructed.insert(0, lead_name)  # "A top right then B": A is the first step

@@ -8,8 +8,9 @@ on the raw words, before any other step:
 - a word that means nothing in a work cell is always the word that sounds like it
   (:data:`ALWAYS`: nobody asks the robot to *write*, and there are no pens on the board);
 - a word that is also a real preposition is a number only where a number fits and the
-  preposition does not: after "the", "number", "part", "all" unless an object follows ("the part
-  to the left"), before a plural part noun, or at the end of an order ("do three first then to");
+  preposition does not: after "number"; after "the", "part", "all" unless an object follows
+  ("the part to the left"); before a plural part noun; at the end of an order ("do three first
+  then to");
 - "two" before "me" or between two sides ("closest two me", "from left two right") is "to";
 - apostrophes a transcript leaves out ("thats", "theres", "theyre") are read as the two words.
 """
@@ -50,7 +51,8 @@ def heard(words: list[str]) -> list[str]:
         elif w in ALWAYS:
             out.append(ALWAYS[w])
         elif w in NUMBERS_HEARD and (
-                (prev in _BEFORE_NUMBER and nxt not in _PREPOSITION_FOLLOWS) or nxt in _PLURALS
+                prev == "number" or nxt in _PLURALS
+                or (prev in _BEFORE_NUMBER and nxt not in _PREPOSITION_FOLLOWS)
                 or (prev in _ORDER_END and nxt in _ENDS)):
             out.append(NUMBERS_HEARD[w])
         elif w == "two" and (nxt in ("me", "us") or (prev in _SIDES and nxt in _SIDES)):

@@ -156,6 +156,11 @@ def around(points: list[spatial.Point], turn: str, where: str
             any(b - a < 0.15 for a, b in itertools.pairwise(vals)))
 
 
+_SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
+                             "second", "third", "fourth", "lastly"})
+"""Words that give an order of their own, beside a sort phrase."""
+
+
 class Ordering:
     """The order-related steps of :class:`~covillm.grounding.grounder.Grounder`."""
 
@@ -234,6 +239,23 @@ class Ordering:
         key = sort_key(start)
         order = sorted(pts, key=key)
         return order, any(abs(key(b) - key(a)) <= self.tol for a, b in itertools.pairwise(order))
+
+    def _sorted_after(self, clauses: list[tuple[Clause, str]], instructed: list[str],
+                      assign: dict[str, int], by_id: dict[int, spatial.Point],
+                      issues: list[Issue]) -> list[str]:
+        """ "Take all four: A, B, C, D. Go by size, largest first": a sort said from the
+        instruction on (not a listing's), with no order words of its own, orders the parts the
+        words list."""
+        after = " ".join(" ".join(c.tokens) for c, _ in clauses)
+        sort_after = find_sort(after)
+        if (not sort_after or len(instructed) < 2 or not all(n in assign for n in instructed)
+                or _SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())):
+            return instructed
+        scratch: list[Issue] = []
+        by_sort = self._sorted(list(instructed), assign, by_id, sort_after, scratch)
+        if by_sort != instructed:
+            issues.extend(scratch)
+        return by_sort
 
     def _footprint(self, name: str) -> float:
         """The catalog footprint ``w·h`` (m²) that orders parts by size."""

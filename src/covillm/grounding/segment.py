@@ -129,6 +129,8 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     if not set(cur) & _NOUN:
         return False
     at = [*tokens[i:i + 3], "", ""]
+    if at[0] in ("just", "only") and at[1] in ("that", "this", "it", "those", "these"):
+        return True  # "... the medium circular pin just that one nothing else"
     if at[0] == "so" and at[1] not in ("that", "far", "much", "many"):
         return True  # "all the gears smallest to biggest so small gear front right ..."
     if cur[-1] in ("first", "last") and at[0] in _NAME_WORDS - _NOUN:
