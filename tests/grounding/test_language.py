@@ -185,3 +185,11 @@ def test_a_row_listing_and_rows_in_turn() -> None:
 )
 def test_more_counting_and_chains(text: str, expected: list[tuple[str, int]] | None) -> None:
     assert steps(LINE, text) == expected, run(LINE, text).question
+
+
+def test_central_picks_the_k_parts_nearest_the_middle() -> None:
+    from covillm.grounding.language import Central, describe
+    from covillm.grounding.locator import Locator
+
+    assert Locator(group=("middle", 2)).selectors == (Central(2),)
+    assert describe(Central(2)) == "the 2 parts in the middle"

@@ -98,3 +98,32 @@ def test_an_order_said_over_two_messages_goes_on() -> None:
 def test_just_that_one_is_its_own_instruction_in_speech() -> None:
     assert steps(TRIO, "the round one on the top right the medium circular pin just that one "
                        "nothing else") == [("medium circular pin", 2)]
+
+
+SIX = scene((1, "small circular pin", 80, 60), (2, "big rectangular pin", 600, 70),
+            (3, "medium gear", 250, 200), (4, "small gear", 420, 240),
+            (5, "big circular pin", 90, 420), (6, "medium rectangular pin", 580, 430))
+
+
+def test_the_two_in_the_middle_scope_the_places_said_after() -> None:
+    text = ("the two gears in the middle the left one is the medium gear the right one is the "
+            "small gear small one first then the medium")
+    assert steps(SIX, text) == [("small gear", 4), ("medium gear", 3)]
+    assert steps(SIX, "Of the two in the middle, the left one is the medium gear and the right "
+                      "one is the small gear. Small one first, then the medium.") == [
+        ("small gear", 4), ("medium gear", 3)]
+
+
+ROW5 = scene((1, "medium rectangular pin", 90, 200), (2, "big circular pin", 240, 380),
+             (3, "small gear", 380, 110), (4, "medium gear", 560, 300),
+             (5, "small circular pin", 450, 420))
+
+
+def test_a_list_of_places_that_goes_on_with_then_describes() -> None:
+    assert steps(ROW5, "counting from the left the second one is the big circular pin then "
+                       "from the right the second one is the small circular pin put the small "
+                       "one in first") == [("small circular pin", 5), ("big circular pin", 2)]
+    # a name again right after a name starts a clause
+    assert steps(ROW5, "the gear at the back is the small gear and the gear on the right is "
+                       "the medium gear medium gear goes first then the small gear") == [
+        ("medium gear", 4), ("small gear", 3)]

@@ -48,12 +48,15 @@ def group_scope(c: Clause, line: tuple[str, str]) -> Locator:
 
 def group_line(c: Clause) -> tuple[str, str] | None:
     """The row or column a clause names as a group by one side only: "the two parts in the
-    back" (the top row), "the two on the left", "the left-hand pair" (the left column)."""
+    back" (the top row), "the two on the left", "the left-hand pair" (the left column); a
+    counted group in the middle ("the two in the middle") is ``("group", "middle")``."""
     loc = c.locator
     if loc.id is not None or loc.ordinal or loc.line or loc.relation or loc.size or loc.remaining:
         return None
     if not (c.asides or any(t in GROUP_COUNTS for t in c.tokens)):
         return None
+    if "middle" in (loc.h, loc.v) and {loc.h, loc.v} <= {None, "middle"}:
+        return ("group", "middle") if group_count(c) else None  # "the two in the middle"
     if loc.v in ("top", "bottom") and loc.h is None:
         return ("row", loc.v)
     if loc.h in ("left", "right") and loc.v is None:

@@ -28,12 +28,19 @@ def near_side(loc: Locator) -> None:
 
 
 _ORDER_WORDS = frozenset({"then", "before", "after", "finally", "order", "first", "last"})
+_NAME_WORDS = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 
 
 def describes(c: Clause) -> bool:
     """Whether a clause that reads as an instruction only describes: a numbered step that places a
     part ("2. The big gear is the rightmost part.") or a sort said of how parts lie ("the two gears
-    are on the diagonal from top left to bottom right: ...")."""
+    are on the diagonal from top left to bottom right: ...") or a list of places that goes on
+    with "then" ("... then the second one from the right is the small pin": the name after
+    "is", no part named before it)."""
+    if (c.linker and c.tokens[0] == "then" and "is" in c.tokens and len(c.mentions) == 1
+            and not c.locator.empty and c.position is None
+            and not set(c.tokens) & (VERBS | _ORDER_WORDS - {"then"})):
+        return not set(c.tokens[:c.tokens.index("is")]) & _NAME_WORDS
     if not c.linker or c.position is not None or set(c.tokens) & (VERBS | _ORDER_WORDS):
         return False
     if c.list_marker is not None:

@@ -31,6 +31,8 @@ several = ambiguous):
   detection no other reference of the request takes;
 - :class:`Group`: the ``k`` parts nearest one side ("the three on the left", "the pair at the
   back"); combined with a pick, the pick chooses within the group;
+- :class:`Central`: the ``k`` parts nearest the middle of the layout ("the two in the middle");
+  combined with a pick, the pick chooses within them;
 - :class:`Clustered`: the parts of the group, "in the cluster": every part but the one by
   itself (all of them when none stands apart);
 - :class:`Isolated`: the part by itself, "the one on its own", "the part farthest from the
@@ -221,6 +223,15 @@ class Group:
 
 
 @dataclass(frozen=True)
+class Central:
+    """The ``k`` parts nearest the centre ``c`` of the parts' bounding box,
+    :math:`\\operatorname{arg\\,min}_k \\lVert p_i - c \\rVert`, none when the ``k``-th and the
+    next are level."""
+
+    k: int
+
+
+@dataclass(frozen=True)
 class Clustered:
     """"In the group": every part but the one :class:`Isolated` picks (all when it picks none or
     several)."""
@@ -233,7 +244,7 @@ class Isolated:
 
 
 Selector = (ExplicitId | Extreme | Ordinal | Region | RowMember | Relation | Superlative
-            | Remaining | Isolated | Group | Clustered)
+            | Remaining | Isolated | Group | Central | Clustered)
 
 
 @dataclass(frozen=True)
@@ -324,6 +335,8 @@ def describe(sel: Selector) -> str:
         return "the part by itself"
     if isinstance(sel, Group):
         return f"the {sel.k} parts on the {sel.side}"
+    if isinstance(sel, Central):
+        return f"the {sel.k} parts in the middle"
     if isinstance(sel, Clustered):
         return "the group"
     return "the remaining one"

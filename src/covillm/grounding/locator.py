@@ -12,6 +12,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from covillm.grounding.language import (
+    Central,
     Clustered,
     ExplicitId,
     Extreme,
@@ -47,7 +48,7 @@ class Locator:
     size: tuple[bool, int] | None = None
     remaining: bool = False
     isolated: bool = False
-    group: tuple[str, int] | None = None  # the k parts nearest a side: (side, k)
+    group: tuple[str, int] | None = None  # the k parts nearest a side (or "middle"): (side, k)
     cluster: bool = False  # "in the group": all but the part by itself
     picture: bool = False  # "the centre of the picture": the image's middle
 
@@ -68,7 +69,8 @@ class Locator:
             axis, sel = self.line
             out.append(RowMember("row" if axis == "row" else "column", sel))
         if self.group is not None:
-            out.append(Group(Side(self.group[0]), self.group[1]))
+            side, k = self.group
+            out.append(Central(k) if side == "middle" else Group(Side(side), k))
         if self.cluster:
             out.append(Clustered())
         pick = self._pick()

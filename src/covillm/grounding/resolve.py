@@ -15,6 +15,7 @@ from covillm.grounding import spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import (
     PICKS,
+    Central,
     Clustered,
     ExplicitId,
     Extreme,
@@ -187,8 +188,10 @@ class Resolving:
                 alone = spatial.isolated(cands, self.margin)
                 cands = [p for p in cands if len(alone) != 1 or p.id != alone[0]]
                 constrained = True
-            elif isinstance(sel, Group):
-                members = spatial.group(cands, sel.side, sel.k, self.tol)
+            elif isinstance(sel, Group | Central):
+                members = (spatial.group(cands, sel.side, sel.k, self.tol)
+                           if isinstance(sel, Group)
+                           else spatial.nearest_to_anchor(cands, None, None, sel.k))
                 cands = [p for p in cands if p.id in members]
                 constrained = True
             elif isinstance(sel, Relation):

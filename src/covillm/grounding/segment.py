@@ -128,7 +128,9 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     gear ... assemble left to right"), at a place that opens "<place> one is"."""
     if not set(cur) & _NOUN:
         return False
-    at = [*tokens[i:i + 3], "", ""]
+    at = [*tokens[i:i + 4], "", "", ""]
+    if at[0] == "the" and at[1] in _PLACES and at[2] in ("one", "part") and at[3] in LINKERS:
+        return True  # "the two gears in the middle | the left one is the medium gear ..."
     if at[0] in ("just", "only") and at[1] in ("that", "this", "it", "those", "these"):
         return True  # "... the medium circular pin just that one nothing else"
     if at[0] == "so" and at[1] not in ("that", "far", "much", "many"):
@@ -139,8 +141,8 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
         # right after a part's name: an assembly verb ("... medium square pin do them right to
         # left") or a place that opens a description ("... big gear top right is the medium
         # gear", "... pin third from the left is the big gear", "... gear middle one ...")
-        if at[0] in _ASSEMBLE:
-            return True
+        if at[0] in _ASSEMBLE or at[0] in ("small", "medium", "big"):
+            return True  # "... is the medium gear | medium gear goes first"
         if at[0] in _PLACES and at[1] in _PLACE_GOES_ON:
             j = i
             while j < len(tokens) and tokens[j] in _PLACE_GOES_ON | _PLACES and tokens[j] != "is":
@@ -261,12 +263,16 @@ def counting_scope(tokens: list[str]) -> list[str]:
 def _fronted_side(tokens: list[str], i: int) -> bool:
     """Whether ``tokens[i]`` ("from") opens a clause with a side and a pause before an ordinal:
     "from the right, the second one", "and from the left: the third"."""
-    if i > 0 and tokens[i - 1] not in (",", ".", ";", ":", "and", "\n"):
+    if i > 0 and tokens[i - 1] not in (",", ".", ";", ":", "and", "then", "\n"):
         return False
     k = i + 1 + (tokens[i + 1:i + 2] == ["the"])
-    if k >= len(tokens) or tokens[k] not in _SIDES or tokens[k + 1:k + 2] not in ([","], [":"]):
+    if k >= len(tokens) or tokens[k] not in _SIDES:
         return False
-    return any(t in ORDINALS or t == "last" for t in tokens[k + 2:k + 5])
+    after = tokens[k + 1:k + 4]
+    if after[:1] in ([","], [":"]):
+        after = after[1:]
+    return bool(after) and (after[0] in ORDINALS or after[0] == "last" or (
+        after[0] == "the" and len(after) > 1 and (after[1] in ORDINALS or after[1] == "last")))
 
 
 def _in_verb_sentence(tokens: list[str], i: int) -> bool:
