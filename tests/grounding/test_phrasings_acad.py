@@ -127,3 +127,17 @@ def test_a_list_of_places_that_goes_on_with_then_describes() -> None:
     assert steps(ROW5, "the gear at the back is the small gear and the gear on the right is "
                        "the medium gear medium gear goes first then the small gear") == [
         ("medium gear", 4), ("small gear", 3)]
+
+
+def test_a_name_and_its_id_before_then_is_the_first_step() -> None:
+    assert steps(SPREAD, "the small circular pin, number two, then the big gear.") == [
+        ("small circular pin", 2), ("big gear", 1)]
+
+
+def test_the_whole_order_said_again_is_no_conflict() -> None:
+    text = ("top left there's the small gear and to the right of it the big rectangular pin. "
+            "rectangular pin then the gear, wait, is that right, yeah, pin then gear.")
+    assert steps(SPREAD, text) == [("big rectangular pin", 5), ("small gear", 4)]
+    # a part said twice in a different order still asks
+    assert steps(SPREAD, "top left there's the small gear and to the right of it the big "
+                         "rectangular pin. pin then gear then pin.") is None

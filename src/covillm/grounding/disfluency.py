@@ -4,7 +4,8 @@ Speech repairs itself as it goes. The usual shape (Shriberg's *reparandum – in
 repair*) is ``A , EDIT , B``: a phrase ``A``, editing words (``no``, ``sorry``, ``wait``, ``I
 mean``) and the phrase ``B`` said instead of it. Read here, on canonical tokens:
 
-- fillers (:data:`FILLERS`: "uh", "um", "yeah", "I think" between commas) carry nothing;
+- fillers (:data:`FILLERS`: "uh", "um", "yeah"; "I think", "is that right" before a pause)
+  carry nothing;
 - a repair: when ``A`` and ``B`` are *parallel* (``A`` is short, states nothing — no "is" —,
   and names no part word that ``B`` does not), ``A`` and the editing words go
   ("the left gear, no, sorry, the right gear" → "the right gear"); a correction that keeps a
@@ -23,7 +24,8 @@ FILLERS = frozenset({"uh", "um", "uhm", "umm", "hmm", "er", "erm", "ah", "eh", "
 """Words with no content in an instruction."""
 
 FILLER_PHRASES: tuple[tuple[str, ...], ...] = (("i", "think"), ("i", "guess"), ("you", "know"),
-                                               ("kind", "of"), ("sort", "of"))
+                                               ("kind", "of"), ("sort", "of"),
+                                               ("is", "that", "right"), ("let", "us", "see"))
 """Hedges said between commas ("a medium rectangular pin I think, ...")."""
 
 EDITS = frozenset({"no", "sorry", "wait", "oops", "i", "mean", "rather", "not", "that", "one"})

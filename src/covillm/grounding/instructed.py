@@ -45,7 +45,10 @@ class Instructing(Reading, Resolving):
 
         early: set[str] = set()  # parts a group placed ahead of their own item
 
+        every: list[str] = []  # every item's part, in turn
+
         def add(name: str) -> None:
+            every.append(name)
             if instructed and instructed[-1] == name:
                 return  # "assemble it... assemble the big round pin": said again, one step
             if name in early:
@@ -161,6 +164,8 @@ class Instructing(Reading, Resolving):
                     f"(for example 'part {det or 1} is the small gear')."))
             else:
                 add(name)
+        if repeated and every == instructed * 2:
+            repeated = []  # "pin then gear, wait, is that right, yeah, pin then gear": said again
         return instructed, repeated
 
     def _left_out(self, clauses: list[tuple[Clause, str]], points: list[spatial.Point],

@@ -62,7 +62,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                 and id(c) not in listed and id(nxt) not in listed):
             c.mentions = list(nxt.mentions)
             listed.add(id(nxt))
-    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+    for j, ((c, opener), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
         # "gear then pin": a bare name right before a "then" clause is instructed too;
         # "#1 (the small gear) and #3 (the pin) please": so is the first of a pair
         bare_id = len(c.tokens) == 1 and c.locator.id is not None  # "3 then 1": ids in turn
@@ -70,7 +70,11 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                        and not c.linker and nxt.instr)
         pair = (nopener == "and" and c.mentions and not c.linker and not c.instr and nxt.instr
                 and nxt.mentions and not nxt.linker)
-        if before_then or pair:
+        named = clauses[j - 1][0] if j > 0 and opener == "," else None
+        if (before_then and bare_id and named is not None and len(named.mentions) == 1
+                and named.locator.empty and not named.linker):
+            named.instr = True  # "the small pin, number five, then ...": the pin, at #5, first
+        elif before_then or pair:
             c.instr = True
     for c, _ in clauses:
         near_side(c.locator)
