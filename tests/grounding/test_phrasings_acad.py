@@ -130,7 +130,7 @@ def test_a_list_of_places_that_goes_on_with_then_describes() -> None:
 
 
 def test_a_name_and_its_id_before_then_is_the_first_step() -> None:
-    assert steps(SPREAD, "the small circular pin, number two, then the big gear.") == [
+    assert steps(SPREAD, "the small circular pin, number two, then the big gear, number one.") == [
         ("small circular pin", 2), ("big gear", 1)]
 
 
