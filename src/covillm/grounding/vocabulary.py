@@ -229,6 +229,9 @@ HYPHEN_WORDS = (
     (r"\btop[- ]most\b", "topmost"), (r"\bbottom[- ]most\b", "bottommost"),
     (r"\bleft[- ]hand\b", "lefthand"), (r"\bright[- ]hand\b", "righthand"),
     (r"\bup[- ]?top\b", "top"),
+    (r"\b(?:take|have|get) a (?:quick |closer |good )?look\b", "look"),  # seeing, no step
+    (r"\brow (?:along|at|across|on) the (top|bottom|back|front|near|far)\b", r"\1 row"),
+    (r"\bcolumn (?:along|at|down|on|up) the (left|right)\b", r"\1 column"),
 )
 
 
