@@ -70,7 +70,13 @@ def object_it(tokens: list[str]) -> bool:
     """Whether "it" is the object after the clause's last part noun ("... put it"), not "it is"."""
     last = max((i for i, t in enumerate(tokens) if t in NOUNS), default=-1)
     return any(t == "it" and (i + 1 == len(tokens) or tokens[i + 1] not in LINKERS)
+               and tokens[i - 1] not in _ANCHORING
                for i, t in enumerate(tokens) if i > last >= 0)
+
+
+_ANCHORING = frozenset({"near", "leftof", "rightof", "above", "below", "opposite", "behind",
+                        "between", "of", "beside", "from", "to", "under", "over"})
+"""Words after which "it" is a relation's anchor ("near it on the right"), not an object."""
 
 
 def bare_step(tokens: list[str], nxt: tuple[Clause, str] | None) -> bool:

@@ -25,8 +25,11 @@ FILLERS = frozenset({"uh", "um", "uhm", "umm", "hmm", "er", "erm", "ah", "eh", "
 
 FILLER_PHRASES: tuple[tuple[str, ...], ...] = (("i", "think"), ("i", "guess"), ("you", "know"),
                                                ("kind", "of"), ("sort", "of"),
-                                               ("is", "that", "right"), ("let", "us", "see"))
-"""Hedges said between commas ("a medium rectangular pin I think, ...")."""
+                                               ("is", "that", "right"), ("let", "us", "see"),
+                                               ("nothing", "else"), ("nothing", "other"),
+                                               ("nothing", "more"))
+"""Hedges said before a pause ("a medium rectangular pin I think, ..."), and the emphasis of an
+"only" ("just that one, nothing else")."""
 
 EDITS = frozenset({"no", "sorry", "wait", "oops", "i", "mean", "rather", "not", "that", "one"})
 """Words of an interregnum; it must hold one of :data:`STRONG`."""

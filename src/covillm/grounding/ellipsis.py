@@ -168,3 +168,26 @@ def _two_names(tokens: list[str], i: int) -> tuple[tuple[list[str], list[str]], 
     if not (set(a) & NOUNS and set(b) & NOUNS):
         return None
     return (a, b), b_end
+
+
+def postnominal(tokens: list[str]) -> list[str]:
+    """ "the gear medium is second", "the pin square medium": a size or shape said after the
+    noun (as in French or Spanish) moves before it, when the noun had none before it and no other
+    part's name follows (``the medium gear is second``, ``the medium square pin``)."""
+    out: list[str] = []
+    i = 0
+    while i < len(tokens):
+        t = tokens[i]
+        j = i + 1
+        while j < len(tokens) and j - i <= 2 and tokens[j] in SIZES | SHAPES:
+            j += 1
+        after = tokens[j] if j < len(tokens) else ""
+        if (t in NOUNS and j > i + 1 and (not out or out[-1] not in SIZES | SHAPES)
+                and after not in NOUNS | SIZES | {"one", "ones"}):
+            mods = tokens[i + 1:j]
+            out.extend([*(m for m in mods if m in SIZES), *(m for m in mods if m in SHAPES), t])
+            i = j
+            continue
+        out.append(t)
+        i += 1
+    return out

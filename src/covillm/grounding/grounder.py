@@ -31,6 +31,7 @@ from covillm.grounding.ellipsis import (
     complete_kinds,
     distribute_pairs,
     names_a_group,
+    postnominal,
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
@@ -80,7 +81,7 @@ class Grounder(Instructing):
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
         tokens = list_markers(counting_scope(complete_kinds(distribute_pairs(
-            fluent(tokenize(message, self.vocab))))))
+            postnominal(fluent(tokenize(message, self.vocab)))))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main

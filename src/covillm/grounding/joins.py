@@ -87,7 +87,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             # (not "then the big gear which is in the top left corner")
             c.instr = False
         # "Just that, please.": an instruction for the part just named
-        words = [t for t in c.tokens if t not in ("please", "one", "part", "nothing", "else")]
+        words = [t for t in c.tokens if t not in ("please", "one", "part")]
         if (words and set(words) <= _JUST_THAT and set(words) & {"just", "only"}
                 and set(words) & {"that", "this", "it"}):
             c.instr = True

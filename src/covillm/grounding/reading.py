@@ -347,6 +347,8 @@ class Reading(Ordering):
                 if len(items) == n_items and any(t in GENERIC for t in c.tokens) and not (
                         ORDER_REST.search(" ".join(c.tokens))):
                     unparsed.append(" ".join(c.tokens))  # "... and the other one"
+                if pending_first is c and len(items) > n_items:
+                    pending_first = None  # "assemble it first": the step is its own item's
                 if pending_first is not None and pending_first is not c and items:
                     # "First, the gear": the marker applies to the next item
                     last = items[-1][0]

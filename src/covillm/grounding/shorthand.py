@@ -38,7 +38,8 @@ _ID = re.compile(r"id\d+|\d")
 _SIDES = frozenset(s.value for s in Side)
 _ENDS = frozenset({".", ";", "!", "?", "\n"})
 _ORDER_WORDS = frozenset({"order", "sequence", "then"})
-_VERBS = frozenset({"do", "install", "assemble", "insert", "put", "start", "begin", "with"})
+_VERBS = frozenset({"do", "install", "assemble", "insert", "put", "start", "begin", "with", "be",
+                    "last", "finally", "lastly", "first", "next"})
 _POSITIONS = frozenset({"first", "last", "next", "second", "third"})
 
 

@@ -1,0 +1,46 @@
+"""Phrasings left over from sets V (a supervisor at length) and W (English as a second language),
+each a general rule with a layout of its own here."""
+
+from __future__ import annotations
+
+from covillm.grounding.ellipsis import postnominal
+from tests.grounding.grounding_helpers import scene, steps
+
+ROW = scene((1, "big gear", 120, 240), (2, "small circular pin", 320, 230),
+            (3, "medium rectangular pin", 500, 245))
+DIAG = scene((1, "small circular pin", 100, 80), (2, "medium gear", 250, 200),
+             (3, "big circular pin", 400, 320), (4, "small rectangular pin", 550, 420))
+
+
+def test_a_size_or_shape_said_after_the_noun() -> None:
+    def moved(text: str) -> str:
+        return " ".join(postnominal(text.split(" ")))
+
+    assert moved("the gear medium is second") == "the medium gear is second"
+    assert moved("the pin rectangular medium") == "the medium rectangular pin"
+    # two names in a row are not one
+    assert moved("small gear medium pin") == "small gear medium pin"
+    assert steps(DIAG, "The gear medium is second from the left side. Put it first, then the "
+                       "pin circular big, right of it.") == [
+        ("medium gear", 2), ("big circular pin", 3)]
+
+
+def test_it_first_is_its_own_step_not_the_next_items() -> None:
+    assert steps(ROW, "The medium rectangular pin is at the right. Assemble it first, then the "
+                      "big gear which lies at the left.") == [
+        ("medium rectangular pin", 3), ("big gear", 1)]
+
+
+def test_it_after_a_relation_word_is_an_anchor_not_an_object() -> None:
+    assert steps(DIAG, "The medium gear is second from the left. Put it first, after it the big "
+                       "circular pin which is next to it on the right.") == [
+        ("medium gear", 2), ("big circular pin", 3)]
+
+
+def test_a_look_at_a_row_is_no_step() -> None:
+    row = scene((1, "medium circular pin", 80, 100), (2, "big gear", 200, 110),
+                (3, "small rectangular pin", 320, 95), (4, "medium gear", 440, 105))
+    assert steps(row, "Take a look at the row along the top of the picture. The second one from "
+                      "the left is the big gear and the rightmost one is the medium gear. "
+                      "Assemble them in the order I described them.") == [
+        ("big gear", 2), ("medium gear", 4)]
