@@ -44,3 +44,18 @@ def test_a_look_at_a_row_is_no_step() -> None:
                       "the left is the big gear and the rightmost one is the medium gear. "
                       "Assemble them in the order I described them.") == [
         ("big gear", 2), ("medium gear", 4)]
+
+
+def test_a_work_orders_destination_and_what_stays_on_the_table() -> None:
+    sc = scene((1, "big gear", 120, 240), (2, "small circular pin", 260, 235),
+               (3, "medium rectangular pin", 400, 245), (4, "medium gear", 530, 240))
+    # "install on the big gear": the step's own part goes there; the gear is no second item
+    assert steps(sc, "Step 1: #1 is the big gear. Place it first.\nStep 2: #2 is the small "
+                     "circular pin. Install on the big gear.") == [
+        ("big gear", 1), ("small circular pin", 2)]
+    assert steps(sc, "#4 is the medium gear, #3 the medium rectangular pin. Gear first, then the "
+                     "pin. Note: the other pins stay on the table.") == [
+        ("medium gear", 4), ("medium rectangular pin", 3)]
+    assert steps(sc, "#4 is the medium gear, #2 the small circular pin. Pin first, then the "
+                     "gear. Leave the other two.") == [
+        ("small circular pin", 2), ("medium gear", 4)]

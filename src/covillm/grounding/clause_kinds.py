@@ -54,13 +54,17 @@ _NEED = {"need", "needed", "want", "wanted", "required", "necessary", "use", "us
 
 
 _CHECKS = frozenset({"verify", "check", "confirm", "inspect", "ensure"})
+_WHERE = frozenset({"on", "in", "there", "where", "here", "untouched"})
 
 
 def dismissal(tokens: list[str]) -> bool:
-    """ "The other two are not needed", "the rest you don't need", "Verify seating": says
-    nothing to plan."""
+    """ "The other two are not needed", "the rest you don't need", "Verify seating", "the pins
+    stay on the table": says nothing to plan."""
     if tokens and tokens[0] in _CHECKS and not set(tokens) & NOUNS:
         return True
+    if any(t in ("stay", "stays") or (t in ("remain", "remains") and nxt in _WHERE)
+           for t, nxt in zip(tokens, [*tokens[1:], ""], strict=True)):
+        return True  # "the pins stay on the table for the next shift"
     return any(t in ("not", "don't", "dont", "no", "never") for t in tokens) and any(
         t in _NEED for t in tokens) and not any(t in ("assemble", "install", "insert", "put")
                                                 for t in tokens)

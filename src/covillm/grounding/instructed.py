@@ -184,8 +184,8 @@ class Instructing(Reading, Resolving):
                 elif isinstance(m.noun, PluralNoun) or name is None:
                     # "everything except the pins": every named part of that kind
                     out.update(d for n, d in assign.items() if self._fits(m, n))
-            if c.mentions or c.locator.empty:
-                continue
+            if c.mentions or c.locator.empty or c.locator.remaining:
+                continue  # "leave the other two": the parts no words named, never planned
             count = next((NUMBER_WORDS[t] for t in c.tokens if t in NUMBER_WORDS), None)
             loc = c.locator
             if count is not None and loc.relation is None and loc.id is None and (

@@ -32,6 +32,7 @@ from covillm.grounding.vocabulary import (
     SIZE_WORDS,
     SUPERLATIVES,
     TOKEN,
+    VERBS,
     Comparative,
     PluralNoun,
     Vocabulary,
@@ -175,6 +176,14 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             # "right in the middle", "right at the back": an intensifier, not the right side
             i += 1
             continue
+        # "install on the big gear": the step's own part goes onto the one named there
+        if (t in VERBS and at(i + 1) in ("on", "onto") and at(i + 2) == "the"
+                and (at(i + 3) in SIZE_WORDS or at(i + 3) in NOUN_WORDS)):
+            out.extend([t, "it"])
+            i += 3
+            while at(i) in SIZE_WORDS or at(i) in SHAPE_WORDS or at(i) in NOUN_WORDS:
+                i += 1
+            continue
         # the board's destinations are not parts: "the big shaft", "its hole"
         if t in SIZE_WORDS and at(i + 1) in DESTINATIONS:
             i += 1
@@ -213,7 +222,9 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += 2
             continue
         if t in ("excluding", "skip", "omit", "exclude", "without") or (
-                t == "but" and at(i - 1) in ("all", "everything", "them")):
+                t == "but" and at(i - 1) in ("all", "everything", "them")) or (
+                t == "leave" and at(i + 1) in ("the", "both", "them", "those", "these", "all")):
+            # "leave the other two": what is left out
             out.append("except")
             i += 1
             continue
