@@ -59,3 +59,12 @@ def test_a_work_orders_destination_and_what_stays_on_the_table() -> None:
     assert steps(sc, "#4 is the medium gear, #2 the small circular pin. Pin first, then the "
                      "gear. Leave the other two.") == [
         ("small circular pin", 2), ("medium gear", 4)]
+
+
+def test_a_presenters_asides() -> None:
+    sc = scene((1, "medium gear", 100, 300), (2, "big circular pin", 230, 290),
+               (3, "big gear", 380, 310), (4, "small rectangular pin", 520, 300))
+    # "all the way on the left" is the leftmost, not "all" parts; "our big gear" is a name
+    assert steps(sc, "Robot, the part all the way on the left is the medium gear, and the bigger "
+                     "gear, the third one from the left, is our big gear. The big one goes in "
+                     "before the medium one.") == [("big gear", 3), ("medium gear", 1)]

@@ -34,10 +34,14 @@ def test_first_with_one_part_asks_what_comes_next() -> None:
     said = ("You'll notice the parts run diagonally from the back right down to the front left. "
             "Robot, the part at the back-right end is the medium circular pin, and the one at the "
             "front-left end is the big rectangular pin. Do the front one first.")
-    assert steps(DIAGONAL, said) is None  # one part read as instructed: "first" promises more
+    # the first sentence describes how the parts lie; the other named part follows
+    assert steps(DIAGONAL, said) == [("big rectangular pin", 4), ("medium circular pin", 1)]
     said = ("The part at the back-right end is the medium circular pin, and the one at the "
             "front-left end is the big rectangular pin. Do the front one first.")
     assert steps(DIAGONAL, said) == [("big rectangular pin", 4), ("medium circular pin", 1)]
+    # one part named and instructed: "first" promises a next step the words do not give
+    assert steps(DIAGONAL, "The one at the front-left end is the big rectangular pin. Do the "
+                           "front one first.") is None
 
 
 ROW4 = scene((1, "big gear", 120, 240), (2, "small circular pin", 260, 235),

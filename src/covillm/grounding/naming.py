@@ -84,7 +84,8 @@ def naming_clauses(words: str, catalog: Catalog) -> Spans:
 
 
 _CARRY_NOTHING = frozenset({"the", "a", "an", "and", "also", "all", "both", "two", "three",
-                            "four", "five", "six", "one", ":"})
+                            "four", "five", "six", "one", ":", "is", "are", "our", "my",
+                            "your", "it", "that", "this"})
 
 
 def only_names(tokens: Sequence[str], assign: Mapping[str, int], vocab: Vocabulary,

@@ -122,8 +122,10 @@ class Reading(Ordering):
                 # "There is a cluster of three on the left and one part by itself on the right.":
                 # how the parts lie, no part's name
                 layout = (c.tokens[0] == "there" and c.tokens[1:2] in (["is"], ["are"])) or (
-                    c.tokens[0] in QUANTIFIERS and c.tokens[1:2] == ["part"])  # "Four parts are
-                # grouped in the middle, and one part is by itself in the corner; that one is X"
+                    c.tokens[0] in QUANTIFIERS and c.tokens[1:2] == ["part"]) or (
+                    c.sort is not None and c.linker and not c.mentions)  # "Four parts are
+                # grouped in the middle, and one part is by itself in the corner; that one is X",
+                # "the parts run diagonally from the back right down to the front left"
             for m in c.mentions:
                 if m.unknown:
                     _, iss = resolve(m)

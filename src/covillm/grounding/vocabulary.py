@@ -99,7 +99,8 @@ VERBS = {
     "need", "like", "please", "followed",
 }
 INTENSIFIERS = {"far", "very", "extreme", "furthest", "farthest", "most", "outermost", "utmost"}
-LINKERS = {"is", "are", "=", ":", "->", "sits", "lies", "located", "positioned", "s", "being",
+LINKERS = {"is", "are", "=", ":", "->", "sits", "lies", "sit", "lie", "run", "runs", "located",
+           "positioned", "s", "being",
            "corresponds", "represents", "means", "was", "'s"}
 COMMON = {
     "the", "a", "an", "it", "its", "one", "ones", "and", "or", "but", "with", "that", "this",
@@ -230,6 +231,7 @@ HYPHEN_WORDS = (
     (r"\bleft[- ]hand\b", "lefthand"), (r"\bright[- ]hand\b", "righthand"),
     (r"\bup[- ]?top\b", "top"),
     (r"\b(?:take|have|get) a (?:quick |closer |good )?look\b", "look"),  # seeing, no step
+    (r"\ball the way (?:over )?(?=(?:on|to|at|in|up|down|back|out)\b)", ""),  # not "all" parts
     (r"\brow (?:along|at|across|on) the (top|bottom|back|front|near|far)\b", r"\1 row"),
     (r"\bcolumn (?:along|at|down|on|up) the (left|right)\b", r"\1 column"),
 )
