@@ -68,3 +68,12 @@ def test_a_presenters_asides() -> None:
     assert steps(sc, "Robot, the part all the way on the left is the medium gear, and the bigger "
                      "gear, the third one from the left, is our big gear. The big one goes in "
                      "before the medium one.") == [("big gear", 3), ("medium gear", 1)]
+
+
+def test_go_ahead_with_one_part_named() -> None:
+    one = scene((1, "big rectangular pin", 300, 250))
+    assert steps(one, "okay uh the part you see is the large rectangular pin",
+                 "yeah go ahead assemble it") == [("big rectangular pin", 1)]
+    assert steps(one, "only 1 part: big rect pin. go") == [("big rectangular pin", 1)]
+    # with nothing named there is nothing to go ahead with
+    assert steps(one, "go ahead") is None

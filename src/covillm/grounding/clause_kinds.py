@@ -104,3 +104,14 @@ def lead_item(order_clauses: list[tuple[Clause, str]], at: int) -> Mention | Non
     if c.instr or c.linker or len(c.mentions) != 1 or c.locator.empty or opener == "then":
         return None
     return c.mentions[0]
+
+
+_GO = frozenset({"it", "that", "this", "ahead", "now", "please", "on", "then", "go", "proceed",
+                 "assemble", "install", "insert", "do", "start", "begin", "build", "mount"})
+
+
+def go_ahead(c: Clause) -> bool:
+    """ "Go.", "Go ahead, assemble it.", "Do it now please": an instruction with no part or
+    place of its own, for the one part the words named."""
+    return c.instr and not c.mentions and c.locator.empty and not c.numbers and bool(
+        c.tokens) and set(c.tokens) <= _GO

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
-from covillm.grounding.clause_kinds import lead_item
+from covillm.grounding.clause_kinds import go_ahead, lead_item
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.disfluency import fluent
 from covillm.grounding.ellipsis import (
@@ -279,6 +279,8 @@ class Grounder(Instructing):
         instructed, repeated = self._instructed(seq, order_clauses, points, by_id, assign, full,
                                                 names_in_items, resolve, issues, facts,
                                                 by_place)
+        if not instructed and len(assign) == 1 and any(go_ahead(c) for c, _ in parsed[-1]):
+            instructed = list(assign)  # "the part you see is X // go ahead, assemble it"
         if REVERSED.search(order_text) and len(instructed) >= 2:
             instructed = instructed[::-1]  # "..., in reverse order"
             ordered = True
