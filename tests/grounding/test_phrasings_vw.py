@@ -77,3 +77,19 @@ def test_go_ahead_with_one_part_named() -> None:
     assert steps(one, "only 1 part: big rect pin. go") == [("big rectangular pin", 1)]
     # with nothing named there is nothing to go ahead with
     assert steps(one, "go ahead") is None
+
+
+def test_starting_at_one_end_lists_the_parts_from_there() -> None:
+    sc = scene((1, "medium rectangular pin", 110, 400), (2, "small gear", 250, 300),
+               (3, "big circular pin", 390, 200), (4, "big gear", 530, 100))
+    text = ("The parts form a diagonal running from the near left to the far right. Starting at "
+            "the near end: medium rectangular pin, small gear, big circular pin, big gear. "
+            "Assemble the two gears, big one first.")
+    assert steps(sc, text) == [("big gear", 4), ("small gear", 2)]
+    # where a turn starts is no listing
+    tri = scene((1, "big gear", 320, 90), (2, "medium circular pin", 150, 380),
+                (3, "small rectangular pin", 500, 390))
+    assert steps(tri, "The big gear is at the top. The medium circular pin is at the bottom left, "
+                      "the small rectangular pin at the bottom right. Assemble all three, "
+                      "counterclockwise starting from the top.") == [
+        ("big gear", 1), ("medium circular pin", 2), ("small rectangular pin", 3)]

@@ -207,7 +207,8 @@ def list_markers(tokens: list[str]) -> list[str]:
     return out
 
 
-_COUNTING = {"counting", "count", "counted", "numbering", "numbered", "going"}
+_COUNTING = {"counting", "count", "counted", "numbering", "numbered", "going", "starting",
+             "beginning"}
 _SIDES = {"left", "right", "top", "bottom"}
 _FILLERS = {"one", "part", "piece"}
 _NOT_BARE = {"from", "row", "column", "to", "in", "on", "at", "biggest", "smallest", "near",
@@ -226,13 +227,17 @@ def counting_scope(tokens: list[str]) -> list[str]:
         if t == "from" and _fronted_side(tokens, i):
             t, i = "counting", i - 1  # "from the right, the second one is ...": counting
         nxt = tokens[i + 1: i + 4]
-        if t in _COUNTING and nxt[:1] == ["from"]:
+        if t in _COUNTING and (nxt[:1] == ["from"] or (nxt[:1] == ["at"] and t in (
+                "starting", "beginning"))):
             rest = nxt[1:] if nxt[1:2] != ["the"] else nxt[2:]
-            if rest and rest[0] in _SIDES:
-                side = rest[0]
-                i += 2 + (nxt[1:2] == ["the"]) + 1
-                if (i + 1 < len(tokens) and tokens[i] == ":" and tokens[i + 1] not in ORDINALS
-                        and tokens[i + 1] != "the"):
+            at = i + 2 + (nxt[1:2] == ["the"]) + 1
+            at += at < len(tokens) and tokens[at] in ("end", "side")  # "at the near end: ..."
+            listing = (at + 1 < len(tokens) and tokens[at] == ":"
+                       and tokens[at + 1] not in ORDINALS and tokens[at + 1] != "the")
+            if rest and rest[0] in _SIDES and (listing or t not in ("starting", "beginning")):
+                # ("counterclockwise starting from the top" is where a turn starts, not a count)
+                side, i = rest[0], at
+                if listing:
                     # "Counting from the left: A, B, C": a listing from that side
                     out += ["from", side, "to", Side(side).opposite.value, ":"]
                     side = None

@@ -99,11 +99,12 @@ VERBS = {
     "need", "like", "please", "followed",
 }
 INTENSIFIERS = {"far", "very", "extreme", "furthest", "farthest", "most", "outermost", "utmost"}
-LINKERS = {"is", "are", "=", ":", "->", "sits", "lies", "sit", "lie", "run", "runs", "located",
-           "positioned", "s", "being",
+LINKERS = {"is", "are", "=", ":", "->", "sits", "lies", "sit", "lie", "run", "runs", "form",
+           "forms", "located", "positioned", "s", "being",
            "corresponds", "represents", "means", "was", "'s"}
 COMMON = {
     "the", "a", "an", "it", "its", "one", "ones", "and", "or", "but", "with", "that", "this",
+    "form", "forms", "formed", "forming",
     "these", "those", "them", "they", "then", "there", "here", "where", "which", "what", "who",
     "can", "could", "you", "we", "i", "me", "my", "be", "been", "should", "would", "will", "let",
     "make", "get", "sure", "okay", "ok", "yes", "not", "on", "in", "at", "of", "to", "from",
