@@ -93,3 +93,12 @@ def test_starting_at_one_end_lists_the_parts_from_there() -> None:
                       "the small rectangular pin at the bottom right. Assemble all three, "
                       "counterclockwise starting from the top.") == [
         ("big gear", 1), ("medium circular pin", 2), ("small rectangular pin", 3)]
+
+
+def test_it_in_a_later_message_is_the_part_named_before() -> None:
+    sc = scene((1, "medium gear", 100, 250), (2, "small rectangular pin", 240, 240),
+               (3, "big circular pin", 390, 255), (4, "small gear", 540, 245))
+    assert steps(sc, "number three is the big round pin",
+                 "and the square pin next to it on the left, that's the small one",
+                 "do the square pin first, then the round one") == [
+        ("small rectangular pin", 2), ("big circular pin", 3)]

@@ -141,7 +141,10 @@ class Reading(Ordering):
             for r in c.locator.refs:
                 if isinstance(r, Mention) and r.is_anaphor:
                     back = 1 if r.noun == "it" else 2
-                    r = seen[-back] if len(seen) >= back else r
+                    if len(seen) >= back:
+                        r = seen[-back]
+                    elif back == 1 and not seen and last_mention is not None:
+                        r = last_mention  # "#3 is the big pin // and the pin left of it ..."
                 elif isinstance(r, Mention) and r.demonstrative:
                     r = self._latest(r, seen)
                 refs_now.append(r)
@@ -176,8 +179,10 @@ class Reading(Ordering):
                     c.mentions = [c.mentions[1]]
             # "the gear is top left, it's the medium one": more words for the part just named;
             # "then the gear above it, which is medium": for the clause's own part
-            named = (prev_clause.mentions[-1] if c.tokens[0] == "which" and prev_clause
-                     is not None and prev_clause.mentions else last_mention)
+            # "the square pin next to it on the left, that's the small one": the pin, not "it"
+            anaphor = last_mention is not None and last_mention.is_anaphor
+            named = (prev_clause.mentions[-1] if prev_clause is not None and prev_clause.mentions
+                     and (c.tokens[0] == "which" or anaphor) else last_mention)
             if (c.tokens[0] in ("it", "that", "this", "which") and c.linker and c.locator.empty
                     and len(c.mentions) == 1 and named is not None):
                 last_mention = named
