@@ -70,3 +70,22 @@ def test_spelled_numbers_between_order_marks_are_ids() -> None:
     # a count in an order is not an id
     assert "id2" not in _tokens("order: two gears, then the pin")
     assert "id1" not in _tokens("then the big one, then the small one")
+
+
+def test_ids_alone_or_after_a_verb_are_an_order() -> None:
+    sc = scene((1, "medium gear", 320, 90), (2, "small rectangular pin", 180, 350),
+               (3, "big circular pin", 460, 350))
+    names = ("Top of the triangle, #1, is the medium gear. Bottom two: left #2 small square pin, "
+             "right #3 big round pin.")
+    assert steps(sc, names + " 1, 2, 3.") == [
+        ("medium gear", 1), ("small rectangular pin", 2), ("big circular pin", 3)]
+    assert steps(sc, names + " Build 3, 1, 2.") == [
+        ("big circular pin", 3), ("medium gear", 1), ("small rectangular pin", 2)]
+
+
+def test_a_placed_name_then_its_id_must_agree() -> None:
+    sc = scene((1, "medium circular pin", 200, 200), (2, "big gear", 300, 210),
+               (3, "small gear", 250, 300))
+    assert steps(sc, "Biggest thing on the table is the big gear, #2. Assemble it.") == [
+        ("big gear", 2)]
+    assert steps(sc, "Biggest thing on the table is the big gear, #1. Assemble it.") is None

@@ -110,6 +110,15 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             nxt.locator = c.locator
             listed.add(id(c))
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
+        # "the biggest thing on the table is the big gear, #2": a placed name, then its id (which
+        # must agree with the place)
+        if (nopener == "," and len(c.mentions) == 1 and not c.locator.empty
+                and c.locator.id is None and not c.asides and not nxt.mentions
+                and len(nxt.tokens) == 1 and nxt.locator.id is not None and not nxt.instr
+                and id(nxt) not in listed and id(c) not in listed):
+            c.locator = c.locator.refined_by(nxt.locator)
+            listed.add(id(nxt))
+    for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "the small round pin, top right": a name, then its place in a clause of its own
         if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
                 and not nxt.mentions and not nxt.locator.empty and not nxt.instr

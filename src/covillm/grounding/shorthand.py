@@ -68,7 +68,10 @@ def _sentence(t: list[str], a: int, b: int) -> None:
         if ordering:
             t[i] = "then"
     said = set(t[a:b])
-    if not said & _ORDER_WORDS:
+    if said <= {",", "then", "and"} | {str(n) for n in range(1, 10)} and len(said) > 1:
+        for i in range(a, b):  # "1, 2, 3." alone: the ids in turn
+            t[i] = "then" if t[i] == "," else t[i]
+    elif not said & (_ORDER_WORDS | _VERBS | {"build"}):
         return
     numbers = [i for i in range(a, b) if (t[i].isdigit() and len(t[i]) == 1)
                or NUMBER_WORDS.get(t[i], 10) < 10]
