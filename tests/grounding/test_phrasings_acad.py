@@ -141,3 +141,13 @@ def test_the_whole_order_said_again_is_no_conflict() -> None:
     # a part said twice in a different order still asks
     assert steps(SPREAD, "top left there's the small gear and to the right of it the big "
                          "rectangular pin. pin then gear then pin.") is None
+
+
+def test_an_id_in_brackets_after_an_anchor_is_the_anchors() -> None:
+    sc = scene((1, "big gear", 100, 410), (2, "medium rectangular pin", 240, 300),
+               (3, "small circular pin", 380, 190), (4, "big circular pin", 520, 80))
+    text = ("#2 is the medium rectangular pin, the one next to the big gear (#1). The big gear "
+            "must come after the pin.")
+    assert steps(sc, text) == [("medium rectangular pin", 2), ("big gear", 1)]
+    # the place said again must agree with the id
+    assert steps(sc, text.replace("#2 is", "#3 is")) is None

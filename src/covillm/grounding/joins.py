@@ -111,12 +111,17 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             listed.add(id(c))
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "the biggest thing on the table is the big gear, #2": a placed name, then its id (which
-        # must agree with the place)
-        if (nopener == "," and len(c.mentions) == 1 and not c.locator.empty
-                and c.locator.id is None and not c.asides and not nxt.mentions
-                and len(nxt.tokens) == 1 and nxt.locator.id is not None and not nxt.instr
+        # must agree with the place); "#2 is X, the one next to the big gear": the other way
+        id_after = len(nxt.tokens) == 1 and nxt.locator.id is not None and c.locator.id is None
+        # "#2 is the medium pin, the one next to the big gear": its place again, to agree
+        place_after = (nxt.tokens[:2] in (["the", "one"], ["the", "part"])
+                       and c.locator.id is not None and not nxt.locator.empty
+                       and nxt.locator.id is None and not nxt.linker)
+        if (nopener == "," and len(c.mentions) == 1 and not c.locator.empty and not c.asides
+                and not nxt.mentions and (id_after or place_after) and not nxt.instr
                 and id(nxt) not in listed and id(c) not in listed):
             c.locator = c.locator.refined_by(nxt.locator)
+            c.asides = [*c.asides, *nxt.asides]  # "(#1)" said of the anchor there
             listed.add(id(nxt))
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "the small round pin, top right": a name, then its place in a clause of its own

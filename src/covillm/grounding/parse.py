@@ -289,6 +289,9 @@ class ClauseParser(MentionReader):
         inner = ClauseParser(self.t[self.i + 1:j]).parse()
         self.i = j + 1
         target = self.mentions[-1] if self.mentions else None
+        if (self.last is not None and self.last is not target and not self.last.is_anaphor
+                and self.last.noun is not None and not self.last.unknown):
+            target = self.last  # "the one next to the big gear (#1)": the gear's id
         said_again = (target is not None and len(inner.mentions) == 1
                       and inner.mentions[0].size is None
                       and inner.mentions[0].noun in (target.noun, "*"))
