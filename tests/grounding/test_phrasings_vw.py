@@ -102,3 +102,18 @@ def test_it_in_a_later_message_is_the_part_named_before() -> None:
                  "and the square pin next to it on the left, that's the small one",
                  "do the square pin first, then the round one") == [
         ("small rectangular pin", 2), ("big circular pin", 3)]
+
+
+def test_furthest_down_is_the_lowest_and_a_turn_may_start_without_from() -> None:
+    sc = scene((1, "big gear", 320, 240), (2, "small circular pin", 120, 100),
+               (3, "small rectangular pin", 520, 110), (4, "medium circular pin", 330, 430))
+    assert steps(sc, "The part furthest down is the medium circular pin. The big gear is right "
+                     "above it. Assemble the pin after the gear.") == [
+        ("big gear", 1), ("medium circular pin", 4)]
+    sq = scene((1, "big gear", 150, 130), (2, "small circular pin", 480, 90),
+               (3, "medium circular pin", 130, 400), (4, "big rectangular pin", 500, 410))
+    assert steps(sq, "The big gear is top left, the small circular pin top right, the medium "
+                     "circular pin bottom left and the big rectangular pin bottom right. Assemble "
+                     "all four clockwise starting top left.") == [
+        ("big gear", 1), ("small circular pin", 2), ("big rectangular pin", 4),
+        ("medium circular pin", 3)]

@@ -64,9 +64,8 @@ BY_SIZE = re.compile(r"\b(?:(?:in )?order of size|by size|sorted by size|accordi
 """An order by size whose direction still has to be said ("biggest first")."""
 _CIRCULAR = re.compile(r"\b(clockwise|counterclockwise|anticlockwise|counter clockwise"
                        r"|anti clockwise)\b")
-_CIRCLE_START = re.compile(r"\b(?:from|at|with) (?:the )?(top|bottom|left|right)(?: (left|right))?")
-
-
+_CIRCLE_START = re.compile(r"\b(?:from|at|with|starting|beginning) (?:the )?(top|bottom|left|right)"
+                           r"(?: (left|right))?")
 
 def sort_key(start: str) -> Callable[[spatial.Point], float]:
     """The key that sorts parts from ``start`` onwards: a side ("left": ``u`` ascending) or a

@@ -233,6 +233,8 @@ HYPHEN_WORDS = (
     (r"\bup[- ]?top\b", "top"),
     (r"\b(?:take|have|get) a (?:quick |closer |good )?look\b", "look"),  # seeing, no step
     (r"\ball the way (?:over )?(?=(?:on|to|at|in|up|down|back|out)\b)", ""),  # not "all" parts
+    (r"\b(?:furthest|farthest|furthermost|lowest|most) down\b", "bottommost"),
+    (r"\b(?:furthest|farthest|furthermost|highest|most) up\b", "topmost"),
     (r"\brow (?:along|at|across|on) the (top|bottom|back|front|near|far)\b", r"\1 row"),
     (r"\bcolumn (?:along|at|down|on|up) the (left|right)\b", r"\1 column"),
 )
