@@ -38,3 +38,16 @@ def test_a_transcript_grounds_like_the_written_words() -> None:
     assert steps(sc, "number to is the medium rectangular pin and number three is the small "
                      "circular pin do three first then to") == [
         ("small circular pin", 3), ("medium rectangular pin", 2)]
+
+
+def test_their_before_a_state_is_theyre() -> None:
+    assert _h("the gears their both on the table") == "the gears they are both on the table"
+    assert _h("their places") == "their places"
+
+
+def test_side_one_items_run_on_in_a_transcript() -> None:
+    sc = scene((1, "big gear", 100, 380), (2, "medium circular pin", 220, 90),
+               (3, "medium rectangular pin", 380, 100), (4, "small gear", 540, 380))
+    assert steps(sc, "the to pens at the back left one medium circular pin write one medium "
+                     "rectangular pin write one first") == [
+        ("medium rectangular pin", 3), ("medium circular pin", 2)]

@@ -12,7 +12,8 @@ on the raw words, before any other step:
   ("the part to the left"); before a plural part noun; at the end of an order ("do three first
   then to");
 - "two" before "me" or between two sides ("closest two me", "from left two right") is "to";
-- apostrophes a transcript leaves out ("thats", "theres", "theyre") are read as the two words.
+- apostrophes a transcript leaves out ("thats", "theres", "theyre") are read as the two words,
+  and "their" before "both", "all", "on" ... is "they're".
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ _PLURALS = frozenset({"pins", "pens", "gears", "parts", "pegs", "ones", "of"})
 _ORDER_END = frozenset({"then", "and", "first", "last", "next"})
 _SIDES = frozenset({"left", "right", "write", "top", "bottom", "front", "back"})
 _ENDS = frozenset({".", ",", ";", "!", "?"})
+_STATE = frozenset({"both", "all", "on", "in", "at", "next", "over"})
+"""Words after which "their" / "there" is "they're" ("their both on the table")."""
 _PREPOSITION_FOLLOWS = frozenset({"the", "a", "an", "its", "it", "me", "us", "them", "that",
                                   "this", "each", "both", *_SIDES})
 """Words after which "to" / "for" stays a preposition ("the part to the left")."""
@@ -57,6 +60,8 @@ def heard(words: list[str]) -> list[str]:
             out.append(NUMBERS_HEARD[w])
         elif w == "two" and (nxt in ("me", "us") or (prev in _SIDES and nxt in _SIDES)):
             out.append("to")
+        elif w in ("their", "there") and nxt in _STATE:
+            out.extend(["they", "are"])  # "the gears their both on the table"
         else:
             out.append(w)
     return out

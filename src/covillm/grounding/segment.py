@@ -129,6 +129,9 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     if not set(cur) & _NOUN:
         return False
     at = [*tokens[i:i + 4], "", "", ""]
+    if (at[0] in _PLACES and at[1] == "one" and at[2] in _NAME_WORDS and i > 0
+            and tokens[i - 1] not in ("the", "this", "that")):
+        return True  # "the two pins at the back | left one medium circular pin | right one ..."
     if at[0] == "the" and at[1] in _PLACES and at[2] in ("one", "part") and at[3] in LINKERS:
         return True  # "the two gears in the middle | the left one is the medium gear ..."
     if at[0] in ("just", "only") and at[1] in ("that", "this", "it", "those", "these"):
