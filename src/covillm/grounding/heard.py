@@ -56,7 +56,7 @@ def heard(words: list[str]) -> list[str]:
         elif w in NUMBERS_HEARD and (
                 prev == "number" or nxt in _PLURALS
                 or (prev in _BEFORE_NUMBER and nxt not in _PREPOSITION_FOLLOWS)
-                or (prev in _ORDER_END and nxt in _ENDS)):
+                or (prev in _ORDER_END and nxt in _ENDS and w != "too")):  # "last too": also
             out.append(NUMBERS_HEARD[w])
         elif w == "two" and (nxt in ("me", "us") or (prev in _SIDES and nxt in _SIDES)):
             out.append("to")

@@ -63,6 +63,13 @@ class Clause:
     # named just before the clause
 
 
+_PLACE_NOUNS = frozenset({"edge", "side", "corner", "end", "half", "quadrant", "area", "region",
+                          "zone", "sector"})
+"""Nouns of a place: the word before one names where, and an unknown one is a place unread."""
+_NOT_PLACE = frozenset({"same", "other", "opposite", "one", "far", "near", "whole", "entire",
+                        "two", "three", "four", "both", "very"})
+
+
 class ClauseParser(MentionReader):
     """Reads one clause left to right (see the module docstring)."""
 
@@ -201,6 +208,9 @@ class ClauseParser(MentionReader):
                 self.linker = True
                 self.i += 1
             else:
+                if (self.at(1) in _PLACE_NOUNS and self.at(-1) in ("the", "a") and t.isalpha()
+                        and t not in _NOT_PLACE):
+                    self.unknown.append(f"the {t} {self.at(1)}")  # "on the west edge": unread
                 self.i += 1
         loc.rank_within_side()
         return Clause(self.t, self.mentions, self.loc, self.instr, self.linker, self.position,

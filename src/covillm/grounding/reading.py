@@ -19,7 +19,7 @@ from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.groups import along, group_count, group_line, group_scope, side_scope
 from covillm.grounding.joins import join_clauses
-from covillm.grounding.language import Clustered, Mention, Remaining
+from covillm.grounding.language import Clustered, Extreme, Mention, Remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NOUNS
 from covillm.grounding.order import (
@@ -31,9 +31,12 @@ from covillm.grounding.order import (
     Ordering,
 )
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
-from covillm.grounding.resolve import Fact, Resolver
+from covillm.grounding.resolve import Fact, Resolver, pick_ids
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import Comparative, PluralNoun, Vocabulary
+
+_REGION_WORDS = frozenset({"half", "halves", "quadrant", "area", "region", "sector", "zone"})
+"""Words that make two sides one region ("on the right side, lower half"), not two extremes."""
 
 
 class Reading(Ordering):
@@ -41,6 +44,7 @@ class Reading(Ordering):
 
     vocab: Vocabulary
     tol: float
+    margin: float
     _names: set[str]
     _attrs: dict[str, tuple[str, str | None, str]]
 
@@ -76,6 +80,21 @@ class Reading(Ordering):
             return None, Issue(IssueCode.AMBIGUOUS_REFERENCE,
                                f"The {a} and the {b} are the same size. Which one do you mean?")
         return (a if m.size == "small" else b), None
+
+    def _two_extremes(self, a: Locator, b: Locator, points: list[spatial.Point]) -> Issue | None:
+        """ "The one farthest from me, on the west edge": two extremes said of one part must
+        pick the same part when each picks one (a corner is read only when one of them ties)."""
+        sa, sb = a.selectors, b.selectors
+        if not (len(sa) == len(sb) == 1 and isinstance(sa[0], Extreme)
+                and isinstance(sb[0], Extreme) and sa[0].side.axis != sb[0].side.axis):
+            return None
+        ia = pick_ids(sa[0], points, self.tol, self.margin)
+        ib = pick_ids(sb[0], points, self.tol, self.margin)
+        if len(ia) == 1 and len(ib) == 1 and ia != ib:
+            return Issue(IssueCode.CONTRADICTION,
+                         f"'{a.text}' is part {ia[0]}, but '{b.text}' is part {ib[0]}. Which part "
+                         "do you mean?")
+        return None
 
     def _latest(self, m: Mention, seen: list[Mention]) -> Mention:
         """ "that pin": the part named last that ``m`` fits (``m`` itself when none does)."""
@@ -132,6 +151,11 @@ class Reading(Ordering):
                     if iss:
                         issues.append(iss)
             for w in c.unknown_words:
+                if w.startswith("the "):  # "on the west edge": a place not read
+                    issues.append(Issue(IssueCode.UNPARSED, f"I do not know where '{w}' is. Could "
+                                        "you say it another way (for example 'the leftmost "
+                                        "part')?", blocking=False))
+                    continue
                 rel = w in REL_TEXT.values()
                 issues.append(Issue(
                     IssueCode.UNPARSED if rel else IssueCode.UNKNOWN_PART,
@@ -275,6 +299,11 @@ class Reading(Ordering):
             elif (located and not c.mentions and not instr and opener == "," and facts
                   and facts[-1].msg == k and facts[-1].locator is prev_locator
                   and c.locator.relation is None and c.locator.id is None):
+                split = (None if {*c.tokens, *(prev_clause.tokens if prev_clause else [])}
+                         & _REGION_WORDS else
+                         self._two_extremes(facts[-1].locator, c.locator, points))
+                if split is not None:  # "the one farthest from me, over on the west edge"
+                    issues.append(split)
                 facts[-1].locator = facts[-1].locator.refined_by(c.locator)  # "top, in the middle"
             elif located and not c.mentions and not instr and not layout:
                 bare.append((k, c.locator))

@@ -222,7 +222,7 @@ class Resolving:
                 cands = [p for p in cands if p.id not in taken]
                 constrained = True
         if other is None and pick is not None:
-            other = _pick(pick, cands, self.tol, self.margin, self.centre)
+            other = pick_ids(pick, cands, self.tol, self.margin, self.centre)
         elif other is None and constrained:
             other = [p.id for p in cands]
         if by_id_ids is not None:
@@ -274,7 +274,7 @@ def line_of(points: list[spatial.Point], sel: RowMember) -> list[spatial.Point] 
     return groups[len(groups) // 2] if len(groups) % 2 == 1 else None
 
 
-def _pick(sel: Selector, cands: list[spatial.Point], tol: float, margin: float,
+def pick_ids(sel: Selector, cands: list[spatial.Point], tol: float, margin: float,
           centre: tuple[float, float] | None = None) -> list[int]:
     """The ids one pick selects among ``cands`` (see :mod:`covillm.grounding.spatial`)."""
     if isinstance(sel, Region) and sel.picture and centre is not None:

@@ -77,6 +77,10 @@ DIR_WORDS = {
     # shorthand: "gear on L", "btm row", "lft to rt"
     "l": "left", "lft": "left", "r": "right", "rt": "right", "rgt": "right", "btm": "bottom",
     "bot": "bottom", "bttm": "bottom", "ctr": "middle", "cntr": "middle",
+    # a map's compass on the picture: north is the top edge
+    "north": "top", "northern": "top", "south": "bottom", "southern": "bottom",
+    "west": "left", "western": "left", "east": "right", "eastern": "right",
+    "northernmost": "top", "southernmost": "bottom", "westernmost": "left", "easternmost": "right",
 }
 SUPERLATIVES = {"biggest": "biggest", "largest": "biggest", "smallest": "smallest",
                 "tiniest": "smallest"}
@@ -233,6 +237,7 @@ HYPHEN_WORDS = (
     (r"\bup[- ]?top\b", "top"),
     (r"\b(?:take|have|get) a (?:quick |closer |good )?look\b", "look"),  # seeing, no step
     (r"\ball the way (?:over )?(?=(?:on|to|at|in|up|down|back|out)\b)", ""),  # not "all" parts
+    (r"\bnorth[- ]?(east|west)\b", r"top \1"), (r"\bsouth[- ]?(east|west)\b", r"bottom \1"),
     (r"\b(?:furthest|farthest|furthermost|lowest|most) down\b", "bottommost"),
     (r"\b(?:furthest|farthest|furthermost|highest|most) up\b", "topmost"),
     (r"\brow (?:along|at|across|on) the (top|bottom|back|front|near|far)\b", r"\1 row"),
