@@ -291,7 +291,11 @@ def test_an_instruction_that_opens_with_then_asks_what_comes_first() -> None:
 
     sc = scene((2, "small gear", 200, 150), (3, "medium circular pin", 560, 140),
                (1, "big gear", 380, 300))
+    # a bare item (a name and its place) before "then" is the first step
     said = "The small gear, the leftmost part; then the medium circular pin, rightmost."
+    assert steps(sc, said) == [("small gear", 2), ("medium circular pin", 3)]
+    # a statement before "then" does not say what comes first
+    said = "The small gear is the leftmost part; then the medium circular pin, rightmost."
     assert steps(sc, said) is None
     assert steps(sc, "The small gear is the leftmost part. Assemble it, then the medium "
                      "circular pin, the rightmost.") == [("small gear", 2),

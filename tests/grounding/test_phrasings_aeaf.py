@@ -30,3 +30,28 @@ def test_two_extremes_that_pick_two_parts_ask() -> None:
 def test_a_place_word_not_known_is_asked_not_dropped() -> None:
     assert steps(FIVE, "The big gear is the rightmost part, on the starboard edge. Assemble "
                        "it.") is None
+
+
+ROW5 = scene((1, "big gear", 120, 300), (2, "small circular pin", 260, 310),
+             (3, "medium gear", 400, 290), (4, "big circular pin", 540, 300),
+             (5, "small rectangular pin", 330, 120))
+
+
+def test_radio_procedure_words_carry_nothing() -> None:
+    from covillm.grounding.disfluency import without_prowords
+
+    assert without_prowords(["far", "right", ".", "over", "."]) == ["far", "right", "."]
+    assert without_prowords(["the", "one", "over", "there"]) == ["the", "one", "over", "there"]
+    assert steps(ROW5, "three parts. front row. big gear first, far left. medium gear next, "
+                       "third from left. big circular pin last, far right. over.") == [
+        ("big gear", 1), ("medium gear", 3), ("big circular pin", 4)]
+
+
+def test_an_order_said_over_three_messages_that_each_go_on() -> None:
+    t = scene((1, "medium gear", 100, 240), (2, "small rectangular pin", 320, 230),
+              (3, "big gear", 540, 240), (4, "big circular pin", 320, 420),
+              (5, "small gear", 320, 60))
+    assert steps(t, "copy. start with the big circular pin, bottom center. over.",
+                 "then the top center one, small gear. over.",
+                 "then the pin in the middle, small rectangular pin. out.") == [
+        ("big circular pin", 4), ("small gear", 5), ("small rectangular pin", 2)]

@@ -101,6 +101,8 @@ def lead_item(order_clauses: list[tuple[Clause, str]], at: int) -> Mention | Non
     if at <= 0:
         return None
     c, opener = order_clauses[at - 1]
+    if at >= 2 and not c.mentions and not c.locator.empty and opener == ",":
+        c, opener = order_clauses[at - 2]  # "small gear, far left. then ...": the place's item
     if c.instr or c.linker or len(c.mentions) != 1 or c.locator.empty or opener == "then":
         return None
     return c.mentions[0]

@@ -5,7 +5,8 @@ repair*) is ``A , EDIT , B``: a phrase ``A``, editing words (``no``, ``sorry``, 
 mean``) and the phrase ``B`` said instead of it. Read here, on canonical tokens:
 
 - fillers (:data:`FILLERS`: "uh", "um", "yeah"; "I think", "is that right" before a pause)
-  carry nothing;
+  and radio procedure words said as a clause (:data:`PROWORDS`: "over.", "copy, ...") carry
+  nothing;
 - a repair: when ``A`` and ``B`` are *parallel* (``A`` is short, states nothing — no "is" —,
   and names no part word that ``B`` does not), ``A`` and the editing words go
   ("the left gear, no, sorry, the right gear" → "the right gear"); a correction that keeps a
@@ -115,3 +116,25 @@ def _overlap(a: list[str], b: list[str]) -> int:
         if a[-k:] == b[:k] and set(b[:k]) <= _NAME:
             return k
     return 0
+
+
+PROWORDS = frozenset({"over", "out", "roger", "copy", "copied", "wilco", "affirmative", "ack"})
+"""Radio procedure words ("... far right. over."): a whole clause of them carries nothing."""
+
+
+def without_prowords(words: list[str]) -> list[str]:
+    """Raw ``words`` without the clauses made only of :data:`PROWORDS` ("over.", "over and out",
+    "copy, the far one is ..."); read before "over" can become "above"."""
+    out: list[str] = []
+    i = 0
+    while i < len(words):
+        j = i
+        while j < len(words) and (words[j] in PROWORDS or (words[j] == "and" and j > i)):
+            j += 1
+        if (j > i and (not out or out[-1] in _BREAKS) and words[j - 1] != "and"
+                and (j == len(words) or words[j] in _BREAKS)):
+            i = j + (j < len(words) and words[j] in (",", "."))
+            continue
+        out.append(words[i])
+        i += 1
+    return out

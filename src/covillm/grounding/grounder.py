@@ -35,7 +35,7 @@ from covillm.grounding.ellipsis import (
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
-from covillm.grounding.joins import adds_to, the_line_again
+from covillm.grounding.joins import continues, the_line_again
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
 from covillm.grounding.naming import names_in, only_names
@@ -185,9 +185,11 @@ class Grounder(Instructing):
         goes_on = False
         if instr_msgs:
             k, items = instr_msgs[-1]
-            goes_on = adds_to(parsed[k]) or (bool(items) and items[0][0].tokens[0] == "then")
-            if len(instr_msgs) > 1 and goes_on:
-                items = [*instr_msgs[-2][1], *items]  # "... // and then the pin too"
+            goes_on = continues(parsed[k], items)
+            j = len(instr_msgs) - 1
+            while j > 0 and continues(parsed[instr_msgs[j][0]], instr_msgs[j][1]):
+                j -= 1  # "A first. over. // then B. over. // then C. out.": one order
+                items = [*instr_msgs[j][1], *items]  # "... // and then the pin too"
             text = " ".join(" ".join(c.tokens) for c, _ in parsed[k])
             seq = self._order(items)
             if positions_clash(items):

@@ -12,6 +12,7 @@ settled here too.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
@@ -218,3 +219,10 @@ def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
         return True  # "Step 2: #1 after it": the numbered steps go on
     return first[0] in _GOES_ON or bool(set(tokens) & {"too", "also"}) or (
         "as" in tokens and "well" in tokens) or ("in" in tokens and "addition" in tokens)
+
+
+def continues(clauses: list[tuple[Clause, str]],
+              items: Sequence[tuple[Clause, Mention | Locator]]) -> bool:
+    """Whether a message's instruction goes on from the one before: it :func:`adds_to` it, or
+    its first item opens with "then" ("// then the top centre one, small gear")."""
+    return adds_to(clauses) or (bool(items) and items[0][0].tokens[0] == "then")

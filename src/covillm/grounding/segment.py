@@ -69,6 +69,10 @@ def split(tokens: list[str]) -> list[tuple[list[str], str]]:
             continue
         if t == "," and cur and cur[-1] in ("one", "part") and tokens[i + 1:i + 2] == ["is"]:
             continue  # "the bottom one, is the small pin": the comma of a pause, one clause
+        if (t == "then" and cur and cur[-1] in _NOUN and i + 1 < len(tokens)
+                and tokens[i + 1] == ","):
+            cur.append(t)  # "medium gear next, third from left": the item's own step word
+            continue
         if t in SEP and depth <= 0:
             if cur:
                 out.append((cur, opener))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 
 from covillm.grounding.depth import depth_at
+from covillm.grounding.disfluency import without_prowords
 from covillm.grounding.heard import heard
 from covillm.grounding.language import (
     DEPTH_SIDES,
@@ -56,7 +57,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     s = re.sub(r"\b(no|nr|num)\.", r"\1", s)
     s = re.sub(r"\s-+\s", " , ", s)  # a spaced dash parts clauses: "medium gear - middle"
     s = s.replace("->", " \u21d2 ").replace("=>", " \u21d2 ").replace("-", " ")
-    raw = heard([x for w in TOKEN.findall(s) for x in expand(w)])
+    raw = heard(without_prowords([x for w in TOKEN.findall(s) for x in expand(w)]))
     words: list[str] = []
     for w in raw:
         if w == "\u21d2":
