@@ -118,6 +118,7 @@ class Reading(Ordering):
         last_mention: Mention | None = next((f.mention for f in reversed(facts)
                                              if f.msg < k and f.mention.noun), None)
         scope: Locator | None = None
+        heading_line: Locator | None = None  # a line said as a sentence of its own
         carry: tuple[str, str | int] | None = None  # the row an "and" clause may go on in
         heading = ""  # "Bottom row: A on the left, B on the right": the row for the sentence
         seen: list[Mention] = []
@@ -137,7 +138,7 @@ class Reading(Ordering):
             if id(c) in listed or c.negated or dismissal(c.tokens):
                 continue  # "..., not part 1": the correction itself says where it is
             if opener in SENTENCE:
-                scope = None
+                scope = heading_line
                 # "There is a cluster of three on the left and one part by itself on the right.":
                 # how the parts lie, no part's name
                 layout = (c.tokens[0] == "there" and c.tokens[1:2] in (["is"], ["are"])) or (
@@ -229,6 +230,9 @@ class Reading(Ordering):
                 continue
             if only_line and not c.mentions and not instr:
                 scope = c.locator  # "In the top row, the left one is ..."
+                nxt = following.get(id(c))
+                if opener in SENTENCE and (nxt is None or nxt[1] in SENTENCE):
+                    heading_line = c.locator  # "front row. big gear far left. ...": a heading
                 prev_instr = instr
                 continue
             side_line = side_scope(c, following.get(id(c)))
