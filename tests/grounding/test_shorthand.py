@@ -89,3 +89,15 @@ def test_a_placed_name_then_its_id_must_agree() -> None:
     assert steps(sc, "Biggest thing on the table is the big gear, #2. Assemble it.") == [
         ("big gear", 2)]
     assert steps(sc, "Biggest thing on the table is the big gear, #1. Assemble it.") is None
+
+
+def test_numbers_labelling_parts_and_an_id_range() -> None:
+    sc = scene((1, "big gear", 500, 100), (2, "small circular pin", 100, 150),
+               (3, "medium gear", 260, 330), (4, "medium circular pin", 560, 400))
+    labels = "1 big gear, 2 small circular pin, 3 medium gear, 4 medium circular pin."
+    assert steps(sc, f"all four. by number, 1 to 4. {labels}") == [
+        ("big gear", 1), ("small circular pin", 2), ("medium gear", 3),
+        ("medium circular pin", 4)]
+    assert steps(sc, f"all four. by number, 4 to 1. {labels}") == [
+        ("medium circular pin", 4), ("medium gear", 3), ("small circular pin", 2),
+        ("big gear", 1)]

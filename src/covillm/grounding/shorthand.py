@@ -6,6 +6,8 @@
 - an arrow orders ("btm -> mid -> top", "big gear -> med gear", "#1 -> #3") unless it links a
   place or an id to a part's name ("top left -> small gear", "#3 -> small gear"): then it stays
   the linker ``->`` (:func:`orders`);
+- a bare number before a part's name labels it ("1 big gear, 2 small circular pin"), and
+  "by number, 1 to 4" is the ids in turn;
 - bare numbers in an order are the overlay's ids: "order 2,1,5", "do 3 first then 1", "1 -> 2 -> 4",
   spelled too ("in the order two, three, one").
 """
@@ -33,6 +35,7 @@ def expand(word: str) -> tuple[str, ...]:
 
 
 _NAME = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
+_LABEL_BEFORE = frozenset({",", ":", ";", "and", "\n"})
 _PLACE = frozenset({"left", "right", "top", "bottom", "middle", "corner"})
 _ID = re.compile(r"id\d+|\d")
 _SIDES = frozenset(s.value for s in Side)
@@ -46,15 +49,38 @@ _POSITIONS = frozenset({"first", "last", "next", "second", "third"})
 def orders(tokens: list[str]) -> list[str]:
     """``tokens`` with ordering arrows as ``then`` and the ids of a bare-number order as
     ``idN`` (module docstring)."""
-    out = list(tokens)
+    out = _id_ranges(tokens)
     start = 0
-    for end in [*(i for i, t in enumerate(tokens) if t in _ENDS), len(tokens)]:
+    for end in [*(i for i, t in enumerate(out) if t in _ENDS), len(out)]:
         _sentence(out, start, end)
         start = end + 1
     return out
 
 
+def _id_ranges(tokens: list[str]) -> list[str]:
+    """ "by number, 1 to 4" / "4 to 1": the ids from one to the other, in turn."""
+    out: list[str] = []
+    i = 0
+    while i < len(tokens):
+        a, mid, b = [*tokens[i:i + 3], "", "", ""][:3]
+        if (a.isdigit() and len(a) == 1 and mid == "to" and b.isdigit() and len(b) == 1
+                and a != b and {"number", "numbers", "id", "ids"} & set(tokens[max(0, i - 4):i])):
+            step = 1 if int(b) > int(a) else -1
+            ids = [f"id{n}" for n in range(int(a), int(b) + step, step)]
+            out.extend(x for n in ids for x in ("then", n))
+            out.pop(len(out) - 2 * len(ids))  # no "then" before the first
+            i += 3
+            continue
+        out.append(tokens[i])
+        i += 1
+    return out
+
+
 def _sentence(t: list[str], a: int, b: int) -> None:
+    for i in range(a, b - 1):
+        if (t[i].isdigit() and len(t[i]) == 1 and (i == a or t[i - 1] in _LABEL_BEFORE)
+                and t[i + 1] in _NAME):
+            t[i] = f"id{t[i]}"  # "1 big gear, 2 small circular pin": a label and its part
     arrows = [i for i in range(a, b) if t[i] == "->"]
     for i in arrows:
         prev = t[i - 1] if i > a else ""
