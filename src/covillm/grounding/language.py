@@ -31,6 +31,7 @@ several = ambiguous):
   detection no other reference of the request takes;
 - :class:`Group`: the ``k`` parts nearest one side ("the three on the left", "the pair at the
   back"); combined with a pick, the pick chooses within the group;
+- :class:`Clock`: the part at an hour of a clock face around the picture's centre;
 - :class:`Central`: the ``k`` parts nearest the middle of the layout ("the two in the middle");
   combined with a pick, the pick chooses within them;
 - :class:`Clustered`: the parts of the group, "in the cluster": every part but the one by
@@ -223,6 +224,13 @@ class Group:
 
 
 @dataclass(frozen=True)
+class Clock:
+    """The part at ``hour`` o'clock around the picture's centre (:mod:`~.clock`)."""
+
+    hour: int
+
+
+@dataclass(frozen=True)
 class Central:
     """The ``k`` parts nearest the centre ``c`` of the parts' bounding box,
     :math:`\\operatorname{arg\\,min}_k \\lVert p_i - c \\rVert`, none when the ``k``-th and the
@@ -244,7 +252,7 @@ class Isolated:
 
 
 Selector = (ExplicitId | Extreme | Ordinal | Region | RowMember | Relation | Superlative
-            | Remaining | Isolated | Group | Central | Clustered)
+            | Remaining | Isolated | Group | Central | Clustered | Clock)
 
 
 @dataclass(frozen=True)
@@ -260,7 +268,7 @@ class Reference:
     selectors: tuple[Selector, ...] = field(default_factory=tuple)
 
 
-PICKS = (Extreme, Ordinal, Region, Superlative, Isolated)
+PICKS = (Extreme, Ordinal, Region, Superlative, Isolated, Clock)
 
 
 # ---------------------------------------------------------------- orders
@@ -337,6 +345,8 @@ def describe(sel: Selector) -> str:
         return f"the {sel.k} parts on the {sel.side}"
     if isinstance(sel, Central):
         return f"the {sel.k} parts in the middle"
+    if isinstance(sel, Clock):
+        return f"the part at {sel.hour} o'clock"
     if isinstance(sel, Clustered):
         return "the group"
     return "the remaining one"

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from covillm.grounding.language import (
     Central,
+    Clock,
     Clustered,
     ExplicitId,
     Extreme,
@@ -51,13 +52,14 @@ class Locator:
     group: tuple[str, int] | None = None  # the k parts nearest a side (or "middle"): (side, k)
     cluster: bool = False  # "in the group": all but the part by itself
     picture: bool = False  # "the centre of the picture": the image's middle
+    clock: int | None = None  # "at three o'clock": the hour around the picture's centre
 
     @property
     def empty(self) -> bool:
         return (self.id is None and self.h is None and self.v is None and self.ordinal is None
                 and self.line is None and self.relation is None and self.size is None
                 and not self.remaining and not self.isolated and self.group is None
-                and not self.cluster)
+                and not self.cluster and self.clock is None)
 
     @property
     def selectors(self) -> tuple[Selector, ...]:
@@ -99,6 +101,8 @@ class Locator:
             return Superlative(self.size[0], self.size[1])
         if self.isolated:
             return Isolated()
+        if self.clock is not None:
+            return Clock(self.clock)
         return None
 
     @property

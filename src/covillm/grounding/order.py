@@ -10,7 +10,7 @@ import re
 from collections.abc import Callable
 
 from covillm.catalog import Catalog
-from covillm.grounding import spatial
+from covillm.grounding import clock, spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import Mention, RowMember
 from covillm.grounding.locator import Locator
@@ -91,6 +91,7 @@ def find_sort(text: str) -> tuple[str, str] | None:
 
     The last such phrase counts: "From left to right: A, B, C. Assemble them from right to
     left" orders from the right."""
+    text = clock.as_sides(text)  # "clockwise from twelve o'clock": from the top
     circ = _CIRCULAR.search(text)
     if circ is not None:
         # the start said right after the turn ("clockwise, starting from the top"), else right

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from covillm.grounding import clock
 from covillm.grounding.grammar import TRIGGERS, selector_at
 from covillm.grounding.language import (
     Mention,
@@ -143,6 +144,10 @@ class ClauseParser(MentionReader):
             elif t in ("biggest", "smallest"):
                 loc.size = (t == "biggest", 1)
                 loc.words.append(t)
+                self.i += 1
+            elif clock.hour_of(t) is not None:
+                self.loc.clock = clock.hour_of(t)  # "the part at three o'clock"
+                self.loc.words.append(f"{self.loc.clock} o'clock")
                 self.i += 1
             elif t in DIRS:
                 self._direction()

@@ -11,11 +11,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from covillm.grounding import spatial
+from covillm.grounding import clock, spatial
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import (
     PICKS,
     Central,
+    Clock,
     Clustered,
     ExplicitId,
     Extreme,
@@ -277,6 +278,8 @@ def line_of(points: list[spatial.Point], sel: RowMember) -> list[spatial.Point] 
 def pick_ids(sel: Selector, cands: list[spatial.Point], tol: float, margin: float,
           centre: tuple[float, float] | None = None) -> list[int]:
     """The ids one pick selects among ``cands`` (see :mod:`covillm.grounding.spatial`)."""
+    if isinstance(sel, Clock):
+        return clock.at_hour(cands, sel.hour, centre or _middle(cands))
     if isinstance(sel, Region) and sel.picture and centre is not None:
         return spatial.nearest(cands, spatial.Point(0, centre[0], centre[1], 0.0), margin)
     if isinstance(sel, Ordinal):
@@ -309,3 +312,8 @@ def only_part(points: list[spatial.Point], named: list[str], facts: list[Fact]) 
         return None
     return Fact(Mention(), Locator(words=["the only part in view"], id=points[0].id), msg=0,
                 component=named[0], ids=[points[0].id])
+
+
+def _middle(points: list[spatial.Point]) -> tuple[float, float]:
+    """The centre of the parts' bounding box (the picture's is used when it is known)."""
+    return spatial.anchor(points, None, None)

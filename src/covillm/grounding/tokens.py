@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 
+from covillm.grounding import clock
 from covillm.grounding.depth import depth_at
 from covillm.grounding.disfluency import without_prowords
 from covillm.grounding.heard import heard
@@ -50,6 +51,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     if vocab.phrase_synonyms:
         names = dict(vocab.phrase_synonyms)
         s = phrase_re(vocab.phrase_synonyms).sub(lambda m: f" {names[m.group(0)]} ", s)
+    s = clock.rewrite(s)  # "at three o'clock" → "at clock3"
     for pat, rep in HYPHEN_WORDS:
         s = re.sub(pat, rep, s)
     s = ARRANGEMENT.sub(" ", s)

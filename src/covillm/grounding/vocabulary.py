@@ -30,6 +30,7 @@ from rapidfuzz import fuzz, process
 from rapidfuzz.distance import OSA
 
 from covillm.catalog import Catalog
+from covillm.grounding import clock
 from covillm.grounding.language import (
     DEPTH_SIDES,
     FAR_WORDS,
@@ -106,7 +107,7 @@ INTENSIFIERS = {"far", "very", "extreme", "furthest", "farthest", "most", "outer
 LINKERS = {"is", "are", "=", ":", "->", "sits", "lies", "sit", "lie", "run", "runs", "form",
            "forms", "located", "positioned", "s", "being",
            "corresponds", "represents", "means", "was", "'s"}
-COMMON = {
+COMMON = {*clock.TOKENS,
     "the", "a", "an", "it", "its", "one", "ones", "and", "or", "but", "with", "that", "this",
     "form", "forms", "formed", "forming",
     "these", "those", "them", "they", "then", "there", "here", "where", "which", "what", "who",
