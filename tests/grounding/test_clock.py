@@ -35,3 +35,9 @@ def test_a_request_by_the_clock() -> None:
                      "part at three o'clock is the small circular pin. Assemble the gears, then "
                      "the pin.") == [("big gear", 1), ("small gear", 4), ("small circular pin", 2)]
     assert steps(sc, "The part at two o'clock is the big gear. Assemble it.") is None
+
+
+def test_once_the_clock_is_said_a_bare_hour_is_an_hour() -> None:
+    said = clock.rewrite("from 12 o'clock: the pin at three, the gear at six.")
+    assert "at clockthree" in said and "at clocksix" in said
+    assert clock.rewrite("meet at three, then go") == "meet at three, then go"

@@ -68,6 +68,9 @@ def at_hour(points: Sequence[Point], hour: int, centre: tuple[float, float]) -> 
 _SAID = re.compile(r"\b(" + "|".join(HOURS) + r"|1[0-2]|[1-9])\s*o\s*'?\s*clock\b")
 
 
+_BARE = re.compile(r"\bat (" + "|".join(HOURS) + r")\b(?=\s*(?:[,.;:!?]|and\b|then\b|$))")
+
+
 def rewrite(text: str) -> str:
     """Lower-case ``text`` with every "<hour> o'clock" as its ``clock<hour word>`` token."""
     words = {n: w for w, n in HOURS.items()}
@@ -76,7 +79,10 @@ def rewrite(text: str) -> str:
         said = m.group(1)
         return f" {TOKEN}{said if said in HOURS else words[int(said)]} "
 
-    return _SAID.sub(token, text)
+    if not _SAID.search(text):
+        return text
+    # once the clock is said, "the small circular pin at three" is at three o'clock too
+    return _BARE.sub(lambda m: f"at {TOKEN}{m.group(1)}", _SAID.sub(token, text))
 
 
 SIDE_OF_HOUR = {12: "top", 1: "top right", 2: "top right", 3: "right", 4: "bottom right",
