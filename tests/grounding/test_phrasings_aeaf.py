@@ -55,3 +55,13 @@ def test_an_order_said_over_three_messages_that_each_go_on() -> None:
                  "then the top center one, small gear. over.",
                  "then the pin in the middle, small rectangular pin. out.") == [
         ("big circular pin", 4), ("small gear", 5), ("small rectangular pin", 2)]
+
+
+def test_counting_from_the_one_nearest_me() -> None:
+    col = scene((1, "medium rectangular pin", 300, 60), (2, "small gear", 330, 150),
+                (3, "big rectangular pin", 310, 250), (4, "medium gear", 340, 350),
+                (5, "small rectangular pin", 320, 440))
+    assert steps(col, "They're lined up in a column running away from me. Counting from the one "
+                      "nearest me: the first is the small rectangular pin, the second is the "
+                      "medium gear. Medium gear first, then the small rectangular pin.") == [
+        ("medium gear", 4), ("small rectangular pin", 5)]

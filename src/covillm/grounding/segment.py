@@ -236,8 +236,10 @@ def counting_scope(tokens: list[str]) -> list[str]:
         nxt = tokens[i + 1: i + 4]
         if t in _COUNTING and (nxt[:1] == ["from"] or (nxt[:1] == ["at"] and t in (
                 "starting", "beginning"))):
-            rest = nxt[1:] if nxt[1:2] != ["the"] else nxt[2:]
-            at = i + 2 + (nxt[1:2] == ["the"]) + 1
+            skip = (nxt[1:2] == ["the"]) + (tokens[i + 2 + (nxt[1:2] == ["the"]):][:1]
+                                             in (["one"], ["part"]))
+            rest = tokens[i + 2 + skip:i + 4 + skip]  # "counting from the one nearest me: ..."
+            at = i + 2 + skip + 1
             at += at < len(tokens) and tokens[at] in ("end", "side")  # "at the near end: ..."
             listing = (at + 1 < len(tokens) and tokens[at] == ":"
                        and tokens[at + 1] not in ORDINALS and tokens[at + 1] != "the")
