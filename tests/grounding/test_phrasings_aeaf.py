@@ -65,3 +65,29 @@ def test_counting_from_the_one_nearest_me() -> None:
                       "nearest me: the first is the small rectangular pin, the second is the "
                       "medium gear. Medium gear first, then the small rectangular pin.") == [
         ("medium gear", 4), ("small rectangular pin", 5)]
+
+
+def test_a_group_said_as_a_sentence_scopes_the_next_ones() -> None:
+    sc = scene((1, "small gear", 130, 200), (2, "big gear", 300, 180), (3, "medium gear", 470, 220),
+               (4, "small rectangular pin", 220, 400), (5, "big rectangular pin", 420, 410))
+    assert steps(sc, "two rect pins up front. fat one on the right, big rectangular pin. skinny "
+                     "one on the left, small rectangular pin. fat one first. over.") == [
+        ("big rectangular pin", 5), ("small rectangular pin", 4)]
+
+
+def test_them_with_one_part_asks_and_a_size_sort_down_to_the_smallest() -> None:
+    from covillm.grounding import Grounder
+    from covillm.grounding.unsettled import miscounted
+    from tests.grounding.grounding_helpers import CATALOG
+
+    g = Grounder(CATALOG)
+    clauses = g.clauses("do them biggest first")
+    assert miscounted(clauses, ["small gear"], g._fits)
+    assert not miscounted(clauses, ["small gear", "big gear"], g._fits)
+    sc = scene((1, "small gear", 100, 80), (2, "medium gear", 540, 90),
+               (3, "small circular pin", 300, 220), (4, "big circular pin", 360, 260),
+               (5, "medium circular pin", 300, 300), (6, "big gear", 320, 420))
+    assert steps(sc, "the three round pins in the middle bunch. the top one of them is the small "
+                     "circular pin, the one to the right is the big circular pin, and the lower "
+                     "one, that's the medium. do them biggest first, down to the smallest.") == [
+        ("big circular pin", 4), ("medium circular pin", 5), ("small circular pin", 3)]

@@ -41,7 +41,8 @@ def describes(c: Clause) -> bool:
     if (c.linker and c.tokens[0] == "then" and "is" in c.tokens and len(c.mentions) == 1
             and not c.locator.empty and c.position is None
             and not set(c.tokens) & (VERBS | _ORDER_WORDS - {"then"})):
-        return not set(c.tokens[:c.tokens.index("is")]) & _NAME_WORDS
+        at = c.tokens.index("is")
+        return not set(c.tokens[:at]) & _NAME_WORDS and bool(set(c.tokens[at:]) & _NAME_WORDS)
     if not c.linker or c.position is not None or set(c.tokens) & (VERBS | _ORDER_WORDS):
         return False
     if c.list_marker is not None:

@@ -252,6 +252,9 @@ class Reading(Ordering):
                                       or (topic and len(c.mentions) == 1)):
                 # "the two on the left are A (top) and B (bottom)", "of the two upper parts, ..."
                 scope = group_scope(c, group)
+                nxt = following.get(id(c))
+                if not c.asides and opener in SENTENCE and (nxt is None or nxt[1] in SENTENCE):
+                    heading_line = scope  # "two rect pins up front. fat one on the right, ..."
                 if not c.asides:
                     prev_instr = instr
                     continue

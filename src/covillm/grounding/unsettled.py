@@ -146,6 +146,11 @@ def miscounted(order_clauses: list[tuple[Clause, str]], instructed: list[str],
         if not c.instr:
             continue
         toks = c.tokens
+        if "them" in toks and len(instructed) == 1:
+            # "do them biggest first": several parts, but the words gave one to assemble
+            return [Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                          f"You said them, but I have only the {instructed[0]} to assemble from "
+                          "your words. Which parts do you mean?")]
         for i, t in enumerate(toks):
             said = t == "both" or (t in GROUP_COUNTS and i > 0 and toks[i - 1] in ("all", "the"))
             kind = toks[i + 1] if i + 1 < len(toks) and toks[i + 1] in ("gear", "pin") else None

@@ -46,6 +46,9 @@ SIZE_WORDS = {
     "greater": "big",
     # shorthand typed at the cell: "sm circ pin", "med gear", "lg rect pin"
     "sm": "small", "sml": "small", "med": "medium", "lg": "big", "lrg": "big",
+    # how a part looks: "the fat one", "the skinny one"
+    "fat": "big", "chunky": "big", "thick": "big", "skinny": "small", "thin": "small",
+    "slim": "small",
 }
 SHAPE_WORDS = {
     "circular": "circular", "round": "circular", "cylindrical": "circular", "circle": "circular",
@@ -239,6 +242,10 @@ HYPHEN_WORDS = (
     (r"\b(?:take|have|get) a (?:quick |closer |good )?look\b", "look"),  # seeing, no step
     (r"\ball the way (?:over )?(?=(?:on|to|at|in|up|down|back|out)\b)", ""),  # not "all" parts
     (r"\bnorth[- ]?(east|west)\b", r"top \1"), (r"\bsouth[- ]?(east|west)\b", r"bottom \1"),
+    (r"\b(biggest|largest) first,? (?:and )?(?:then )?(?:down |all the way )?to the "
+     r"(?:smallest|tiniest)(?: one)?\b", "biggest to smallest"),
+    (r"\b(smallest|tiniest) first,? (?:and )?(?:then )?(?:up |all the way )?to the "
+     r"(?:biggest|largest)(?: one)?\b", "smallest to biggest"),
     (r"\b(?:furthest|farthest|furthermost|lowest|most) down\b", "bottommost"),
     (r"\b(?:furthest|farthest|furthermost|highest|most) up\b", "topmost"),
     (r"\brow (?:along|at|across|on) the (top|bottom|back|front|near|far)\b", r"\1 row"),
