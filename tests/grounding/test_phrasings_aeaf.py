@@ -91,3 +91,12 @@ def test_them_with_one_part_asks_and_a_size_sort_down_to_the_smallest() -> None:
                      "circular pin, the one to the right is the big circular pin, and the lower "
                      "one, that's the medium. do them biggest first, down to the smallest.") == [
         ("big circular pin", 4), ("medium circular pin", 5), ("small circular pin", 3)]
+
+
+def test_a_listing_runs_along_the_line_a_heading_sentence_named() -> None:
+    sc = scene((1, "medium circular pin", 100, 80), (2, "medium rectangular pin", 110, 240),
+               (3, "small gear", 90, 400), (4, "big gear", 450, 160),
+               (5, "big rectangular pin", 470, 360))
+    assert steps(sc, "left column. three parts. count from the back: medium circular pin, "
+                     "medium rectangular pin, small gear. do them front to back. over.") == [
+        ("small gear", 3), ("medium rectangular pin", 2), ("medium circular pin", 1)]

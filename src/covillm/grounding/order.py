@@ -178,7 +178,12 @@ class Ordering:
             if opener in SENTENCE or not sentences:
                 sentences.append([])
             sentences[-1].append(c)
+        heading: Locator | None = None  # "left column." said as a sentence of its own
         for sent in sentences:
+            if (len(sent) == 1 and not sent[0].mentions and sent[0].locator.line is not None
+                    and len(sent[0].locator.selectors) == 1 and not sent[0].instr):
+                heading = sent[0].locator
+                continue
             text = " ".join(" ".join(c.tokens) for c in sent)
             m = find_sort(text) or _reading_order(sent)
             circular = m is not None and ":" in m[0] and bool(m[0].split(":")[1])
@@ -205,7 +210,7 @@ class Ordering:
             used.update(id(c) for c in sent)
             pts = points
             line = next((c.locator for c in sent if c.locator.line is not None
-                         and len(c.locator.selectors) == 1), None)
+                         and len(c.locator.selectors) == 1), heading)
             if line is not None:
                 # "Front row, left to right: A, B": the listing runs along that row
                 axis, sel = line.line  # type: ignore[misc]
