@@ -46,6 +46,11 @@ CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correc
 """Words that take back the place just said: "top left, sorry, I mean bottom left"."""
 
 
+CORRECTING = CORRECTIONS | {"no", "not", "wrong", "change", "changed", "mistake", "typo", "nope",
+                            "correct", "corrected", "fix"}
+"""Words a message uses to say it corrects what was said before."""
+
+
 def corrects(tokens: list[str]) -> bool:
     return any(t in CORRECTIONS for t in tokens[:3])
 
@@ -103,6 +108,14 @@ def lead_item(order_clauses: list[tuple[Clause, str]], at: int) -> Mention | Non
     c, opener = order_clauses[at - 1]
     if at >= 2 and not c.mentions and not c.locator.empty and opener == ",":
         c, opener = order_clauses[at - 2]  # "small gear, far left. then ...": the place's item
+    elif (at >= 2 and c.linker and c.tokens[0] in ("that", "it", "this") and len(c.mentions) == 1
+          and c.locator.empty and opener == ","):
+        # "just the pin in the top right corner, that's the big circular pin, then ...": the
+        # place said before, by the name said after it
+        b, b_opener = order_clauses[at - 2]
+        if b.linker or b.instr or b.locator.empty or b_opener == "then":
+            return None
+        return c.mentions[0]
     if c.instr or c.linker or len(c.mentions) != 1 or c.locator.empty or opener == "then":
         return None
     return c.mentions[0]

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
-from covillm.grounding.clause_kinds import go_ahead, lead_item
+from covillm.grounding.clause_kinds import CORRECTING, go_ahead, lead_item
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.disfluency import fluent
 from covillm.grounding.ellipsis import (
@@ -106,6 +106,8 @@ class Grounder(Instructing):
         by_id = {p.id: p for p in points}
         issues: list[Issue] = []
         parsed = [self.clauses(m) for m in messages]
+        self.correcting = frozenset(k for k, cl in enumerate(parsed) if any(
+            set(c.tokens) & CORRECTING for c, _ in cl))  # (self is this call's copy)
         the_line_again(parsed)
 
         # every fully named part, for the short mentions
@@ -182,10 +184,8 @@ class Grounder(Instructing):
         seq: list[tuple[Clause, Mention | Locator]] = []
         sort: tuple[str, str] | None = None
         quantified = False
-        goes_on = False
         if instr_msgs:
             k, items = instr_msgs[-1]
-            goes_on = continues(parsed[k], items)
             j = len(instr_msgs) - 1
             while j > 0 and continues(parsed[instr_msgs[j][0]], instr_msgs[j][1]):
                 j -= 1  # "A first. over. // then B. over. // then C. out.": one order
@@ -295,7 +295,7 @@ class Grounder(Instructing):
             instructed = sorted(assign, key=lambda c: self._mention_rank(c, facts))
             if named_in_order and sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)
-            elif named_in_order and REVERSED.search(order_text):
+            if named_in_order and REVERSED.search(order_text):
                 instructed = instructed[::-1]  # "assemble in reverse order": as named, reversed
         elif quantified and seq:
             # "assemble both, gear first": the items only order some of the named parts
@@ -337,14 +337,16 @@ class Grounder(Instructing):
         if seq and not all_parts and not any(i.blocking for i in issues):
             # asked only when nothing else is: an unknown first part ("the bearing, then B")
             # already makes its own question
-            opener = next((o for c, o in order_clauses if c is seq[0][0]), None)
-            k = instr_msgs[-1][0]
-            before = parsed[k - 1] if k > 0 and at == 0 and goes_on else []
-            lead = (lead_item([*before, *order_clauses], len(before) + at) if at is not None
-                    else None)  # "A bottom left // and after that B": A first
+            # the message the first item was said in ("A, that's X, then B // and C after both")
+            k, at = next(((j, i) for j, cl in enumerate(parsed) for i, (c, _) in enumerate(cl)
+                          if c is seq[0][0]), (instr_msgs[-1][0], 0))
+            opener = parsed[k][at][1] if parsed[k][at][0] is seq[0][0] else None
+            before = parsed[k - 1] if k > 0 and at == 0 and continues(parsed[k], seq) else []
+            lead = lead_item([*before, *parsed[k]], len(before) + at)  # "A left // then B"
             lead_name, _ = resolve(lead) if lead is not None else (None, None)
-            if opener == "then" and lead_name in assign and lead_name not in instructed:
-                instructed.insert(0, lead_name)  # "A top right then B": A is the first step
+            if opener == "then" and lead_name in assign:
+                if lead_name not in instructed:
+                    instructed.insert(0, lead_name)  # "A top right then B": A first
             elif opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
                 issues.append(Issue(
                     IssueCode.AMBIGUOUS_ORDER,
@@ -357,6 +359,8 @@ class Grounder(Instructing):
         if all_parts:
             if sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)
+                if REVERSED.search(order_text):
+                    instructed = instructed[::-1]  # "A, B, C from the left ... but backwards"
             unnamed = [d.id for d in detections.detections
                        if d.id not in assign.values() and d.id not in left_out]
             if unnamed:

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
-from covillm.grounding.parse import Clause
+from covillm.grounding.parse import Clause, all_others_at
 from covillm.grounding.vocabulary import VERBS
 
 _JUST_THAT = frozenset({"just", "only", "that", "this", "it"})
@@ -224,6 +224,9 @@ def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
 
 def continues(clauses: list[tuple[Clause, str]],
               items: Sequence[tuple[Clause, Mention | Locator]]) -> bool:
-    """Whether a message's instruction goes on from the one before: it :func:`adds_to` it, or
-    its first item opens with "then" ("// then the top centre one, small gear")."""
-    return adds_to(clauses) or (bool(items) and items[0][0].tokens[0] == "then")
+    """Whether a message's instruction goes on from the one before: it :func:`adds_to` it, its
+    first item opens with "then" ("// then the top centre one, small gear"), or it places a part
+    before or after all the others ("// the medium pin goes after both")."""
+    return adds_to(clauses) or (bool(items) and items[0][0].tokens[0] == "then") or any(
+        all_others_at(c.tokens, i) for c, _ in clauses for i in range(len(c.tokens)))
+    # ("// the medium pin at the bottom goes after both": after the parts said before)

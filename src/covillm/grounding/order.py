@@ -32,7 +32,8 @@ ORDER_REST = re.compile(r"\b(rest|others|everything else|all else"
 """The parts not yet ordered: "the gear first, then the rest"."""
 REVERSED = re.compile(r"\b(?:in (?:the )?)?(?:reverse|reversed|opposite|backwards?) order\b"
                       r"|\b(?:the )?(?:reverse|opposite) of (?:the|that|this|my) (?:order|listing"
-                      r"|list|sequence)\b|\bthe other way (?:round|around)\b")
+                      r"|list|sequence)\b|\bthe other way (?:round|around)\b"
+                      r"|\bbut backwards?\b")  # (not "from the front backwards": a direction)
 """The order said, reversed: "A and B, in reverse order" is B then A; "in the reverse of that
 listing", "in reverse of the order I listed them"."""
 ANY_ORDER = re.compile(r"\b(any|whatever|whichever|no particular) order\b")
@@ -254,7 +255,8 @@ class Ordering:
         after = " ".join(" ".join(c.tokens) for c, _ in clauses)
         sort_after = find_sort(after)
         if (not sort_after or len(instructed) < 2 or not all(n in assign for n in instructed)
-                or _SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())):
+                or _SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())
+                or REVERSED.search(after)):  # "... in that order but backwards": reversed
             return instructed
         scratch: list[Issue] = []
         by_sort = self._sorted(list(instructed), assign, by_id, sort_after, scratch)

@@ -64,6 +64,10 @@ class Clause:
     # named just before the clause
 
 
+_ALL = frozenset({"all", "both", "everything", "rest", "others", "everyone"})
+_OTHERS = _ALL | {"of", "them", "the", "those", "these", "other", "parts", "ones", "else"}
+
+
 _PLACE_NOUNS = frozenset({"edge", "side", "corner", "end", "half", "quadrant", "area", "region",
                           "zone", "sector"})
 """Nouns of a place: the word before one names where, and an unknown one is a place unread."""
@@ -178,6 +182,13 @@ class ClauseParser(MentionReader):
                 self.i += 2
             elif t == "from" and self._sort_from_side():
                 pass
+            elif t in ("before", "after") and self._all_others():
+                # "X goes after all of them", "before both": X is the last (first) step
+                self.position = "last" if t == "after" else "first"
+                self.instr = True
+                while self.i + 1 < len(self.t) and self.t[self.i + 1] in _OTHERS:
+                    self.i += 1
+                self.i += 1
             elif t in ("before", "after"):
                 # "X after Y": Y first; "after X, Y" keeps the text order; "before X, Y": Y first
                 if self.mentions or self.loc.remaining:
@@ -293,6 +304,9 @@ class ClauseParser(MentionReader):
             loc.relation = None
             self.unknown.append(REL_TEXT[t])
 
+    def _all_others(self) -> bool:
+        return all_others_at(self.t, self.i)
+
     def _aside(self) -> None:
         """``( ... )`` right after a part: its location, id or size ("the gear (top left)")."""
         depth, j = 0, self.i
@@ -374,3 +388,14 @@ class ClauseParser(MentionReader):
 
     def _direction(self) -> None:
         self.i += self.loc.add_direction(self.at(), self.at(1))
+
+
+def all_others_at(tokens: list[str], i: int) -> bool:
+    """Whether "before"/"after" at ``tokens[i]`` is followed only by words for every other part
+    ("after all of them", "before both", "after the rest", "after everything")."""
+    if tokens[i] not in ("before", "after"):
+        return False
+    rest = tokens[i + 1:]
+    end = next((k for k, w in enumerate(rest) if w not in _OTHERS), len(rest))
+    return end > 0 and bool(set(rest[:end]) & _ALL) and (
+        end == len(rest) or rest[end] in (".", ",", ";", "!", "?"))

@@ -58,6 +58,7 @@ class Resolving:
     tol: float
     margin: float
     centre: tuple[float, float] | None = None  # the image's centre, for "centre of the picture"
+    correcting: frozenset[int] = frozenset()  # messages that say they correct ("oops", "actually")
 
     def _locate_all(self, facts: list[Fact], points: list[spatial.Point],
                     by_id: dict[int, spatial.Point], resolve: Resolver) -> None:
@@ -114,7 +115,10 @@ class Resolving:
                     continue
                 same_part = g.component is not None and g.component == f.component
                 same_det = (g.ids is not None and len(g.ids) == 1 and f.ids is not None
-                            and len(f.ids) == 1 and g.ids == f.ids)
+                            and len(f.ids) == 1 and g.ids == f.ids
+                            and (g.component == f.component or g.msg in self.correcting))
+                # (a later message naming a part's detection as another part corrects it only
+                # when it says so: "oops, it's the small one"; else both claims are asked about)
                 if same_part or same_det:
                     gone.add(i)
         return gone

@@ -48,6 +48,18 @@ def unsettled(s: Unsettled, order_clauses: list[tuple[Clause, str]],
     """The questions ``s`` leaves (module docstring); ``asked``: the issues found before."""
     out: list[Issue] = []
     assign, instructed = s.assign, s.instructed
+    instr_clauses = [c for c, _ in order_clauses if c.instr]
+    last = max((f.msg for f in s.facts), default=0)
+    named_here = {f.component for f in s.facts if f.msg == last and f.component in assign}
+    if (len(instructed) == 1 and len(named_here) >= 2 and instr_clauses
+            and all(not c.mentions and c.locator.empty and c.position is None
+                    for c in instr_clauses)
+            and any({"it", "that", "this"} & set(c.tokens) for c in instr_clauses)):
+        # "big gear on the left, small gear top right, pin in the middle. do it like the sheet
+        # says": "it" after several parts names none of them
+        out.append(Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                         f"You named {len(named_here)} parts. Which of them should I assemble, "
+                         "and in which order?"))
     contradicted = {f.component for idx, f in enumerate(s.facts)
                     if f.component and f.ids and len(f.ids) == 1 and f.component not in assign
                     and idx not in s.superseded}
