@@ -182,7 +182,7 @@ class ClauseParser(MentionReader):
                 self.i += 2
             elif t == "from" and self._sort_from_side():
                 pass
-            elif t in ("before", "after") and self._all_others():
+            elif t in ("before", "after") and all_others_at(self.t, self.i):
                 # "X goes after all of them", "before both": X is the last (first) step
                 self.position = "last" if t == "after" else "first"
                 self.instr = True
@@ -303,9 +303,6 @@ class ClauseParser(MentionReader):
         elif len(loc.refs) != (2 if t == "between" else 1):
             loc.relation = None
             self.unknown.append(REL_TEXT[t])
-
-    def _all_others(self) -> bool:
-        return all_others_at(self.t, self.i)
 
     def _aside(self) -> None:
         """``( ... )`` right after a part: its location, id or size ("the gear (top left)")."""
