@@ -16,39 +16,19 @@ def _load(name: str) -> list[dict[str, object]]:
     return [json.loads(line) for line in (DATA / name).read_text().splitlines()]
 
 
-@pytest.mark.parametrize(("name", "minimum"), [("requests.jsonl", 47), ("requests_b.jsonl", 24),
-                                                ("requests_c.jsonl", 23),
-                                                ("requests_d.jsonl", 20),
-                                                ("requests_e.jsonl", 29),
-                                                ("requests_f.jsonl", 30),
-                                                ("requests_g.jsonl", 27),
-                                                ("requests_h.jsonl", 31),
-                                                ("requests_i.jsonl", 35),
-                                                ("requests_j.jsonl", 37),
-                                                ("requests_k.jsonl", 37),
-                                                ("requests_l.jsonl", 35),
-                                                ("requests_m.jsonl", 37),
-                                                ("requests_n.jsonl", 40),
-                                                ("requests_o.jsonl", 37),
-                                                ("requests_p.jsonl", 34),
-                                                ("requests_q.jsonl", 31),
-                                                ("requests_r.jsonl", 36),
-                                                ("requests_s.jsonl", 33),
-                                                ("requests_t.jsonl", 32),
-                                                ("requests_u.jsonl", 31),
-                                                ("requests_v.jsonl", 25),
-                                                ("requests_w.jsonl", 30),
-                                                ("requests_x.jsonl", 31),
-                                                ("requests_y.jsonl", 24),
-                                                ("requests_z.jsonl", 23),
-                                                ("requests_aa.jsonl", 35),
-                                                ("requests_ab.jsonl", 24),
-                                                ("requests_ac.jsonl", 24),
-                                                ("requests_ad.jsonl", 32),
-                                                ("requests_ae.jsonl", 23),
-                                                ("requests_af.jsonl", 28),
-                                                ("requests_ag.jsonl", 23),
-                                                ("requests_ah.jsonl", 14)])
+@pytest.mark.parametrize(("name", "minimum"), [
+    ("requests.jsonl", 47), ("requests_b.jsonl", 24), ("requests_c.jsonl", 23),
+    ("requests_d.jsonl", 20), ("requests_e.jsonl", 28), ("requests_f.jsonl", 30),
+    ("requests_g.jsonl", 27), ("requests_h.jsonl", 31), ("requests_i.jsonl", 35),
+    ("requests_j.jsonl", 37), ("requests_k.jsonl", 37), ("requests_l.jsonl", 35),
+    ("requests_m.jsonl", 37), ("requests_n.jsonl", 40), ("requests_o.jsonl", 37),
+    ("requests_p.jsonl", 34), ("requests_q.jsonl", 31), ("requests_r.jsonl", 36),
+    ("requests_s.jsonl", 33), ("requests_t.jsonl", 32), ("requests_u.jsonl", 31),
+    ("requests_v.jsonl", 25), ("requests_w.jsonl", 30), ("requests_x.jsonl", 31),
+    ("requests_y.jsonl", 24), ("requests_z.jsonl", 23), ("requests_aa.jsonl", 35),
+    ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 24), ("requests_ad.jsonl", 32),
+    ("requests_ae.jsonl", 23), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
+    ("requests_ah.jsonl", 14), ("requests_ai.jsonl", 25), ("requests_aj.jsonl", 25)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

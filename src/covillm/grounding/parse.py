@@ -389,10 +389,10 @@ class ClauseParser(MentionReader):
 
 def all_others_at(tokens: list[str], i: int) -> bool:
     """Whether "before"/"after" at ``tokens[i]`` is followed only by words for every other part
-    ("after all of them", "before both", "after the rest", "after everything")."""
+    ("after all of them", "after them", "before both", "after the rest", "after everything")."""
     if tokens[i] not in ("before", "after"):
         return False
     rest = tokens[i + 1:]
     end = next((k for k, w in enumerate(rest) if w not in _OTHERS), len(rest))
-    return end > 0 and bool(set(rest[:end]) & _ALL) and (
+    return end > 0 and bool(set(rest[:end]) & (_ALL | {"them", "those", "these"})) and (
         end == len(rest) or rest[end] in (".", ",", ";", "!", "?"))

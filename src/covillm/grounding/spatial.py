@@ -166,17 +166,17 @@ def anchor(points: Sequence[Point], horizontal: str | None, vertical: str | None
 def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | None,
              margin: float = MARGIN_PX) -> list[int]:
     """Nearest to an anchor on the parts' bounding box (see module docstring)."""
-    if not points:
+    if not points:  # (a corner: only parts outside the middle third of both axes)
         return []
     au, av = anchor(points, horizontal, vertical)
-    cu = (min(p.u for p in points) + max(p.u for p in points)) / 2
-    cv = (min(p.v for p in points) + max(p.v for p in points)) / 2
-    # a corner holds only parts on its side of the middle on both axes: an empty corner of an
-    # L-shaped layout is no part's place
+    u0, v0 = min(p.u for p in points), min(p.v for p in points)
+    cu, cv = (u0 + max(p.u for p in points)) / 2, (v0 + max(p.v for p in points)) / 2
+    # an empty corner of an L-shaped layout, or the middle of a side, is no corner's part
+    su, sv = (max(p.u for p in points) - u0) / 6, (max(p.v for p in points) - v0) / 6
     inside = [p for p in points
               if (horizontal is None or vertical is None
-                  or ((p.u - cu) * (1 if horizontal == "right" else -1) > 0
-                      and (p.v - cv) * (1 if vertical == "bottom" else -1) > 0))]
+                  or ((p.u - cu) * (1 if horizontal == "right" else -1) >= su
+                      and (p.v - cv) * (1 if vertical == "bottom" else -1) >= sv))]
     return _best([(math.hypot(p.u - au, p.v - av), p.id) for p in inside], margin)
 
 

@@ -78,7 +78,9 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         many = isinstance(w, PluralNoun)
         w = plural(vocab.repair(w))
         words.append(PluralNoun(w) if many and not isinstance(w, PluralNoun) else w)
-    return orders(_phrases(words, vocab))
+    out = orders(_phrases(words, vocab))
+    shapes = set(SHAPE_WORDS.values())  # "the flat bar-shaped pin": one shape said twice
+    return [t for i, t in enumerate(out) if not (i and t == out[i - 1] and t in shapes)]
 
 
 _BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape", "area"})

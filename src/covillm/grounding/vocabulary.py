@@ -54,11 +54,14 @@ SHAPE_WORDS = {
     "circular": "circular", "round": "circular", "cylindrical": "circular", "circle": "circular",
     "cylinder": "circular", "rounded": "circular",
     "rectangular": "rectangular", "rectangle": "rectangular", "square": "rectangular",
-    "rect": "rectangular", "squared": "rectangular", "flat": "rectangular",
+    "rect": "rectangular", "squared": "rectangular", "flat": "rectangular", "bar": "rectangular",
+    "oblong": "rectangular", "boxy": "rectangular",
     "circ": "circular", "rnd": "circular",
 }
 NOUN_WORDS = {"gear": "gear", "cog": "gear", "gearwheel": "gear", "pin": "pin", "peg": "pin",
-              "dowel": "pin"}
+              "dowel": "pin",
+              # how a newcomer sees them: "the big toothed wheel", "the flat bar-shaped pin"
+              "wheel": "gear", "cogwheel": "gear", "sprocket": "gear"}
 UNKNOWN_PART_WORDS = {
     "bolt", "screw", "nut", "washer", "spring", "bearing", "bracket", "rod", "belt", "pulley",
     "block", "cube", "ball", "sphere", "cable", "connector", "clip", "hinge", "spacer", "bushing",
@@ -239,6 +242,8 @@ HYPHEN_WORDS = (
     (r"\btop[- ]most\b", "topmost"), (r"\bbottom[- ]most\b", "bottommost"),
     (r"\bleft[- ]hand\b", "lefthand"), (r"\bright[- ]hand\b", "righthand"),
     (r"\bup[- ]?top\b", "top"),
+    (r"\b(?:toothed|tooth|teeth|spiky|notched) (?=(?:wheel|cog|gear|disc|disk)s?\b)", ""),
+    (r"\bbar[- ]shaped\b", "bar"), (r"\b(?:wheel|gear|cog)[- ]shaped\b", "gear"),
     (r"\b(?:take|have|get) a (?:quick |closer |good )?look\b", "look"),  # seeing, no step
     (r"\ball the way (?:over )?(?=(?:on|to|at|in|up|down|back|out)\b)", ""),  # not "all" parts
     (r"\bnorth[- ]?(east|west)\b", r"top \1"), (r"\bsouth[- ]?(east|west)\b", r"bottom \1"),
