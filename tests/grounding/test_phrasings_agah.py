@@ -52,3 +52,10 @@ def test_a_later_claim_on_a_named_part_is_asked_unless_it_corrects() -> None:
     assert steps(sc, "Part 4 is the small gear.",
                  "Sorry, part 4 is the big rectangular pin. Place it.") == [
         ("big rectangular pin", 4)]
+
+
+def test_yes_but_corrects_a_suggested_part() -> None:
+    sc = scene((1, "small gear", 100, 200), (2, "big rectangular pin", 400, 200))
+    assert steps(sc, "#2 is the big circular pin.", "yes, but #2 is the big rectangular pin. "
+                 "Assemble the small gear, #1, then the big rectangular pin.") == [
+        ("small gear", 1), ("big rectangular pin", 2)]

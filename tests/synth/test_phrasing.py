@@ -23,7 +23,9 @@ def test_seeded_and_varied() -> None:
     a, b = _texts(11, 60), _texts(11, 60)
     assert a == b
     assert len(set(a)) == len(a)
-    joined = "\n".join(_texts(12)).lower()
+    # every phrase kind shows up in a sample of 600 requests (three seeds: which phrases one
+    # seed's sample draws moves with any change to the places that single a part out)
+    joined = "\n".join(t for seed in (12, 13, 14) for t in _texts(seed)).lower()
     for words in ("part ", "leftmost", "right of", "from the", "corner", "row", "then", "first",
                   "finally", "1.", "->", "largest", "round", "square", "cog", "peg", "little",
                   "large", "middle-sized", "biggest", "next to", "below", "between",

@@ -47,7 +47,7 @@ CORRECTIONS = frozenset({"mean", "meant", "sorry", "rather", "actually", "correc
 
 
 CORRECTING = CORRECTIONS | {"no", "not", "wrong", "change", "changed", "mistake", "typo", "nope",
-                            "correct", "corrected", "fix"}
+                            "but", "correct", "corrected", "fix"}
 """Words a message uses to say it corrects what was said before."""
 
 
