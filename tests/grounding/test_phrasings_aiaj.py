@@ -32,3 +32,14 @@ def test_a_newcomers_words_for_the_parts() -> None:
                      "medium flat bar-shaped pin at the bottom. Wheel first, then the round peg, "
                      "then the bar.") == [
         ("big gear", 1), ("small circular pin", 2), ("medium rectangular pin", 3)]
+
+
+def test_an_emails_greeting_and_bulleted_steps() -> None:
+    sc = scene((1, "medium circular pin", 150, 140), (2, "small gear", 320, 130),
+               (3, "big rectangular pin", 490, 150), (4, "medium gear", 170, 360),
+               (5, "small circular pin", 330, 370), (6, "medium rectangular pin", 500, 350))
+    # "Hi all," is no "all parts"; every bulleted item before "then" is a step
+    assert steps(sc, "Hi all,\n- the small gear (back row, middle)\n- the medium gear (front row, "
+                     "left)\n- then the small circular pin in the middle of the front row\n"
+                     "Thanks, Ana") == [
+        ("small gear", 2), ("medium gear", 4), ("small circular pin", 5)]

@@ -116,9 +116,11 @@ def lead_item(order_clauses: list[tuple[Clause, str]], at: int) -> Mention | Non
         if b.linker or b.instr or b.locator.empty or b_opener == "then":
             return None
         return c.mentions[0]
-    if c.instr or c.linker or len(c.mentions) != 1 or c.locator.empty or opener == "then":
+    if c.instr or c.linker or c.locator.empty or opener == "then":
         return None
-    return c.mentions[0]
+    if len(c.mentions) == 2 and merge_mentions(*c.mentions) is not None:
+        return c.mentions[1]  # "the lone pin on the left (medium rectangular pin), then ..."
+    return c.mentions[0] if len(c.mentions) == 1 else None
 
 
 _GO = frozenset({"it", "that", "this", "ahead", "now", "please", "on", "then", "go", "proceed",

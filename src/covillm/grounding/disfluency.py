@@ -28,9 +28,11 @@ FILLER_PHRASES: tuple[tuple[str, ...], ...] = (("i", "think"), ("i", "guess"), (
                                                ("kind", "of"), ("sort", "of"),
                                                ("is", "that", "right"), ("let", "us", "see"),
                                                ("nothing", "else"), ("nothing", "other"),
-                                               ("nothing", "more"))
-"""Hedges said before a pause ("a medium rectangular pin I think, ..."), and the emphasis of an
-"only" ("just that one, nothing else")."""
+                                               ("nothing", "more"),
+                                               *((g, w) for g in ("hi", "hello", "hey", "morning")
+                                                 for w in ("all", "everyone", "team", "guys")))
+"""Hedges said before a pause ("a medium rectangular pin I think, ..."), the emphasis of an
+"only" ("just that one, nothing else") and an e-mail's greeting ("Hi all," is not all parts)."""
 
 EDITS = frozenset({"no", "sorry", "wait", "oops", "i", "mean", "rather", "not", "that", "one"})
 """Words of an interregnum; it must hold one of :data:`STRONG`."""

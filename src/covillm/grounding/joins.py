@@ -78,6 +78,11 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
             named.instr = True  # "the small pin, number five, then ...": the pin, at #5, first
         elif before_then or pair:
             c.instr = True
+            k = j
+            while before_then and k > 0 and clauses[k][1] in (",", "\n") and _bare_item(
+                    clauses[k - 1][0]):
+                k -= 1  # "- A (back row, middle) - B (front row, left) - then C": A and B too
+                clauses[k][0].instr = True
     for c, _ in clauses:
         near_side(c.locator)
         if describes(c):
@@ -169,6 +174,12 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
                   and before.locator.relation is None and id(before) not in listed):
                 listed.add(id(before))  # "the part at the back, on its own, is the medium gear"
                 nxt.locator = before.locator.refined_by(c.locator)
+
+
+def _bare_item(c: Clause) -> bool:
+    """A part's name, maybe with its place, and nothing else: no verb, no "is", no order word."""
+    return (len(c.mentions) == 1 and not c.linker and not c.instr and c.position is None
+            and not set(c.tokens) & (VERBS | _ORDER_WORDS))
 
 
 def _apposed(c: Clause) -> bool:
