@@ -68,16 +68,15 @@ def at_hour(points: Sequence[Point], hour: int, centre: tuple[float, float]) -> 
 _SAID = re.compile(r"\b(" + "|".join(HOURS) + r"|1[0-2]|[1-9])\s*o\s*'?\s*clock\b")
 
 
+_WORD_OF = {n: w for w, n in HOURS.items()}
 _BARE = re.compile(r"\bat (" + "|".join(HOURS) + r")\b(?=\s*(?:[,.;:!?]|and\b|then\b|$))")
 
 
 def rewrite(text: str) -> str:
     """Lower-case ``text`` with every "<hour> o'clock" as its ``clock<hour word>`` token."""
-    words = {n: w for w, n in HOURS.items()}
-
     def token(m: re.Match[str]) -> str:
         said = m.group(1)
-        return f" {TOKEN}{said if said in HOURS else words[int(said)]} "
+        return f" {TOKEN}{said if said in HOURS else _WORD_OF[int(said)]} "
 
     if not _SAID.search(text):
         return text

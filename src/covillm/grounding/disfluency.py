@@ -20,6 +20,8 @@ mean``) and the phrase ``B`` said instead of it. Read here, on canonical tokens:
 
 from __future__ import annotations
 
+from covillm.grounding.mentions import NAME_WORDS
+
 FILLERS = frozenset({"uh", "um", "uhm", "umm", "hmm", "er", "erm", "ah", "eh", "mm", "yeah",
                      "yep", "okay", "ok"})
 """Words with no content in an instruction."""
@@ -40,7 +42,6 @@ EDITS = frozenset({"no", "sorry", "wait", "oops", "i", "mean", "rather", "not", 
 STRONG = frozenset({"no", "sorry", "wait", "oops", "mean", "rather"})
 
 _BREAKS = frozenset({",", ".", ";", "!", "?", ":", "\n", "and", "then", "/"})
-_NAME = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 _LINKERS = frozenset({"is", "are", "=", "->"})
 
 
@@ -109,13 +110,13 @@ def _end(t: list[str], j: int) -> int:
 
 
 def _parallel(a: list[str], b: list[str]) -> bool:
-    return (len(a) <= 5 and not set(a) & _LINKERS and set(a) & _NAME <= set(b) & _NAME)
+    return (len(a) <= 5 and not set(a) & _LINKERS and set(a) & NAME_WORDS <= set(b) & NAME_WORDS)
 
 
 def _overlap(a: list[str], b: list[str]) -> int:
     """The longest ``k`` with ``a[-k:] == b[:k]``, of part-name words only."""
     for k in range(min(len(a), len(b), 3), 0, -1):
-        if a[-k:] == b[:k] and set(b[:k]) <= _NAME:
+        if a[-k:] == b[:k] and set(b[:k]) <= NAME_WORDS:
             return k
     return 0
 

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
+from covillm.grounding.mentions import NAME_WORDS
 from covillm.grounding.parse import Clause, all_others_at
 from covillm.grounding.vocabulary import VERBS
 
@@ -29,7 +30,6 @@ def near_side(loc: Locator) -> None:
 
 
 _ORDER_WORDS = frozenset({"then", "before", "after", "finally", "order", "first", "last"})
-_NAME_WORDS = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 
 
 def describes(c: Clause) -> bool:
@@ -42,7 +42,7 @@ def describes(c: Clause) -> bool:
             and not c.locator.empty and c.position is None
             and not set(c.tokens) & (VERBS | _ORDER_WORDS - {"then"})):
         at = c.tokens.index("is")
-        return not set(c.tokens[:at]) & _NAME_WORDS and bool(set(c.tokens[at:]) & _NAME_WORDS)
+        return not set(c.tokens[:at]) & NAME_WORDS and bool(set(c.tokens[at:]) & NAME_WORDS)
     if not c.linker or c.position is not None or set(c.tokens) & (VERBS | _ORDER_WORDS):
         return False
     if c.list_marker is not None:

@@ -20,6 +20,8 @@ from covillm.grounding.vocabulary import (
 SIZES = frozenset({"small", "medium", "big"})
 SHAPES = frozenset({"circular", "rectangular"})
 NOUNS = frozenset({"gear", "pin"})
+NAME_WORDS = SIZES | SHAPES | NOUNS
+"""Every canonical word of a part's name."""
 _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
 _ARTICLES = {"the", "a", "an", "that", "this", "one", "part", "piece", "object", "item"}
 

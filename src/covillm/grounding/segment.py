@@ -9,6 +9,7 @@ clause of its own; a heading that names one side ("On the left:") becomes that s
 from __future__ import annotations
 
 from covillm.grounding.language import Side
+from covillm.grounding.mentions import NAME_WORDS
 from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, PluralNoun
 
 SEP = {".", ";", "!", "?", "\n", ",", "/", "|", "and", "then", "finally", "&", "except"}
@@ -133,7 +134,7 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
     if not set(cur) & _NOUN:
         return False
     at = [*tokens[i:i + 4], "", "", ""]
-    if (at[0] in _PLACES and at[1] == "one" and at[2] in _NAME_WORDS and i > 0
+    if (at[0] in _PLACES and at[1] == "one" and at[2] in NAME_WORDS and i > 0
             and tokens[i - 1] not in ("the", "this", "that")):
         return True  # "the two pins at the back | left one medium circular pin | right one ..."
     if at[0] == "the" and at[1] in _PLACES and at[2] in ("one", "part") and at[3] in LINKERS:
@@ -142,7 +143,7 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
         return True  # "... the medium circular pin just that one nothing else"
     if at[0] == "so" and at[1] not in ("that", "far", "much", "many"):
         return True  # "all the gears smallest to biggest so small gear front right ..."
-    if cur[-1] in ("first", "last") and at[0] in _NAME_WORDS - _NOUN:
+    if cur[-1] in ("first", "last") and at[0] in NAME_WORDS - _NOUN:
         return True  # "gears all three biggest first | big gear top left then ..."
     if cur[-1] in _NOUN:
         # right after a part's name: an assembly verb ("... medium square pin do them right to
@@ -157,12 +158,12 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
             # "..., small circular pin top left, ...": the place ends the item, it is the name's;
             # so it does before the next name when this item gave its name first ("small gear
             # front right medium gear back left"): the clause ends after the place
-            if j < len(tokens) and tokens[j] in _NAME_WORDS and not _place_first(cur):
+            if j < len(tokens) and tokens[j] in NAME_WORDS and not _place_first(cur):
                 return False
             return j < len(tokens) and tokens[j] not in SEP
         if at[0] in ORDINALS and at[0] != "first" and at[1] in ("from", "one", "part"):
             return True
-    if at[0] in _NAME_WORDS and cur[-1] in _PLACES | {"corner"} and not _place_first(cur):
+    if at[0] in NAME_WORDS and cur[-1] in _PLACES | {"corner"} and not _place_first(cur):
         k = len(cur)
         while k > 0 and cur[k - 1] in _PLACES | {"corner"}:
             k -= 1
@@ -177,11 +178,10 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
 
 def _place_first(cur: list[str]) -> bool:
     """Whether the clause said a place before its first part name ("top left small gear")."""
-    first = next((k for k, t in enumerate(cur) if t in _NAME_WORDS), len(cur))
+    first = next((k for k, t in enumerate(cur) if t in NAME_WORDS), len(cur))
     return any(t in _PLACES for t in cur[:first])
 
 
-_NAME_WORDS = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 _PLACE_GOES_ON = frozenset({"one", "part", "is", "left", "right", "top", "bottom", "middle",
                             "row", "column", "corner"})
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import re
 
 from covillm.grounding.language import Side
+from covillm.grounding.mentions import NAME_WORDS
 from covillm.grounding.vocabulary import NUMBER_WORDS
 
 CORNERS: dict[str, tuple[str, ...]] = {
@@ -34,7 +35,6 @@ def expand(word: str) -> tuple[str, ...]:
     return WORDS.get(word, (word,))
 
 
-_NAME = frozenset({"small", "medium", "big", "circular", "rectangular", "gear", "pin"})
 _LABEL_BEFORE = frozenset({",", ":", ";", "and", "\n"})
 _PLACE = frozenset({"left", "right", "top", "bottom", "middle", "corner"})
 _ID = re.compile(r"id\d+|\d")
@@ -79,7 +79,7 @@ def _id_ranges(tokens: list[str]) -> list[str]:
 def _sentence(t: list[str], a: int, b: int) -> None:
     for i in range(a, b - 1):
         if (t[i].isdigit() and len(t[i]) == 1 and (i == a or t[i - 1] in _LABEL_BEFORE)
-                and t[i + 1] in _NAME):
+                and t[i + 1] in NAME_WORDS):
             t[i] = f"id{t[i]}"  # "1 big gear, 2 small circular pin": a label and its part
     arrows = [i for i in range(a, b) if t[i] == "->"]
     for i in arrows:
