@@ -41,3 +41,18 @@ def test_a_trainee_correcting_themselves_is_understood() -> None:
             "gear, and the third, no, the bottom one, is the small rectangular pin. the "
             "rectangular pin first, then the gear.")
     assert steps(LINE, text) == [("small rectangular pin", 3), ("medium gear", 2)]
+
+
+def test_a_tag_question_holds_no_side() -> None:
+    assert _f("so 2 then 4 , right ?") == "so 2 then 4 ?"
+    assert _f("the gear first . right ?") == "the gear first . ?"
+    assert _f("is it correct ?") == "is it correct ?"  # not after a pause: no tag
+    assert _f("the one on the right ?") == "the one on the right ?"  # a side, asked about
+
+
+def test_a_trailing_right_is_no_rightmost_part() -> None:
+    sc = scene((1, "big gear", 120, 200), (2, "medium circular pin", 260, 320),
+               (3, "small gear", 400, 180), (4, "big rectangular pin", 540, 340))
+    assert steps(sc, "The medium circular pin is part 2 and the big gear is part 1. "
+                     "Pin first, then the gear, right?") == [
+        ("medium circular pin", 2), ("big gear", 1)]

@@ -4,8 +4,9 @@ Speech repairs itself as it goes. The usual shape (Shriberg's *reparandum – in
 repair*) is ``A , EDIT , B``: a phrase ``A``, editing words (``no``, ``sorry``, ``wait``, ``I
 mean``) and the phrase ``B`` said instead of it. Read here, on canonical tokens:
 
-- fillers (:data:`FILLERS`: "uh", "um", "yeah"; "I think", "is that right" before a pause)
-  and radio procedure words said as a clause (:data:`PROWORDS`: "over.", "copy, ...") carry
+- fillers (:data:`FILLERS`: "uh", "um", "yeah"; "I think", "is that right" before a pause),
+  a tag question that asks the listener to agree (:data:`TAGS`: "..., then 4, right?") and
+  radio procedure words said as a clause (:data:`PROWORDS`: "over.", "copy, ...") carry
   nothing;
 - a repair: when ``A`` and ``B`` are *parallel* (``A`` is short, states nothing — no "is" —,
   and names no part word that ``B`` does not), ``A`` and the editing words go
@@ -40,6 +41,10 @@ EDITS = frozenset({"no", "sorry", "wait", "oops", "i", "mean", "rather", "not", 
 """Words of an interregnum; it must hold one of :data:`STRONG`."""
 
 STRONG = frozenset({"no", "sorry", "wait", "oops", "mean", "rather"})
+
+TAGS = frozenset({"right", "correct", "yes", "agreed", "understood", "clear"})
+"""Words that, after a comma (or as a sentence of their own) and before "?", ask to be agreed
+with: "so 2 then 4, right?" holds no side."""
 
 _BREAKS = frozenset({",", ".", ";", "!", "?", ":", "\n", "and", "then", "/"})
 _LINKERS = frozenset({"is", "are", "=", "->"})
@@ -80,6 +85,12 @@ def _drop_fillers(tokens: list[str]) -> list[str]:
     out: list[str] = []
     i = 0
     while i < len(tokens):
+        if (tokens[i] in TAGS and tokens[i + 1:i + 2] == ["?"]
+                and (not out or out[-1] in (",", ".", "?", "!", "\n"))):
+            if out and out[-1] == ",":
+                out.pop()  # "..., right?" → "...?"
+            i += 1
+            continue
         phrase = next((p for p in FILLER_PHRASES if tuple(tokens[i:i + len(p)]) == p
                        and (i + len(p) == len(tokens) or tokens[i + len(p)] in _BREAKS)), None)
         if phrase is not None:

@@ -53,6 +53,7 @@ from covillm.grounding.order import (
 )
 from covillm.grounding.parse import Clause, ClauseParser
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
+from covillm.grounding.recap import grounded_with_recaps
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
@@ -94,11 +95,12 @@ class Grounder(Instructing):
         call = copy.copy(self)
         size = detections.frame.intrinsics
         call.centre = (size.width / 2, size.height / 2)
-        return call._ground(detections, messages)
+        said = [messages] if isinstance(messages, str) else messages  # a recap is a check:
+        return grounded_with_recaps(lambda ms: call._ground(detections, ms),  # (recap.py)
+                                    lambda text: [c for c, _ in call.clauses(text)], call._fits,
+                                    said)
 
     def _ground(self, detections: DetectionsFile, messages: Sequence[str]) -> Grounding:
-        if isinstance(messages, str):
-            messages = [messages]
         messages = [m for m in messages if m and m.strip()]
         if not messages:
             raise GroundingError("no operator message given")

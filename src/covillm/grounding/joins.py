@@ -14,6 +14,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 
+from covillm.grounding.apposition import join_apposed
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NAME_WORDS
@@ -52,6 +53,7 @@ def describes(c: Clause) -> bool:
 
 def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     """Join the clauses of one message that describe one part (module docstring), in place."""
+    join_apposed(clauses, listed)  # "the leftmost one, number 1, the big gear, first"
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "assemble the top part in the picture, the small gear", "first the biggest part,
         # it is the big gear": an instructed place, then the name of the part there
