@@ -72,9 +72,11 @@ def test_a_message_that_goes_on_adds_to_the_instruction_before() -> None:
     first = "the one on the left is the medium gear put that in"
     assert steps(PAIR, first, "and then the pin too it's the small square pin on the right") == [
         ("medium gear", 1), ("small rectangular pin", 2)]
-    # a new instruction replaces the one before
-    assert steps(PAIR, first, "The small rectangular pin is on the right. Assemble it.") == [
-        ("small rectangular pin", 2)]
+    # a new instruction that leaves out a part asked for before, without saying it changes the
+    # request, may add to it or replace it: asked (unsettled.dropped); said as a change, it replaces
+    assert steps(PAIR, first, "The small rectangular pin is on the right. Assemble it.") is None
+    assert steps(PAIR, first, "Actually, the small rectangular pin is on the right. Assemble "
+                              "only it.") == [("small rectangular pin", 2)]
 
 
 def test_two_places_then_the_name_describe_one_part() -> None:

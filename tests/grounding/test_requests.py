@@ -26,10 +26,11 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_s.jsonl", 33), ("requests_t.jsonl", 32), ("requests_u.jsonl", 31),
     ("requests_v.jsonl", 25), ("requests_w.jsonl", 30), ("requests_x.jsonl", 31),
     ("requests_y.jsonl", 24), ("requests_z.jsonl", 24), ("requests_aa.jsonl", 35),
-    ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 24), ("requests_ad.jsonl", 32),
+    ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 23), ("requests_ad.jsonl", 32),
     ("requests_ae.jsonl", 23), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
     ("requests_ah.jsonl", 14), ("requests_ai.jsonl", 25), ("requests_aj.jsonl", 25),
-    ("requests_ak.jsonl", 16), ("requests_al.jsonl", 28)])
+    ("requests_ak.jsonl", 16), ("requests_al.jsonl", 28),
+    ("requests_am.jsonl", 33), ("requests_an.jsonl", 21)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

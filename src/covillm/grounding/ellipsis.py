@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from covillm.grounding.language import Mention
 from covillm.grounding.mentions import NOUNS, SHAPES, SIZES
-from covillm.grounding.vocabulary import LINKERS, ORDINALS, PluralNoun
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, PluralNoun
 
 QUANTIFIERS = frozenset({"two", "three", "four", "five", "six", "both", "all"})
 """Words that make a kind phrase speak of several parts."""
@@ -191,3 +191,27 @@ def postnominal(tokens: list[str]) -> list[str]:
         out.append(t)
         i += 1
     return out
+
+
+def it_in_order(tokens: list[str]) -> list[str]:
+    """ "The pin at the back is a medium rectangular pin. Do it after the medium gear": "it" as the
+    object of a step placed before or after another part is the part named in full just before
+    it (the last ``size [shape] noun`` of the message); with none, the words stay as they are."""
+    out = list(tokens)
+    for i in range(len(out) - 2, 0, -1):
+        if out[i] != "it" or out[i + 1] not in ("after", "before") or out[i - 1] not in VERBS:
+            continue
+        name = _last_name(out, i)
+        if name is not None:
+            out[i:i + 1] = ["the", *name]
+    return out
+
+
+def _last_name(tokens: list[str], end: int) -> list[str] | None:
+    for j in range(end - 1, -1, -1):
+        if tokens[j] in NOUNS and not isinstance(tokens[j], PluralNoun):
+            k = j - 1 if j > 0 and tokens[j - 1] in SHAPES else j
+            if k > 0 and tokens[k - 1] in SIZES:
+                return tokens[k - 1:j + 1]
+            return None
+    return None

@@ -30,6 +30,7 @@ from covillm.grounding.disfluency import fluent
 from covillm.grounding.ellipsis import (
     complete_kinds,
     distribute_pairs,
+    it_in_order,
     names_a_group,
     postnominal,
     scoped_kind,
@@ -57,7 +58,7 @@ from covillm.grounding.recap import grounded_with_recaps
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.unsettled import Unsettled, order_checks, unsettled
+from covillm.grounding.unsettled import Unsettled, dropped, order_checks, unsettled
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -82,7 +83,7 @@ class Grounder(Instructing):
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
         tokens = list_markers(counting_scope(complete_kinds(distribute_pairs(
-            postnominal(fluent(tokenize(message, self.vocab)))))))
+            postnominal(it_in_order(fluent(tokenize(message, self.vocab))))))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main
@@ -186,12 +187,14 @@ class Grounder(Instructing):
         seq: list[tuple[Clause, Mention | Locator]] = []
         sort: tuple[str, str] | None = None
         quantified = False
+        earlier: list[Mention] = []  # parts an earlier order named, that a later one replaced
         if instr_msgs:
             k, items = instr_msgs[-1]
             j = len(instr_msgs) - 1
             while j > 0 and continues(parsed[instr_msgs[j][0]], instr_msgs[j][1]):
                 j -= 1  # "A first. over. // then B. over. // then C. out.": one order
                 items = [*instr_msgs[j][1], *items]  # "... // and then the pin too"
+            earlier = [m for _, its in instr_msgs[:j] for _, m in its if isinstance(m, Mention)]
             text = " ".join(" ".join(c.tokens) for c, _ in parsed[k])
             seq = self._order(items)
             if positions_clash(items):
@@ -374,6 +377,8 @@ class Grounder(Instructing):
 
         issues.extend(order_checks(order_clauses, since, instructed, lambda m: resolve(m)[0],
                                   self._fits))
+        if instr_msgs and instr_msgs[-1][0] not in self.correcting:  # "A then B // X after A"
+            issues.extend(dropped([resolve(m)[0] for m in earlier], instructed, assign, left_out))
         unparsed = [u for u in unparsed if not only_names(u.split(), assign, self.vocab,
                                                           self.catalog)]
         issues.extend(unsettled(

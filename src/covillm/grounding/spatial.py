@@ -173,10 +173,9 @@ def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | No
     cu, cv = (u0 + max(p.u for p in points)) / 2, (v0 + max(p.v for p in points)) / 2
     # an empty corner of an L-shaped layout, or the middle of a side, is no corner's part
     su, sv = (max(p.u for p in points) - u0) / 6, (max(p.v for p in points) - v0) / 6
-    inside = [p for p in points
-              if (horizontal is None or vertical is None
-                  or ((p.u - cu) * (1 if horizontal == "right" else -1) >= su
-                      and (p.v - cv) * (1 if vertical == "bottom" else -1) >= sv))]
+    inside = [p for p in points  # (the middle of a side: only parts in that side's third)
+              if (horizontal is None or (p.u - cu) * (1 if horizontal == "right" else -1) >= su)
+              and (vertical is None or (p.v - cv) * (1 if vertical == "bottom" else -1) >= sv)]
     return _best([(math.hypot(p.u - au, p.v - av), p.id) for p in inside], margin)
 
 

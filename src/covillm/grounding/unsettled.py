@@ -210,13 +210,49 @@ def unchecked_rule(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
     return []
 
 
+_MATTERS = frozenset({"matters", "matter", "important", "careful", "counts", "critical"})
+"""Words that, said of the order, ask for one: "the order matters, so be careful"."""
+
+_ORDER_CUES = frozenset({"then", "first", "last", "before", "after", "next", "finally", "second",
+                         "third", "fourth", "fifth", "lastly", "followed", "same", "that",
+                         "this", "named", "listed", "reverse", "reversed"})
+
+
+def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
+    """ "Assemble A and B. The order matters.": the words say an order is wanted and give none
+    (no step word, no sort, no numbered list): the order named is no answer; ask."""
+    if len(instructed) < 2 or not any(
+            "order" in c.tokens and set(c.tokens) & _MATTERS for c, _ in since):
+        return []
+    if any(opener == "then" or c.position is not None or c.sort is not None or c.ranks
+           or c.list_marker is not None or set(c.tokens) & _ORDER_CUES for c, opener in since):
+        return []
+    return [Issue(IssueCode.AMBIGUOUS_ORDER, f"You said the order matters, but not which it is. "
+                  f"In which order should I assemble the {' and the '.join(instructed)}?")]
+
+
+def dropped(earlier: list[str | None], instructed: list[str], assign: dict[str, int],
+            left_out: set[int]) -> list[Issue]:
+    """ "Assemble the medium gear first, then the small gear." … "Put the pin after the medium
+    gear.": a later order that leaves out a part an earlier one asked for, and does not say it
+    changes the request ("instead", "actually", "only", …), may have meant to add to it; ask."""
+    gone = [n for n in dict.fromkeys(earlier)
+            if n is not None and n not in instructed and assign.get(n) not in left_out]
+    if not gone or not instructed:
+        return []
+    return [Issue(IssueCode.AMBIGUOUS_ORDER, f"You asked for the {' and the '.join(gone)} "
+                  f"earlier, but your last order is only the {', then the '.join(instructed)}. "
+                  "Should I leave it out? Please tell me the whole order.")]
+
+
 def order_checks(order_clauses: list[tuple[Clause, str]], since: list[tuple[Clause, str]],
                  instructed: list[str], name_of: Callable[[Mention], str | None],
                  fits: Callable[[Mention, str], bool]) -> list[Issue]:
     """Every check of the order read against what the words said of it: precedences
     (:func:`broken_precedence`), counts (:func:`miscounted`), a "first" with one part
-    (:func:`first_of_one`) and rules not read (:func:`unchecked_rule`, over every clause said
-    with the instruction or after it)."""
+    (:func:`first_of_one`), rules not read (:func:`unchecked_rule`) and an order asked for and
+    not given (:func:`order_unsaid`), the last two over every clause said with the instruction or
+    after it."""
     return [*broken_precedence(order_clauses, instructed, name_of, fits),
             *miscounted(order_clauses, instructed, fits), *first_of_one(order_clauses, instructed),
-            *unchecked_rule(since)]
+            *unchecked_rule(since), *order_unsaid(since, instructed)]

@@ -1,0 +1,53 @@
+"""Readings from the AM/AN round (an everyday operator; a first-day user): each a general rule."""
+
+from __future__ import annotations
+
+from covillm.grounding.ellipsis import it_in_order
+from tests.grounding.grounding_helpers import run, scene, steps
+
+CORNERS = scene((1, "medium gear", 70, 60), (2, "small rectangular pin", 580, 70),
+                (3, "big rectangular pin", 75, 420), (4, "big gear", 570, 410),
+                (5, "medium circular pin", 320, 240))
+FRONT = scene((1, "small gear", 200, 300), (2, "medium gear", 440, 300),
+              (3, "medium rectangular pin", 320, 110))
+LAYOUT = ("The two gears are at the front. The left one is a small gear, the right one is a "
+          "medium gear.")
+
+
+def test_the_middle_of_a_side_holds_only_parts_in_that_sides_third() -> None:
+    # part 5 lies in the centre, not at the middle of the bottom edge (nothing is there)
+    assert steps(CORNERS, "Assemble the small rectangular pin in the top right, then the medium "
+                          "circular pin in the middle of the bottom edge.") is None
+    assert steps(CORNERS, "Assemble the small rectangular pin in the top right, then the medium "
+                          "circular pin in the centre.") == [
+        ("small rectangular pin", 2), ("medium circular pin", 5)]
+
+
+def test_an_order_said_to_matter_and_not_given_is_asked() -> None:
+    g = run(CORNERS, "The top right part is the small rectangular pin and the bottom right one "
+                     "the big gear. Assemble the big gear and the small rectangular pin. The "
+                     "order matters, so be careful.")
+    assert not g.ok and "order matters" in (g.question or "")
+    assert steps(CORNERS, "The top right part is the small rectangular pin and the bottom right "
+                          "one the big gear. The order matters: the big gear first, then the "
+                          "small rectangular pin.") == [
+        ("big gear", 4), ("small rectangular pin", 2)]
+
+
+def test_it_before_or_after_a_part_is_the_part_just_named() -> None:
+    said = "the pin is a medium rectangular pin . do it after the medium gear"
+    meant = ("the pin is a medium rectangular pin . do the medium rectangular pin after the "
+             "medium gear")
+    assert it_in_order(said.split(" ")) == meant.split(" ")
+    assert steps(FRONT, LAYOUT, "Assemble the medium gear first, then the small gear.",
+                 "Oh, and the pin at the back is a medium rectangular pin. Do it after the medium "
+                 "gear and before the small gear.") == [
+        ("medium gear", 2), ("medium rectangular pin", 3), ("small gear", 1)]
+
+
+def test_a_later_order_that_drops_a_part_is_asked() -> None:
+    g = run(FRONT, LAYOUT, "Assemble the medium gear first, then the small gear.",
+            "The pin at the back is a medium rectangular pin. Put it after the medium gear.")
+    assert not g.ok and "small gear" in (g.question or "")
+    assert steps(FRONT, LAYOUT, "Assemble the medium gear first, then the small gear.",
+                 "Actually, just the small gear.") == [("small gear", 1)]
