@@ -51,3 +51,21 @@ def test_a_later_order_that_drops_a_part_is_asked() -> None:
     assert not g.ok and "small gear" in (g.question or "")
     assert steps(FRONT, LAYOUT, "Assemble the medium gear first, then the small gear.",
                  "Actually, just the small gear.") == [("small gear", 1)]
+
+
+ROWS = scene((1, "big rectangular pin", 200, 150), (2, "medium rectangular pin", 440, 150),
+             (3, "big gear", 200, 330), (4, "medium gear", 440, 330))
+
+
+def test_first_before_a_sort_is_a_step_not_a_rank() -> None:
+    # "bottom row first left to right": the bottom row comes first, walked left to right
+    assert steps(ROWS, "Top: big rect pin left, medium rect pin right. Bottom: big gear left, "
+                       "medium gear right. Everything please, bottom row first left to right, "
+                       "then top row left to right.") == [
+        ("big gear", 3), ("medium gear", 4), ("big rectangular pin", 1),
+        ("medium rectangular pin", 2)]
+
+
+def test_then_an_id_which_is_a_part_is_a_step() -> None:
+    assert steps(ROWS, "Put id 4 in - medium gear. Then id 2 which is the medium rectangular "
+                       "pin.") == [("medium gear", 4), ("medium rectangular pin", 2)]

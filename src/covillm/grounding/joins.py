@@ -43,6 +43,8 @@ def describes(c: Clause) -> bool:
             and not c.locator.empty and c.position is None
             and not set(c.tokens) & (VERBS | _ORDER_WORDS - {"then"})):
         at = c.tokens.index("is")
+        if at > 0 and c.tokens[at - 1] in ("which", "that", "who"):
+            return False  # "then id 2, which is the medium pin": a step, its name said after it
         return not set(c.tokens[:at]) & NAME_WORDS and bool(set(c.tokens[at:]) & NAME_WORDS)
     if not c.linker or c.position is not None or set(c.tokens) & (VERBS | _ORDER_WORDS):
         return False

@@ -372,7 +372,8 @@ class ClauseParser(MentionReader):
             loc.words.append(f"{t} {nxt}")
             self.i = j + 1
             return
-        if nxt in ("left", "right", "top", "bottom") and nxt2 not in ("row", "column"):
+        if (nxt in ("left", "right", "top", "bottom") and nxt2 not in ("row", "column")
+                and nxt2 not in ("to", "towards")):  # "bottom row first left to right": a sort
             loc.ordinal = (k, nxt) if k > 0 else (1, Side(nxt).opposite.value)
             loc.words.append(f"{t} from the {nxt}")
             self.i = j + 1
