@@ -187,8 +187,13 @@ class Vocabulary:
         return f"{size} {shape} {noun}"
 
     def repair(self, word: str) -> str:
-        """The closest grammar word for a misspelt ``word`` (or ``word`` itself); cached."""
-        return _repair(self, word)
+        """The closest grammar word for a misspelt ``word`` (or ``word`` itself); cached.
+
+        The cache is keyed by the plain string and a word it leaves alone is handed back as
+        given: a :class:`PluralNoun` equals its singular, so a cache keyed by the token itself
+        would hand an earlier "pins"' plural back for every later "pin", in any later request."""
+        got = _repair(self, str(word))
+        return word if got == word else got
 
     def _repair(self, word: str) -> str:
         if len(word) < 3 or not word.isalpha() or word in COMMON or word in self.grammar:
