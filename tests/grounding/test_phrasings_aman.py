@@ -69,3 +69,30 @@ def test_first_before_a_sort_is_a_step_not_a_rank() -> None:
 def test_then_an_id_which_is_a_part_is_a_step() -> None:
     assert steps(ROWS, "Put id 4 in - medium gear. Then id 2 which is the medium rectangular "
                        "pin.") == [("medium gear", 4), ("medium rectangular pin", 2)]
+
+
+BACK = scene((1, "medium circular pin", 150, 140), (2, "small gear", 320, 130),
+             (3, "big rectangular pin", 490, 150), (4, "medium gear", 170, 360),
+             (5, "small circular pin", 330, 370), (6, "medium rectangular pin", 500, 350))
+
+
+def test_a_listing_asked_for_before_its_names_is_the_order() -> None:
+    for said in ("back row, left to right please: medium circular pin, small gear, big "
+                 "rectangular pin.",
+                 "Assemble the back row from left to right: medium circular pin, small gear, "
+                 "big rectangular pin."):
+        assert steps(BACK, said) == [("medium circular pin", 1), ("small gear", 2),
+                                     ("big rectangular pin", 3)], said
+    # a listing with no request in it still only describes
+    assert steps(BACK, "Back row, left to right: medium circular pin, small gear, big "
+                       "rectangular pin.") is None
+
+
+def test_counting_down_or_over_all_parts_from_a_side() -> None:
+    spread = scene((1, "big gear", 100, 300), (2, "small circular pin", 220, 120),
+                   (3, "medium gear", 340, 330), (4, "small rectangular pin", 460, 180))
+    assert steps(spread, "Counting all parts from left to right, the third one is a medium gear "
+                         "and the fourth one is a small rectangular pin. Assemble the fourth, "
+                         "then the third.") == [("small rectangular pin", 4), ("medium gear", 3)]
+    assert steps(spread, "Counting down from the top, the second part is the small rectangular "
+                         "pin. Assemble it.") == [("small rectangular pin", 4)]

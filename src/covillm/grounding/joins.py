@@ -157,7 +157,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
         # "next to the big pin, on its right, is the medium gear": the nearer words refine
         if (nopener in (",", ";") and not c.mentions and not c.locator.empty and not c.instr
                 and id(c) not in listed and len(nxt.mentions) == 1 and nxt.locator.empty
-                and ((nxt.tokens[0] in ("it", "that", "this", "is") and nxt.linker)
+                and ((nxt.tokens[0] in ("it", "that", "this", "is", "which") and nxt.linker)
                      or _apposed(nxt))):
             nxt.locator = c.locator
             listed.add(id(c))

@@ -162,6 +162,23 @@ _SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finall
 """Words that give an order of their own, beside a sort phrase."""
 
 
+def _asked_before_names(sent: list[Clause]) -> bool:
+    """Whether a listing's sentence asks for it before its first name, and only there ("back row,
+    left to right please: A, B, C", "Assemble the top row from left to right: A, B, C"): then the
+    names listed are the steps."""
+    first = next((i for i, c in enumerate(sent) if c.mentions), None)
+    if first is None:
+        return False
+
+    def asks(words: list[str]) -> bool:
+        return bool(set(words) & (VERBS - _WALKS))
+
+    head = sent[first].tokens
+    colon = head.index(":") if ":" in head else 0
+    return ((any(asks(c.tokens) for c in sent[:first]) or asks(head[:colon]))
+            and not asks(head[colon:]) and not any(asks(c.tokens) for c in sent[first + 1:]))
+
+
 class Ordering:
     """The order-related steps of :class:`~covillm.grounding.grounder.Grounder`."""
 
@@ -188,9 +205,10 @@ class Ordering:
             text = " ".join(" ".join(c.tokens) for c in sent)
             m = find_sort(text) or _reading_order(sent)
             circular = m is not None and ":" in m[0] and bool(m[0].split(":")[1])
-            if m is None or (m[0] not in LINEAR_STARTS and not circular) or any(
+            asked = _asked_before_names(sent)  # "back row, left to right please: A, B, C"
+            if m is None or (m[0] not in LINEAR_STARTS and not circular) or (not asked and any(
                 c.instr and any(t in VERBS - _WALKS for t in c.tokens) for c in sent
-            ):  # "go clockwise from the bottom right: A, B, C" is still a listing
+            )):  # "go clockwise from the bottom right: A, B, C" is still a listing
                 continue
             names = [mm for c in sent for mm in c.mentions]
             numbers = [x for c in sent for x in
@@ -233,6 +251,11 @@ class Ordering:
             for rank, (mm, p) in enumerate(zip(names, order, strict=True), start=1):
                 words = [f"{spatial.ordinal(rank)} {m[1]}"]
                 facts.append(Fact(mm, Locator(words=words, id=p.id), k))
+            if asked:  # the listing is the instruction: its names are the steps, in turn
+                for c in sent:
+                    if c.mentions:
+                        c.instr, c.linker = True, False
+                        used.discard(id(c))
         return facts, issues, used
 
     def _along(self, pts: list[spatial.Point], start: str

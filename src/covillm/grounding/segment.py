@@ -217,6 +217,10 @@ def list_markers(tokens: list[str]) -> list[str]:
 _COUNTING = {"counting", "count", "counted", "numbering", "numbered", "going", "starting",
              "beginning"}
 _SIDES = {"left", "right", "top", "bottom"}
+_ALONG = {"down", "up", "along", "across", "over", "all", "the", "part", "parts", "them", "of",
+          "everything"}
+"""Words between a counting word and its "from" that name no line: "counting all the parts
+from the left" counts every part, as "counting from the left" does."""
 _FILLERS = {"one", "part", "piece"}
 _NOT_BARE = {"from", "row", "column", "to", "in", "on", "at", "biggest", "smallest", "near",
              *_SIDES, "middle"}
@@ -233,6 +237,12 @@ def counting_scope(tokens: list[str]) -> list[str]:
         t = tokens[i]
         if t == "from" and _fronted_side(tokens, i):
             t, i = "counting", i - 1  # "from the right, the second one is ...": counting
+        if t in _COUNTING:  # "counting down from the top", "counting all parts from the left"
+            k = i + 1
+            while k < len(tokens) and tokens[k] in _ALONG:
+                k += 1
+            if k > i + 1 and tokens[k:k + 1] == ["from"]:
+                tokens = [*tokens[:i + 1], *tokens[k:]]
         nxt = tokens[i + 1: i + 4]
         if t in _COUNTING and (nxt[:1] == ["from"] or (nxt[:1] == ["at"] and t in (
                 "starting", "beginning"))):
@@ -252,6 +262,10 @@ def counting_scope(tokens: list[str]) -> list[str]:
                     side = None
                     i += 1
                     continue
+                if tokens[i:i + 1] in (["to"], ["towards"]):  # "from left to right, the third"
+                    far = i + 1 + (tokens[i + 1:i + 2] == ["the"])
+                    if tokens[far:far + 1] == [Side(side).opposite.value]:
+                        i = far + 1
                 if i < len(tokens) and tokens[i] in (":", ","):
                     i += 1
                 continue
