@@ -96,3 +96,23 @@ def test_counting_down_or_over_all_parts_from_a_side() -> None:
                          "then the third.") == [("small rectangular pin", 4), ("medium gear", 3)]
     assert steps(spread, "Counting down from the top, the second part is the small rectangular "
                          "pin. Assemble it.") == [("small rectangular pin", 4)]
+
+
+TWO_ROWS = scene((1, "small gear", 150, 120), (2, "small rectangular pin", 450, 130),
+                 (3, "big rectangular pin", 160, 360), (4, "medium rectangular pin", 440, 350))
+
+
+def test_each_row_its_own_listing_in_turn() -> None:
+    assert steps(TWO_ROWS, "Top row first, right to left: the small rectangular pin and the "
+                           "small gear. then the bottom row, left to right: the big rectangular "
+                           "pin and the medium rectangular pin.") == [
+        ("small rectangular pin", 2), ("small gear", 1), ("big rectangular pin", 3),
+        ("medium rectangular pin", 4)]
+
+
+def test_then_a_row_and_its_part_is_a_step() -> None:
+    col = scene((1, "medium gear", 300, 80), (2, "medium rectangular pin", 310, 240),
+                (3, "small circular pin", 290, 400))
+    assert steps(col, "Top row first: the medium gear. then the middle row: the medium "
+                      "rectangular pin. then the bottom row: the small circular pin.") == [
+        ("medium gear", 1), ("medium rectangular pin", 2), ("small circular pin", 3)]

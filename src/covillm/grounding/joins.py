@@ -21,6 +21,10 @@ from covillm.grounding.mentions import NAME_WORDS
 from covillm.grounding.parse import Clause, all_others_at
 from covillm.grounding.vocabulary import VERBS
 
+_SAYS_WHERE = frozenset({"is", "are", "sits", "lies", "sit", "lie", "goes"})
+"""Words after a heading's colon that describe where a part is ("Then top row: the medium gear
+is on the right"); without one, "then the middle row: the medium gear" is a step."""
+
 _JUST_THAT = frozenset({"just", "only", "that", "this", "it"})
 
 
@@ -92,6 +96,7 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
         if describes(c):
             c.instr = False
         if (c.instr and c.tokens[0] == "then" and ":" in c.tokens and c.linker
+                and set(c.tokens[c.tokens.index(":") + 1:]) & _SAYS_WHERE
                 and not c.locator.empty and c.mentions and c.position is None
                 and not set(c.tokens) & VERBS and not {"before", "after"} & set(c.tokens)):
             # "Then top row: the medium gear is on the right": a heading and a description

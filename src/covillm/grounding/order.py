@@ -171,7 +171,7 @@ def _asked_before_names(sent: list[Clause]) -> bool:
         return False
 
     def asks(words: list[str]) -> bool:
-        return bool(set(words) & (VERBS - _WALKS))
+        return bool(set(words) & (VERBS - _WALKS | {"first", "then"}))
 
     head = sent[first].tokens
     colon = head.index(":") if ":" in head else 0
@@ -193,9 +193,10 @@ class Ordering:
         used: set[int] = set()
         sentences: list[list[Clause]] = []
         for c, opener in clauses:
-            if opener in SENTENCE or not sentences:
-                sentences.append([])
-            sentences[-1].append(c)
+            if (opener in SENTENCE or not sentences
+                    or (opener == "then" and c.locator.line is not None and not c.mentions)):
+                sentences.append([])  # "top row first, left to right: A and B, then the bottom
+            sentences[-1].append(c)  # row, right to left: C and D": one listing per row
         heading: Locator | None = None  # "left column." said as a sentence of its own
         for sent in sentences:
             if (len(sent) == 1 and not sent[0].mentions and sent[0].locator.line is not None
