@@ -38,6 +38,7 @@ from covillm.grounding.ellipsis import (
 from covillm.grounding.instructed import Instructing
 from covillm.grounding.joins import continues, the_line_again
 from covillm.grounding.language import Mention
+from covillm.grounding.leftover import left_as_remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.naming import names_in, only_names
 from covillm.grounding.order import (
@@ -83,7 +84,7 @@ class Grounder(Instructing):
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
         tokens = list_markers(counting_scope(complete_kinds(distribute_pairs(
-            postnominal(it_in_order(fluent(tokenize(message, self.vocab))))))))
+            postnominal(it_in_order(left_as_remaining(fluent(tokenize(message, self.vocab)))))))))
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main

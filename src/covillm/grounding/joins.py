@@ -160,7 +160,9 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     for j, ((c, _), (nxt, nopener)) in enumerate(itertools.pairwise(clauses)):
         # "the one in the middle, that's the small rectangular pin": a place, then its name;
         # "next to the big pin, on its right, is the medium gear": the nearer words refine
-        if (nopener in (",", ";") and not c.mentions and not c.locator.empty and not c.instr
+        asked_and_told = nopener == "?" and nxt.tokens[0] in ("it", "that", "this") and nxt.linker
+        if ((nopener in (",", ";") or asked_and_told)  # "the one at the back? that's the pin"
+                and not c.mentions and not c.locator.empty and not c.instr
                 and id(c) not in listed and len(nxt.mentions) == 1 and nxt.locator.empty
                 and ((nxt.tokens[0] in ("it", "that", "this", "is", "which") and nxt.linker)
                      or _apposed(nxt))):

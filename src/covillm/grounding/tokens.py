@@ -18,6 +18,10 @@ from covillm.grounding.disfluency import without_prowords
 from covillm.grounding.heard import heard
 from covillm.grounding.language import (
     DEPTH_SIDES,
+    FAR_WORDS,
+    NEAR_WORDS,
+    OPERATOR_WORDS,
+    Side,
 )
 from covillm.grounding.shorthand import expand, orders
 from covillm.grounding.vocabulary import (
@@ -166,6 +170,11 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += lone
             continue
         # depth: the operator stands at the bottom edge (covillm.grounding.language)
+        if (t in NEAR_WORDS | FAR_WORDS and at(i + 1) in ("one", "part", "piece", "thing")
+                and at(i + 2) in ("to", "from") and at(i + 3) in OPERATOR_WORDS):
+            out += [Side.BOTTOM.value if t in NEAR_WORDS else Side.TOP.value, at(i + 1)]
+            i += 4  # "the closest one to me": the front one
+            continue
         depth = depth_at(w, i)
         if depth is not None:
             out.append(depth[0])
