@@ -116,3 +116,16 @@ def test_then_a_row_and_its_part_is_a_step() -> None:
     assert steps(col, "Top row first: the medium gear. then the middle row: the medium "
                       "rectangular pin. then the bottom row: the small circular pin.") == [
         ("medium gear", 1), ("medium rectangular pin", 2), ("small circular pin", 3)]
+
+
+COLUMN = scene((1, "small circular pin", 480, 60), (2, "big circular pin", 470, 180),
+               (3, "medium rectangular pin", 490, 300), (4, "big gear", 150, 250),
+               (5, "small gear", 160, 420))
+
+
+def test_a_line_introduced_by_its_side_scopes_what_follows() -> None:
+    assert steps(COLUMN, "On the right there's a column of three pins. The middle one is a big "
+                         "circular pin.", "The bottom one of that column is a medium rectangular "
+                         "pin.", "Put together the medium rectangular pin and then the big "
+                         "circular pin.", "Oh, and finish with the big gear, that's number 4.") == [
+        ("medium rectangular pin", 3), ("big circular pin", 2), ("big gear", 4)]

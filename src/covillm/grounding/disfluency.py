@@ -24,7 +24,7 @@ from __future__ import annotations
 from covillm.grounding.mentions import NAME_WORDS
 
 FILLERS = frozenset({"uh", "um", "uhm", "umm", "hmm", "er", "erm", "ah", "eh", "mm", "yeah",
-                     "yep", "okay", "ok"})
+                     "yep", "okay", "ok", "oh"})
 """Words with no content in an instruction."""
 
 FILLER_PHRASES: tuple[tuple[str, ...], ...] = (("i", "think"), ("i", "guess"), ("you", "know"),

@@ -212,20 +212,43 @@ def the_line_again(parsed: list[list[tuple[Clause, str]]]) -> None:
     said: dict[str, tuple[str, str | int]] = {}
     for clauses in parsed:
         for c, _ in clauses:
+            introduced(c)
             line = c.locator.line
             if line is not None:
                 said[line[0]] = line
                 continue
-            for a, b in itertools.pairwise(c.tokens):
+            for i, (a, b) in enumerate(itertools.pairwise(c.tokens)):
+                of_it = i > 0 and c.tokens[i - 1] in ("of", "in") and c.locator.relation is None
                 if a in _THE and b in ("row", "column") and b in said and (
-                        c.instr and not c.mentions and c.locator.empty):
-                    c.locator.line = said[b]
+                        (c.instr and not c.mentions and c.locator.empty) or of_it):
+                    c.locator.line = said[b]  # "the bottom one of that column is …"
                     c.locator.words.append(f"the {said[b][1]} {b}")
                     break
 
 
+_A_LINE = frozenset({"a", "one", "two", "three", "four", "five", "six"})
+
+
+def introduced(c: Clause) -> None:
+    """ "On the right there's a column of three pins": a row or column introduced by its side is
+    that line (the side names which one), not the part farthest to that side (in place)."""
+    loc = c.locator
+    if loc.line is not None or loc.relation is not None or loc.id is not None or c.instr:
+        return
+    for a, b in itertools.pairwise(c.tokens):
+        side = loc.h if b == "column" else loc.v if b == "row" else None
+        if a in _A_LINE and side in ("left", "right", "top", "bottom") and (
+                (loc.v if b == "column" else loc.h) is None and loc.ordinal is None):
+            loc.line = (b, side)
+            if b == "column":
+                loc.h = None
+            else:
+                loc.v = None
+            return
+
+
 _GOES_ON = frozenset({"and", "then", "also", "afterwards", "afterward", "plus", "next", "add",
-                      "after", "addendum", "additionally"})
+                      "after", "addendum", "additionally", "finish", "finally", "lastly"})
 
 
 def adds_to(clauses: list[tuple[Clause, str]]) -> bool:

@@ -186,6 +186,9 @@ class Reading(Mentioning):
             group = group_line(c)
             if topic and located and c.locator.line is not None and len(c.mentions) == 1:
                 scope = Locator(words=list(c.locator.words), line=c.locator.line)
+                nxt = following.get(id(c))
+                if opener in SENTENCE and (nxt is None or nxt[1] in SENTENCE) and c.linker:
+                    heading_line = scope  # "There's a column of three pins on the right."
             if group is not None and (c.asides or (not c.mentions and not instr)
                                       or (topic and len(c.mentions) == 1)):
                 # "the two on the left are A (top) and B (bottom)", "of the two upper parts, ..."
@@ -222,8 +225,9 @@ class Reading(Mentioning):
                          and along(c.locator, c.locator) else None)
             for m, loc in c.asides:
                 facts.append(Fact(m, loc, k))
-            group_item = (instr and only_line and len(targets) == 1 and targets[0].size is None
-                          and any(t in QUANTIFIERS for t in c.tokens))
+            group_item = (only_line and len(targets) == 1 and targets[0].size is None
+                          and any(t in QUANTIFIERS for t in c.tokens))  # (or "there's a
+            # column of three pins on the right": a kind said of a line's parts, no one part)
             # "assemble the pin on the right first and the other pin then": an item, no fact
             other_kind = (instr and c.locator.selectors == (Remaining(),) and len(targets) == 1
                           and targets[0].size is None)
