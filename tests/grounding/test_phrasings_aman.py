@@ -129,3 +129,18 @@ def test_a_line_introduced_by_its_side_scopes_what_follows() -> None:
                          "pin.", "Put together the medium rectangular pin and then the big "
                          "circular pin.", "Oh, and finish with the big gear, that's number 4.") == [
         ("medium rectangular pin", 3), ("big circular pin", 2), ("big gear", 4)]
+
+
+CENTRE = scene((1, "small circular pin", 80, 420), (2, "big gear", 200, 120),
+               (3, "medium rectangular pin", 360, 260), (4, "small circular pin", 520, 80))
+
+
+def test_the_part_closest_to_the_centre_is_the_part_in_the_centre() -> None:
+    assert steps(CENTRE, "The part closest to the centre of the picture is a medium rectangular "
+                         "pin. Put it in after the big gear, which is the largest part, up at "
+                         "the top left.") == [("big gear", 2), ("medium rectangular pin", 3)]
+
+
+def test_it_placed_against_a_part_and_never_named_is_asked() -> None:
+    g = run(CENTRE, "Put it in right after the big gear, which is part 2.")
+    assert not g.ok and "'it'" in (g.question or "")

@@ -81,3 +81,21 @@ _NEAR_FOLLOWERS = frozenset({"one", "part", "piece", "left", "right", "row", ":"
 def _says_near_side(w: list[str]) -> bool:
     """Whether the words use "near" for the operator's side next to a side ("near left")."""
     return any(a in NEAR_WORDS and b in ("left", "right") for a, b in itertools.pairwise(w))
+
+
+def at_the_centre(t: list[str], picture_middle: str) -> list[str]:
+    """ "the part closest to the centre (of the picture)" is the part in the centre: the centre is
+    a place, no part to be near (a row or column after "middle" stays a line)."""
+    out: list[str] = []
+    i = 0
+    while i < len(t):
+        j = i + 1 + (t[i + 1:i + 2] == ["to"])
+        if (t[i] == "near" and t[j:j + 1] == ["the"] and t[j + 1:j + 2] and t[j + 1] in (
+                picture_middle, "middle", "centre", "center")
+                and t[j + 2:j + 3] not in (["row"], ["column"], ["of"])):
+            out += ["in", "the", t[j + 1]]
+            i = j + 2
+            continue
+        out.append(t[i])
+        i += 1
+    return out

@@ -199,12 +199,22 @@ def it_in_order(tokens: list[str]) -> list[str]:
     it (the last ``size [shape] noun`` of the message); with none, the words stay as they are."""
     out = list(tokens)
     for i in range(len(out) - 2, 0, -1):
-        if out[i] != "it" or out[i + 1] not in ("after", "before") or out[i - 1] not in VERBS:
-            continue
-        name = _last_name(out, i)
-        if name is not None:
-            out[i:i + 1] = ["the", *name]
+        if out[i] == "it" and out[i - 1] in VERBS and relative_step(out, i + 1):
+            name = _last_name(out, i)
+            if name is not None:
+                out[i:i + 1] = ["the", *name]
     return out
+
+
+_PARTICLES = frozenset({"in", "on", "right", "just", "directly", "straight", "immediately"})
+
+
+def relative_step(tokens: list[str], j: int) -> bool:
+    """Whether ``tokens[j:]`` opens with "after"/"before", maybe after particles ("put it in
+    right after ..."): the object before it is placed against another part."""
+    while j < len(tokens) and tokens[j] in _PARTICLES:
+        j += 1
+    return j < len(tokens) and tokens[j] in ("after", "before")
 
 
 def _last_name(tokens: list[str], end: int) -> list[str] | None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 
 from covillm.grounding import clock
-from covillm.grounding.depth import depth_at
+from covillm.grounding.depth import at_the_centre, depth_at
 from covillm.grounding.disfluency import without_prowords
 from covillm.grounding.heard import heard
 from covillm.grounding.language import (
@@ -82,7 +82,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         many = isinstance(w, PluralNoun)
         w = plural(vocab.repair(w))
         words.append(PluralNoun(w) if many and not isinstance(w, PluralNoun) else w)
-    out = orders(_phrases(words, vocab))
+    out = at_the_centre(orders(_phrases(words, vocab)), PICTURE_MIDDLE)
     shapes = set(SHAPE_WORDS.values())  # "the flat bar-shaped pin": one shape said twice
     return [t for i, t in enumerate(out) if not (i and t == out[i - 1] and t in shapes)]
 

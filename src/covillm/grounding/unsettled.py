@@ -20,11 +20,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from covillm.grounding.cues import Issue, IssueCode
-from covillm.grounding.ellipsis import plural_kinds
+from covillm.grounding.ellipsis import plural_kinds, relative_step
 from covillm.grounding.language import Mention
 from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact
-from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
+from covillm.grounding.vocabulary import GROUP_COUNTS, VERBS, PluralNoun
 
 
 @dataclass(frozen=True)
@@ -245,6 +245,18 @@ def dropped(earlier: list[str | None], instructed: list[str], assign: dict[str, 
                   "Should I leave it out? Please tell me the whole order.")]
 
 
+def it_unsaid(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
+    """ "Put it in after the big gear" with no part named before it: the step is placed against
+    the big gear, but which part it is was never said; ask rather than plan the anchor alone."""
+    for c, _ in order_clauses:
+        toks = c.tokens
+        if any(t == "it" and i and toks[i - 1] in VERBS and relative_step(toks, i + 1)
+               for i, t in enumerate(toks)):
+            return [Issue(IssueCode.AMBIGUOUS_REFERENCE, f"Which part do you mean by 'it' in "
+                          f"'{' '.join(toks)}'?")]
+    return []
+
+
 def order_checks(order_clauses: list[tuple[Clause, str]], since: list[tuple[Clause, str]],
                  instructed: list[str], name_of: Callable[[Mention], str | None],
                  fits: Callable[[Mention, str], bool]) -> list[Issue]:
@@ -255,4 +267,5 @@ def order_checks(order_clauses: list[tuple[Clause, str]], since: list[tuple[Clau
     after it."""
     return [*broken_precedence(order_clauses, instructed, name_of, fits),
             *miscounted(order_clauses, instructed, fits), *first_of_one(order_clauses, instructed),
-            *unchecked_rule(since), *order_unsaid(since, instructed)]
+            *unchecked_rule(since), *order_unsaid(since, instructed),
+            *it_unsaid(order_clauses)]
