@@ -144,3 +144,15 @@ def test_the_part_closest_to_the_centre_is_the_part_in_the_centre() -> None:
 def test_it_placed_against_a_part_and_never_named_is_asked() -> None:
     g = run(CENTRE, "Put it in right after the big gear, which is part 2.")
     assert not g.ok and "'it'" in (g.question or "")
+
+
+ROW4 = scene((1, "big gear", 100, 300), (2, "small circular pin", 250, 280),
+             (3, "medium rectangular pin", 400, 320), (4, "small gear", 540, 260))
+
+
+def test_an_id_in_brackets_after_a_placed_part_is_its_id() -> None:
+    assert steps(ROW4, "please assemble the big gear on the left (#1), then the small gear on "
+                       "the far right") == [("big gear", 1), ("small gear", 4)]
+    # and must agree with the place said
+    assert steps(ROW4, "please assemble the big gear on the left (#4), then the small gear on "
+                       "the far right") is None

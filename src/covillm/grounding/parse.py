@@ -324,7 +324,10 @@ class ClauseParser(MentionReader):
         if said_again and not inner.locator.empty:
             inner.mentions = []  # "the small gear (it's the gear on the right)": its place
         if not inner.locator.empty and not inner.mentions:
-            if target is not None:
+            if (self.mentions and target is self.mentions[-1] and self.loc.id is None
+                    and inner.locator.id is not None and len(inner.locator.selectors) == 1):
+                self.loc = self.loc.refined_by(inner.locator)  # "the big gear on the left (#1)"
+            elif target is not None:
                 self.asides.append((target, inner.locator))
             else:
                 self.loc = inner.locator
