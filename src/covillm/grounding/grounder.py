@@ -229,32 +229,7 @@ class Grounder(Instructing):
                 item_name, _ = resolve(it)
                 if item_name and item_name not in names_in_items:
                     names_in_items.append(item_name)
-        bound = False
-        for k, locator in bare:
-            if k == 0:
-                unparsed.append(locator.text)
-                continue
-            placed = self._merge(facts, None)
-            failing = {f.component for f in facts if f.pending and f.component}
-            order = names_in_items or full
-            target = next((n for n in order if n not in placed or n in failing), None)
-            if target is None:
-                unparsed.append(locator.text)
-                continue
-            fact = Fact(Mention(), locator, k, component=target)
-            facts.append(fact)
-            ids, problem = self._locate(fact, points, by_id, placed, resolve)
-            fact.ids = ids
-            bound = True
-            if ids is None or len(ids) != 1:
-                fact.pending = (problem.message if problem else
-                                f"'{locator.text}' does not single out one part. "
-                                f"Which part is the {target}?")
-        if bound:  # relations may hang on a part the answer placed
-            for f in facts:
-                if f.pending and not (f.ids and len(f.ids) == 1) and f.mention.noun is not None:
-                    f.pending, f.ids = None, None
-            self._locate_all(facts, points, by_id, resolve)
+        self._bind_answers(bare, facts, points, by_id, names_in_items or full, unparsed, resolve)
 
         merge_issues: list[Issue] = []
         assign = self._merge(facts, merge_issues)

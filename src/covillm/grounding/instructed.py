@@ -254,6 +254,39 @@ class Instructing(Reading, Resolving):
             return []
         return [n for n in names if n is not None]
 
+    def _bind_answers(self, bare: list[tuple[int, Locator]], facts: list[Fact],
+                      points: list[spatial.Point], by_id: dict[int, spatial.Point],
+                      order: list[str], unparsed: list[str], resolve: Resolver) -> None:
+        """Bare answers ("part 4", said in a later message) bind to the first part of ``order``
+        (the instructed parts, else every part named) not yet placed, or whose place failed; a
+        bare place in the first message is words not understood (in place)."""
+        bound = False
+        for k, locator in bare:
+            if k == 0:
+                unparsed.append(locator.text)
+                continue
+            placed = self._merge(facts, None)
+            failing = {f.component for f in facts if f.pending and f.component}
+            target = next((n for n in order if n not in placed or n in failing), None)
+            if target is None:
+                unparsed.append(locator.text)
+                continue
+            fact = Fact(Mention(), locator, k, component=target)
+            facts.append(fact)
+            ids, problem = self._locate(fact, points, by_id, placed, resolve)
+            fact.ids = ids
+            bound = True
+            if ids is None or len(ids) != 1:
+                fact.pending = (problem.message if problem else
+                                f"'{locator.text}' does not single out one part. "
+                                f"Which part is the {target}?")
+        if bound:  # relations may hang on a part the answer placed
+            for f in facts:
+                if f.pending and not (f.ids and len(f.ids) == 1) and f.mention.noun is not None:
+                    f.pending, f.ids = None, None
+            self._locate_all(facts, points, by_id, resolve)
+
+
 
 _SIDES = frozenset(s.value for s in Side)
 
