@@ -156,3 +156,22 @@ def test_an_id_in_brackets_after_a_placed_part_is_its_id() -> None:
     # and must agree with the place said
     assert steps(ROW4, "please assemble the big gear on the left (#4), then the small gear on "
                        "the far right") is None
+
+
+def test_a_follow_up_placed_after_those_goes_last() -> None:
+    corners = scene((1, "big rectangular pin", 60, 50), (2, "small gear", 590, 60),
+                    (3, "medium circular pin", 70, 430), (4, "big gear", 580, 420),
+                    (5, "small rectangular pin", 330, 250))
+    assert steps(corners, "big gear bottom right then the small gear top right",
+                 "oh and the medium round pin bottom left after those") == [
+        ("big gear", 4), ("small gear", 2), ("medium circular pin", 3)]
+
+
+def test_quantifiers_in_a_describing_sentence_say_nothing_of_the_order() -> None:
+    row = scene((1, "big rectangular pin", 80, 260), (2, "small rectangular pin", 200, 300),
+                (3, "medium rectangular pin", 320, 250), (4, "small circular pin", 440, 290),
+                (5, "big circular pin", 560, 250))
+    assert steps(row, "The medium rectangular pin is the middle part of the row, and the big "
+                      "circular pin is at the right end of the row. The small circular pin is the "
+                      "part between those two. Assemble the big circular pin, then the small "
+                      "circular pin.") == [("big circular pin", 5), ("small circular pin", 4)]

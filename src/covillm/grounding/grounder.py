@@ -51,6 +51,7 @@ from covillm.grounding.order import (
     REVERSED,
     SIZE_STARTS,
     find_sort,
+    instruction_text,
     positions_clash,
 )
 from covillm.grounding.parse import Clause, ClauseParser
@@ -196,7 +197,7 @@ class Grounder(Instructing):
                 j -= 1  # "A first. over. // then B. over. // then C. out.": one order
                 items = [*instr_msgs[j][1], *items]  # "... // and then the pin too"
             earlier = [m for _, its in instr_msgs[:j] for _, m in its if isinstance(m, Mention)]
-            text = " ".join(" ".join(c.tokens) for c, _ in parsed[k])
+            text = instruction_text(parsed[k])  # (not "between those two" said of a place)
             seq = self._order(items)
             if positions_clash(items):
                 issues.append(Issue(IssueCode.AMBIGUOUS_ORDER, "Two parts were given the same "

@@ -19,6 +19,7 @@ from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NAME_WORDS
 from covillm.grounding.parse import Clause, all_others_at
+from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import VERBS
 
 _SAYS_WHERE = frozenset({"is", "are", "sits", "lies", "sit", "lie", "goes"})
@@ -76,8 +77,9 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
         # "gear then pin": a bare name right before a "then" clause is instructed too;
         # "#1 (the small gear) and #3 (the pin) please": so is the first of a pair
         bare_id = len(c.tokens) == 1 and c.locator.id is not None  # "3 then 1": ids in turn
-        before_then = (nopener == "then" and ((c.mentions and c.locator.empty) or bare_id)
-                       and not c.linker and nxt.instr)
+        before_then = (nopener == "then" and ((c.mentions and c.locator.empty) or bare_id
+                                              or (_bare_item(c) and opener in SENTENCE))
+                       and not c.linker and nxt.instr)  # ("big gear bottom right then …")
         pair = (nopener == "and" and c.mentions and not c.linker and not c.instr and nxt.instr
                 and nxt.mentions and not nxt.linker)
         named = clauses[j - 1][0] if j > 0 and opener == "," else None
@@ -142,11 +144,15 @@ def join_clauses(clauses: list[tuple[Clause, str]], listed: set[int]) -> None:
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "the small round pin, top right": a name, then its place in a clause of its own
         if (nopener == "," and len(c.mentions) == 1 and c.locator.empty and not c.asides
-                and not nxt.mentions and not nxt.locator.empty and not nxt.instr
+                and not nxt.mentions and not nxt.locator.empty
                 and not nxt.locator.remaining and id(nxt) not in listed
                 and id(c) not in listed):
-            c.locator = nxt.locator
-            listed.add(id(nxt))
+            if nxt.instr and not c.instr and nxt.position is not None:
+                nxt.mentions = list(c.mentions)  # "the round pin, bottom left after those":
+                listed.add(id(c))  # the place's clause holds the step
+            elif not nxt.instr:
+                c.locator = nxt.locator
+                listed.add(id(nxt))
     for (c, _), (nxt, nopener) in itertools.pairwise(clauses):
         # "then the pin on the left, the big rectangular pin": a short name and its place, then
         # the full name of that part

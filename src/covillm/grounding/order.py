@@ -162,6 +162,22 @@ _SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finall
 """Words that give an order of their own, beside a sort phrase."""
 
 
+def instruction_text(clauses: list[tuple[Clause, str]]) -> str:
+    """The words of the sentences of a message that hold an instruction: what its order, sort
+    and quantifier words ("both", "the other two", "in that order") are read from. A sentence
+    that only describes ("the small pin is the part between those two") says nothing of the
+    order; a message whose instruction sentences name no part is read whole."""
+    sentences: list[list[Clause]] = []
+    for c, opener in clauses:
+        if opener in SENTENCE or not sentences:
+            sentences.append([])
+        sentences[-1].append(c)
+    said = [s for s in sentences if any(c.instr for c in s)]
+    if not any(c.mentions for s in said for c in s):
+        said = sentences  # "The rectangular pins are both in the front row: …. Big to small."
+    return " ".join(" ".join(c.tokens) for s in said for c in s)
+
+
 def _asked_before_names(sent: list[Clause]) -> bool:
     """Whether a listing's sentence asks for it before its first name, and only there ("back row,
     left to right please: A, B, C", "Assemble the top row from left to right: A, B, C"): then the

@@ -284,8 +284,9 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append("then")
             i += 2
             continue
-        if t == "after" and at(i + 1) in ("that", "this", "which", "those", "these"):
-            out.append("then")
+        if t == "after" and at(i + 1) in ("that", "this", "which", "those", "these") and not (
+                at(i + 1) in ("those", "these") and at(i + 2) in ("", ".", ",", "!", "?", ";")):
+            out.append("then")  # ("X after those." is after all the others: read as said)
             i += 2
             continue
         if t in ("afterwards", "afterward", "subsequently", "thereafter"):
