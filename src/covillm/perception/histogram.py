@@ -19,7 +19,8 @@ from covillm.perception.errors import PerceptionError
 _MODE_PROOF_BINS = 8
 """Histogram bins counted exactly, fullest first, before counting every raw value instead."""
 _MODE_BINCOUNT_MAX = 65_536
-"""Images of at most this many pixels get their histogram mode from one :func:`np.bincount`."""
+"""Images of at most this many pixels get their histogram mode from one count of every raw
+value (:func:`cv2.calcHist`), summed per bin."""
 def histogram_mode(values: NDArray[np.float64], settings: LocalizationSettings) -> float:
     """Centre of the fullest ``bin_width`` bin of ``values`` on ``[d_min, d_max]``."""
     if values.size == 0:
@@ -81,9 +82,14 @@ def histogram_mode_raw(
     hi = _first_raw_at_least(settings.d_max, depth_scale) - 1  # < d_max
     if lo > hi:
         raise PerceptionError("no valid depth to take the surface histogram of")
+    if raw.size == 0:
+        raise PerceptionError("no valid depth to take the surface histogram of")
     if raw.size <= _MODE_BINCOUNT_MAX:  # small (a subsample): count every raw value at once
         cap, lut = _bin_of_raw(depth_scale, settings.d_min, settings.d_max, settings.bin_width)
-        counts = np.bincount(np.take(lut, np.minimum(raw, cap)).ravel(), minlength=n + 1)[:n]
+        # the count of every raw value 0..cap (those above cap lie beyond d_max: in no bin),
+        # then summed per bin through the table: exact integer counts, no per-pixel lookup
+        per_value = cv2.calcHist([np.ascontiguousarray(raw)], [0], None, [cap + 1], [0, cap + 1])
+        counts = np.bincount(lut, weights=per_value.ravel(), minlength=n + 1)[:n]
         if not counts.any():
             raise PerceptionError("no valid depth to take the surface histogram of")
         m = int(np.argmax(counts))

@@ -84,12 +84,16 @@ class Plane:
         dtype = x.dtype
         a, b, c = (v * scale for v in self.normal)
         k = self.bowl or (0.0,) * 6
-        one_y, one_x = np.ones_like(y), np.ones_like(x)
-        factor_rows = np.column_stack((y, one_y))
-        factor_cols = np.vstack((b * one_x, a * x + c)).astype(dtype)
-        rest_rows = np.column_stack((one_y, y, -(k[2] + k[5] * y) * y)).astype(dtype)
-        rest_cols = np.vstack(((self.offset - k[0]) - (k[1] + k[3] * x) * x, -k[4] * x, one_x))
-        rest_cols = rest_cols.astype(dtype)
+        # the factors filled row by row (the same float32 values as stacking them, fewer copies)
+        factor_rows = np.empty((len(y), 2), dtype=dtype)
+        factor_rows[:, 0], factor_rows[:, 1] = y, 1
+        factor_cols = np.empty((2, len(x)), dtype=dtype)
+        factor_cols[0], factor_cols[1] = b, a * x + c
+        rest_rows = np.empty((len(y), 3), dtype=dtype)
+        rest_rows[:, 0], rest_rows[:, 1], rest_rows[:, 2] = 1, y, -(k[2] + k[5] * y) * y
+        rest_cols = np.empty((3, len(x)), dtype=dtype)
+        rest_cols[0], rest_cols[1] = (self.offset - k[0]) - (k[1] + k[3] * x) * x, -k[4] * x
+        rest_cols[2] = 1
         height = np.empty((len(y), len(x)), dtype=dtype)
         rest = np.empty((min(HEIGHT_ROWS, len(y)), len(x)), dtype=dtype)  # one band's R
         for r in range(0, len(y), HEIGHT_ROWS):
@@ -259,7 +263,9 @@ def fit_planes(
 ) -> tuple[Plane, ...]:
     basis, idx = _sample(valid, intrinsics, n_valid)
     z = np.multiply(depth.ravel().take(idx), depth_scale, dtype=np.float64)
-    pts: Points = basis[[1, 2, 0]] * z  # (x_n·D, y_n·D, 1·D) as rows
+    pts: Points = np.empty((3, len(z)))  # (x_n·D, y_n·D, D) as rows
+    np.multiply(basis[1:3], z, out=pts[:2])
+    pts[2] = z
     n_pts = pts.shape[1]
     tol = settings.plane_inlier_m
     seeds = pts.compress(np.abs(z - d_s) < settings.plane_seed_band_m, axis=1)

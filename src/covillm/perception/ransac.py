@@ -51,7 +51,7 @@ def planes_through(
     """Planes through the triples ``pool[:, pick[k]]`` (``pick`` (K, 3) column indices): unit
     normals (K', 3) and offsets (K',), oriented so that ``c ≥ 0``; degenerate triples
     (``|e1 × e2| < 10⁻¹²``) are left out."""
-    x, y, z = (pool[i].take(pick) for i in range(3))  # each (K, 3)
+    x, y, z = pool.take(pick, axis=1)  # each (K, 3)
     x0, y0, z0 = x[:, 0], y[:, 0], z[:, 0]
     ax, ay, az = x[:, 1] - x0, y[:, 1] - y0, z[:, 1] - z0
     bx, by, bz = x[:, 2] - x0, y[:, 2] - y0, z[:, 2] - z0
@@ -65,9 +65,9 @@ def planes_through(
         n, norm, x0, y0, z0 = n[ok], norm[ok], x0[ok], y0[ok], z0[ok]
     n /= norm[:, None]
     c = -(n[:, 0] * x0 + n[:, 1] * y0 + n[:, 2] * z0)
-    flip = c < 0
-    n[flip] *= -1.0
-    c[flip] *= -1.0
+    flip = c < 0  # negated in place, where they are negative (exact, no gather)
+    np.negative(n, out=n, where=flip[:, None])
+    np.negative(c, out=c, where=flip)
     return n, c
 
 
@@ -88,7 +88,10 @@ def score(
     sub = pts[:, :: max(1, pts.shape[1] // SCORE_MAX)]
     r = n @ sub  # (K, ≤ 2·SCORE_MAX) residuals, small enough to stay in the cache
     r += c[:, None]
-    return np.add.reduce(np.abs(r, out=r) < tol, axis=1, dtype=np.intp)
+    inliers = np.abs(r, out=r) < tol
+    # counted per row by OpenCV's uint8 sum (numpy's bool-to-int reduction casts in chunks)
+    counts = cv2.reduce(inliers.view(np.uint8), 1, cv2.REDUCE_SUM, dtype=cv2.CV_32S)
+    return np.asarray(counts, dtype=np.intp).ravel()
 
 
 def smallest_eigenvector(S: NDArray[np.float64]) -> NDArray[np.float64]:

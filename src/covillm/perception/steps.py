@@ -146,6 +146,14 @@ def _core(
 
 
 @lru_cache(maxsize=4)
+def _window(k: int) -> NDArray[np.uint8]:
+    """The k x k square window (cached, read-only)."""
+    kernel = np.ones((k, k), np.uint8)
+    kernel.flags.writeable = False
+    return kernel
+
+
+@lru_cache(maxsize=4)
 def _step_limits(depth_scale: float, split_m: float) -> NDArray[np.uint16]:
     """``T[n]``, for every raw value ``n``, the largest raw ``r`` with ``f(r) − f(n) ≤ split_m``
     in float32, ``f(r) = float32(r·depth_scale)`` (the depths :func:`_core` compares). ``f`` is
@@ -180,7 +188,7 @@ def _core_of(
     step test ``largest ≤ T[smallest]`` (:func:`_step_limits`), bit for bit the float test."""
     if depth.dtype != np.uint16:
         return _core(inside, metres(depth, depth_scale), valid, k, split_m)
-    kernel = np.ones((k, k), np.uint8)
+    kernel = _window(k)
     near = np.asarray(cv2.erode(np.where(valid, depth, np.uint16(65535)), kernel), np.uint16)
     far = np.asarray(cv2.dilate(depth * valid, kernel))
     core = far <= np.take(_step_limits(depth_scale, split_m), near)

@@ -140,14 +140,16 @@ def find_supports(
     if not settings.supports:
         return none
     fx, fy = intrinsics.fx, intrinsics.fy
+    width = mask.shape[1]
+    depth_flat, valid_flat = depth.reshape(-1), valid.reshape(-1)
     candidates = []
     for c in outlines:
         area_px = float(cv2.contourArea(c))
         if area_px * (settings.d_max / fx) * (settings.d_max / fy) < settings.support_min_area_m2:
             continue  # cannot be large enough even at the farthest depth
         ring = c.reshape(-1, 2)[::_RING_STEP]
-        d = depth[ring[:, 1], ring[:, 0]]
-        d = d[valid[ring[:, 1], ring[:, 0]]]
+        at = ring[:, 1] * width + ring[:, 0]  # flat indices: one gather each
+        d = depth_flat.take(at).compress(valid_flat.take(at))
         if d.size == 0:
             continue
         z = _median(d) * depth_scale
@@ -179,9 +181,11 @@ def find_supports(
         sub = inside[::step, ::step]
         on_grid = np.flatnonzero(sub)
         z_sel = metres(depth[grid].take(on_grid), depth_scale)
-        xg, yg = (np.broadcast_to(a, sub.shape).take(on_grid) for a in _axes(
-            xn_axis, yn_axis, grid))
-        pts = np.vstack((xg * z_sel, yg * z_sel, z_sel))  # (3, N), float64
+        xg, yg = _axes_at(_axes(xn_axis, yn_axis, grid), on_grid, sub.shape)
+        pts = np.empty((3, len(z_sel)))  # (3, N), float64
+        np.multiply(xg, z_sel, out=pts[0])
+        np.multiply(yg, z_sel, out=pts[1])
+        pts[2] = z_sel
         fit = fit_plane(pts, tol, _ITERATIONS)
         if fit is None:
             continue
@@ -277,6 +281,20 @@ def _axes(
     if xn.shape[0] == 1 and yn.shape[1] == 1:
         return xn[:, cols], yn[rows, :]
     return xn[rows, cols], yn[rows, cols]
+
+
+def _axes_at(
+    axes: tuple[NDArray[np.float32], NDArray[np.float32]],
+    flat: NDArray[np.intp],
+    shape: tuple[int, int],
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """``x_n``, ``y_n`` (:func:`_axes` of a box of ``shape``) at the box's flat pixel indices
+    ``flat``: from the row and the column by the indices' column and row when separable."""
+    xg, yg = axes
+    if xg.shape[0] == 1 and yg.shape[1] == 1:
+        rows, cols = np.divmod(flat, shape[1])
+        return xg[0].take(cols), yg[:, 0].take(rows)
+    return xg.reshape(-1).take(flat), yg.reshape(-1).take(flat)
 
 
 def _outlines_after(
