@@ -74,10 +74,10 @@ def median(values: NDArray[np.floating]) -> np.floating:
     (the lower one the largest value below the partition's middle)."""
     n = values.size
     k = n // 2
-    part = np.partition(values, k)
     if n % 2:
-        return part[k]
-    return (part[:k].max() + part[k]) / 2
+        return np.partition(values, k)[k]
+    part = np.partition(values, (k - 1, k))  # the two middle values from one partition
+    return (part[k - 1] + part[k]) / 2
 
 
 def median_depth(depth: NDArray[Any], depth_scale: float) -> float:
@@ -89,11 +89,10 @@ def median_depth(depth: NDArray[Any], depth_scale: float) -> float:
         return float(median(metres(depth, depth_scale)))
     n = depth.size
     k = n // 2
-    part = np.partition(depth, k)
-    upper = float(part[k]) * depth_scale
     if n % 2:
-        return upper
-    return (float(part[:k].max()) * depth_scale + upper) / 2
+        return float(np.partition(depth, k)[k]) * depth_scale
+    part = np.partition(depth, (k - 1, k))  # the two middle values from one partition
+    return (float(part[k - 1]) * depth_scale + float(part[k]) * depth_scale) / 2
 
 
 def contour_mask(contour: NDArray[np.int32], shape: tuple[int, int]) -> NDArray[np.bool_]:

@@ -5,6 +5,7 @@ squares on a grid of sample pixels, and each pixel's height above them (the meth
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -115,11 +116,17 @@ class Plane:
         return float(np.arccos(min(1.0, abs(self.normal[2]))))
 
 
-def _fit_bowl(A: NDArray[np.float64], h: NDArray[np.float64], tol: float) -> tuple[float, ...]:
+def _fit_bowl(
+    A: NDArray[np.float64],
+    h: NDArray[np.float64],
+    tol: float,
+    keep: NDArray[np.bool_] | None = None,
+) -> tuple[float, ...]:
     """Least-squares quadratic through the table's residual heights ``h`` at sample points with
     basis columns ``A = [1, x, y, x², x·y, y²]`` (6, N) (:func:`_sample`), inliers re-selected
-    twice."""
-    keep = np.abs(h) < tol
+    twice; ``keep``, the first inliers ``|h| < tol``, is computed unless given."""
+    if keep is None:
+        keep = np.abs(h) < tol
     coef: NDArray[np.float64] = np.zeros(6)
     last: NDArray[np.bool_] | None = None
     for _ in range(3):
@@ -217,14 +224,15 @@ def _sample(
 def _wall(
     rest: Points,
     n_valid: int,
-    table: Points,
+    table: Callable[[], Points],
     normals: list[NDArray[np.float64]],
     settings: LocalizationSettings,
     u: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], float] | None:
     """The best further plane through the unexplained sample points ``rest``: holding at least
     ``plane_min_support`` of the ``n_valid`` sample points, tilted ``plane_min_angle`` from
-    every accepted plane, and with the table's inliers (``table``) in front of it. The
+    every accepted plane, and with the table's inliers (``table()``, gathered only when a
+    candidate gets that far) in front of it. The
     candidates are the ``_WALL_CANDIDATES`` best RANSAC planes (draws ``u``) among those already
     tilted ``plane_min_angle`` from every accepted plane, best first: a candidate as flat as an
     accepted plane (a platform's top, a box lying flat) is never a wall, so those are dropped
@@ -246,7 +254,7 @@ def _wall(
         cos = np.abs(np.array(normals) @ n)
         if np.any(cos > cos_min):
             continue
-        if np.mean(n @ table + c < -tol) > 0.01:
+        if np.mean(n @ table() + c < -tol) > 0.01:
             continue
         return n, c
     return None
@@ -280,7 +288,12 @@ def fit_planes(
     n0, c0 = refine(pts, n_cand[best], float(c_cand[best]), tol)
     normals, offsets = [n0], [c0]
     residuals = [n0 @ pts + c0]  # the sample's signed height above each accepted plane
-    table: Points | None = None  # the first plane's inliers, when walls are tried
+    table_pts: list[Points] = []  # the first plane's inliers, gathered when a wall needs them
+
+    def table() -> Points:
+        if not table_pts:
+            table_pts.append(pts.compress(np.abs(residuals[0]) < tol, axis=1))
+        return table_pts[0]
 
     while len(normals) < settings.plane_max_count:
         heights = residuals[0] if len(residuals) == 1 else np.minimum.reduce(residuals)
@@ -288,8 +301,6 @@ def fit_planes(
         if np.count_nonzero(unexplained) < settings.plane_min_support * n_pts:
             break
         rest = pts.compress(unexplained, axis=1)
-        if table is None:
-            table = pts.compress(np.abs(residuals[0]) < tol, axis=1)
         wall = _wall(rest, n_pts, table, normals, settings, u[len(normals)])
         if wall is None:
             break
@@ -300,8 +311,10 @@ def fit_planes(
     order = sorted(range(len(normals)), key=lambda k: -abs(normals[k][2]))  # the floor first
     planes: list[Plane] = []
     for k in order:
-        support = np.count_nonzero(np.abs(residuals[k]) < tol) / n_pts
+        inliers = np.abs(residuals[k]) < tol
+        support = np.count_nonzero(inliers) / n_pts
         normal = (float(normals[k][0]), float(normals[k][1]), float(normals[k][2]))
-        bowl = _fit_bowl(basis, residuals[k], tol) if settings.plane_bowl and not planes else ()
+        first = settings.plane_bowl and not planes
+        bowl = _fit_bowl(basis, residuals[k], tol, inliers) if first else ()
         planes.append(Plane(normal, float(offsets[k]), support, bowl))
     return tuple(planes)

@@ -356,14 +356,16 @@ def _clear_rims(
     if k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     region = out[y : y + h, x : x + w]
-    edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
-    edge[1:-1, 1:-1] = foot
     # the band: footprint pixels with an 8-neighbour outside it (exactly d ≤ 1.5 of the 3x3 L2
-    # distance transform: 0.955 beside, 1.369 diagonal to an outside pixel)
-    band_u8 = cv2.compare(foot, cv2.erode(edge, _SQUARE)[1:-1, 1:-1], cv2.CMP_GT)
+    # distance transform: 0.955 beside, 1.369 diagonal to an outside pixel); beyond the box
+    # is outside (a zero border)
+    eroded = cv2.erode(foot, _SQUARE, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    band_u8 = cv2.compare(foot, eroded, cv2.CMP_GT)
     if not cv2.countNonZero(cv2.bitwise_and(new, band_u8)):  # nothing reaches the outline
         np.copyto(region, new, where=inside)
         return "platform"
+    edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    edge[1:-1, 1:-1] = foot
     band = band_u8 > 0
     near = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1] <= rim_px
     contact_px = rim_px * _RIM_CONTACT_M / _RIM_M
