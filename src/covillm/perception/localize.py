@@ -178,11 +178,16 @@ def localize(
     d_s = _surface_depth(raw, n_valid, roi, scale, settings)
     surface = fit_surface(raw, valid, intr, settings, d_s, scale, n_valid)
     stage("surface")
-    height = surface.height_m(raw, intr, scale, valid)  # NaN where invalid
+    above = surface.raw_above(raw, scale, settings.h_m)  # mode: from the raw image
+    fused = None if above is not None else (settings.h_m, np.empty(raw.shape[:2], np.uint8))
+    # NaN where invalid; planes: height > h_m as well, band by band while it is in the cache
+    height = surface.height_m(raw, intr, scale, valid, fused)
     stage("height")
     focal = float(np.sqrt(intr.fx * intr.fy))
-    above = surface.raw_above(raw, scale, settings.h_m)  # mode: from the raw image
-    regions = binary_mask(height, valid, settings, focal, above, nan_marked=True)
+    if fused is not None:
+        regions = binary_mask(height, valid, settings, focal, fused[1], above_valid=True)
+    else:
+        regions = binary_mask(height, valid, settings, focal, above, nan_marked=True)
     outlines = outer_contours(regions)  # shared: the mask is mostly left as it is
     stage("mask")
     found_supports = find_supports(

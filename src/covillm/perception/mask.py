@@ -32,6 +32,10 @@ from covillm.config import LocalizationSettings
 from covillm.perception.errors import PerceptionError
 
 
+_VALID_ROWS = 120
+"""Rows per band of the valid mask (each band is tested and made 0/1 while in the cache)."""
+
+
 def roi_box(shape: tuple[int, int], settings: LocalizationSettings) -> tuple[int, int, int, int]:
     """``(x0, y0, x1, y1)`` of the ROI (x1, y1 exclusive); the whole image when unset."""
     height, width = shape
@@ -87,8 +91,11 @@ def valid_mask_raw(
     if lo > hi:
         valid = np.zeros(depth.shape, dtype=np.uint8)
     elif (x0, y0, x1, y1) == (0, 0, depth.shape[1], depth.shape[0]):
-        valid = np.asarray(cv2.inRange(depth, lo, hi), dtype=np.uint8)  # 0 / 255, one pass
-        np.bitwise_and(valid, 1, out=valid)
+        valid = np.empty(depth.shape, dtype=np.uint8)
+        for r in range(0, depth.shape[0], _VALID_ROWS):  # 0 / 255, then 0 / 1 while in cache
+            band = valid[r : r + _VALID_ROWS]
+            cv2.inRange(depth[r : r + _VALID_ROWS], lo, hi, dst=band)
+            np.bitwise_and(band, 1, out=band)
     else:
         valid = np.zeros(depth.shape, dtype=np.uint8)
         valid[y0:y1, x0:x1] = cv2.inRange(depth[y0:y1, x0:x1], lo, hi)
@@ -122,15 +129,20 @@ def binary_mask(
     focal_px: float,
     above: NDArray[np.uint8] | None = None,
     nan_marked: bool = False,
+    above_valid: bool = False,
 ) -> NDArray[np.uint8]:
     """``M_b`` as a 0/255 ``uint8`` image (what :func:`cv2.findContours` takes); ``above``, the
     0/255 image of ``height_m > h_m``, is computed unless given
     (:meth:`~covillm.perception.surface.Surface.raw_above`). ``nan_marked``: ``height_m`` is
     NaN wherever ``valid`` is false (as ``Surface.height_m(..., valid)`` makes it), so the
-    comparison alone is ``M_b`` (NaN compares false)."""
+    comparison alone is ``M_b`` (NaN compares false). ``above_valid``: ``above`` was taken on
+    such NaN-marked heights (``Surface.height_m(..., valid, above=...)``), so it is ``M_b``
+    itself (it is opened in place)."""
     mask: NDArray[np.uint8]
     floating = height_m.dtype in (np.float32, np.float64)
-    if above is None and nan_marked and floating:  # invalid pixels are NaN: compare false
+    if above is not None and above_valid:
+        mask = above
+    elif above is None and nan_marked and floating:  # invalid pixels are NaN: compare false
         mask = np.asarray(
             cv2.compare(height_m, settings.h_m, cv2.CMP_GT), dtype=np.uint8  # type: ignore[call-overload]
         )

@@ -72,6 +72,7 @@ class Plane:
         y: NDArray[np.floating],
         scale: float,
         valid: NDArray[np.bool_] | None = None,
+        above: tuple[float, NDArray[np.uint8]] | None = None,
     ) -> NDArray[np.floating]:
         """:meth:`height_m` for ``x_n`` of the column only (W,) and ``y_n`` of the row only
         (H,). Both image-sized terms are sums of products of a row and a column function, so
@@ -81,7 +82,8 @@ class Plane:
             R = [1, y, −b2·y − b5·y²] @ [offset − b0 − b1·x − b3·x², −b4·x, 1]ᵀ
 
         and the height is ``F·depth + R``, computed in bands of ``HEIGHT_ROWS`` rows that stay
-        in the cache (NaN where ``valid``, if given, is false)."""
+        in the cache (NaN where ``valid``, if given, is false; ``above``, ``(h, out)``: ``out``
+        gets ``height > h`` as 0/255 band by band)."""
         dtype = x.dtype
         a, b, c = (v * scale for v in self.normal)
         k = self.bowl or (0.0,) * 6
@@ -104,6 +106,10 @@ class Plane:
             band += np.matmul(rest_rows[r : r + HEIGHT_ROWS], rest_cols, out=rest[: len(band)])
             if valid is not None:
                 mark_invalid(band, valid[r : r + HEIGHT_ROWS])
+            if above is not None:  # height > h, while the band is in the cache
+                cv2.compare(  # type: ignore[call-overload]
+                    band, above[0], cv2.CMP_GT, dst=above[1][r : r + HEIGHT_ROWS]
+                )
         return height
 
     @property
@@ -171,18 +177,10 @@ def ray_axes(intrinsics: Intrinsics) -> tuple[NDArray[np.float32], NDArray[np.fl
     return xn, yn
 
 
-@lru_cache(maxsize=4)
-def _nan_image(shape: tuple[int, int], dtype: np.dtype[Any]) -> NDArray[np.floating]:
-    image = np.full(shape, np.nan, dtype=dtype)
-    image.flags.writeable = False
-    return image
-
-
 def mark_invalid(height_m: NDArray[np.floating], valid: NDArray[np.bool_]) -> None:
-    """Set ``height_m`` to NaN, in place, wherever ``valid`` is false (one masked copy)."""
-    invalid = cv2.compare(valid.view(np.uint8), 0, cv2.CMP_EQ)  # type: ignore[call-overload]
-    shape = (height_m.shape[0], height_m.shape[1])
-    cv2.copyTo(_nan_image(shape, height_m.dtype), invalid, height_m)
+    """Set ``height_m`` to NaN, in place, wherever ``valid`` is false (one masked store of the
+    scalar: no NaN image to read)."""
+    np.copyto(height_m, height_m.dtype.type(np.nan), where=~valid)
 
 
 @lru_cache(maxsize=8)

@@ -61,10 +61,13 @@ class Surface:
         intrinsics: Intrinsics,
         depth_scale: float = 1.0,
         valid: NDArray[np.bool_] | None = None,
+        above: tuple[float, NDArray[np.uint8]] | None = None,
     ) -> NDArray[np.floating]:
         """Height of every pixel above the surface (m), ``D = depth·depth_scale`` (metres, or raw
         units with their scale); meaningless where the depth is invalid, and NaN there when
-        ``valid`` is given (marked band by band, while the band is in the cache).
+        ``valid`` is given (marked band by band, while the band is in the cache). ``above``,
+        ``(h, out)``: ``out`` (uint8, the image's shape) also gets ``height > h`` as 0/255,
+        for a single plane band by band while the band is in the cache (NaN compares false).
 
         ``mode``: ``d_s − D`` in float64, so that ``height > h_m`` is the paper's
         ``D < d_s − h_m`` exactly. ``plane``: float32 (its rounding, ~10⁻⁷ m, is far below the
@@ -77,17 +80,21 @@ class Surface:
                 band += self.depth_m
                 if valid is not None:
                     mark_invalid(band, valid[r : r + HEIGHT_ROWS])
+            _compare_above(out, above)
             return out
         if depth.dtype == np.float64:
             depth = depth.astype(np.float32)
         xn, yn = ray_axes(intrinsics)
         if len(self.planes) == 1 and xn.shape[0] == 1 and yn.shape[1] == 1:
-            return self.planes[0]._height_separable(depth, xn[0], yn[:, 0], depth_scale, valid)
+            return self.planes[0]._height_separable(
+                depth, xn[0], yn[:, 0], depth_scale, valid, above
+            )
         height = self.planes[0].height_m(depth, xn, yn, depth_scale)
         for plane in self.planes[1:]:
             np.minimum(height, plane.height_m(depth, xn, yn, depth_scale), out=height)
         if valid is not None:
             mark_invalid(height, valid)
+        _compare_above(height, above)
         return height
 
 
@@ -112,6 +119,14 @@ class Surface:
         if r > 65535:  # every raw value is above
             return np.full(raw.shape, 255, dtype=np.uint8)
         return np.asarray(cv2.compare(raw, r, cv2.CMP_LT), dtype=np.uint8)  # type: ignore[call-overload]
+
+
+def _compare_above(
+    height: NDArray[np.floating], above: tuple[float, NDArray[np.uint8]] | None
+) -> None:
+    """``above[1] = 255·(height > above[0])`` (nothing when ``above`` is None)."""
+    if above is not None:
+        cv2.compare(height, above[0], cv2.CMP_GT, dst=above[1])  # type: ignore[call-overload]
 
 
 def fit_surface(
