@@ -156,3 +156,48 @@ def test_a_sloping_side_that_rises_to_a_taller_top_rejoins_it() -> None:
     mask = np.where(flat > 0.008, 255, 0).astype(np.uint8)
     out = split_at_steps(mask, 0.40 - flat, np.ones(SHAPE, bool), s, INTR.fx, 10, flat)
     assert n_regions(out) == 2
+
+
+def _two_cores_in_box(mask, box, depth, valid, k, split, scale) -> bool:  # type: ignore[no-untyped-def]
+    """The per-box reference: the cores of the box grown by the window, on their own."""
+    from covillm.perception.steps import _core_of
+
+    x, y, w, h = box
+    rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
+    cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
+    core = _core_of(mask[rows, cols] > 0, depth[rows, cols], valid[rows, cols], k, split, scale)
+    return int(cv2.connectedComponents(core.view(np.uint8), connectivity=8)[0]) > 2
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_mosaic_precheck_answers_as_each_box_on_its_own(seed: int) -> None:
+    """All regions' boxes checked in one mosaic give, box by box and for any set of boxes, the
+    answer of that box computed alone (steps, invalid pixels and image edges included)."""
+    from covillm.perception.steps import _any_two_cores
+
+    rng = np.random.default_rng(seed)
+    scale, split = 0.001, 0.008
+    raw = np.full((120, 160), 400, np.uint16)
+    mask = np.zeros(raw.shape, np.uint8)
+    for cy in range(0, 120, 40):  # one block per 40 px cell, some cut by the image edge
+        for cx in range(0, 160, 40):
+            x, y = cx + int(rng.integers(-4, 12)), cy + int(rng.integers(-4, 12))
+            w, h = int(rng.integers(6, 30)), int(rng.integers(6, 30))
+            box = np.s_[max(y, 0) : y + h, max(x, 0) : x + w]
+            raw[box] = 400 - rng.integers(10, 40)
+            if rng.random() < 0.3:  # a step inside: two cores
+                raw[max(y, 0) : y + h, max(x, 0) : x + w // 2] -= np.uint16(12)
+            mask[box] = 255
+    raw[rng.random(raw.shape) < 0.03] = 0
+    valid = raw > 0
+    mask[~valid] = 0
+    boxes = [cv2.boundingRect(c) for c in cv2.findContours(
+        mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0]]
+    alone = [_two_cores_in_box(mask, b, raw, valid, 3, split, scale) for b in boxes]
+    assert any(alone) and not all(alone)  # both answers occur
+    for b, want in zip(boxes, alone, strict=True):
+        assert _any_two_cores(mask, [b], raw, valid, 3, split, scale) == want
+    for _ in range(10):
+        pick = [b for b in boxes if rng.random() < 0.5]
+        want = any(a for b, a in zip(boxes, alone, strict=True) if b in pick)
+        assert _any_two_cores(mask, pick, raw, valid, 3, split, scale) == want

@@ -31,7 +31,6 @@ from numpy.typing import NDArray
 from covillm.config import LocalizationSettings
 from covillm.perception.errors import PerceptionError
 
-
 _VALID_ROWS = 120
 """Rows per band of the valid mask (each band is tested and made 0/1 while in the cache)."""
 

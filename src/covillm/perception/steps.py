@@ -190,7 +190,8 @@ def _core_of(
         return _core(inside, metres(depth, depth_scale), valid, k, split_m)
     kernel = _window(k)
     near = np.asarray(cv2.erode(np.where(valid, depth, np.uint16(65535)), kernel), np.uint16)
-    far = np.asarray(cv2.dilate(depth * valid, kernel))
+    valid_depth = cv2.bitwise_and(depth, depth, mask=valid.view(np.uint8))  # 0 where invalid
+    far = np.asarray(cv2.dilate(valid_depth, kernel))
     core = far <= np.take(_step_limits(depth_scale, split_m), near)
     core &= inside
     return core
@@ -201,24 +202,73 @@ def _box(contour: NDArray[Any]) -> tuple[int, int, int, int]:
     return int(x), int(y), int(w), int(h)
 
 
-def _holds_two_cores(
+def _any_two_cores(
     mask: NDArray[np.uint8],
-    box: tuple[int, int, int, int],
+    boxes: Sequence[tuple[int, int, int, int]],
     depth: NDArray[Any],
     valid: NDArray[np.bool_],
     k: int,
     split_m: float,
     depth_scale: float = 1.0,
 ) -> bool:
-    """Whether the mask inside ``box`` (``x, y, w, h``, one region's bounding box) falls into
-    two or more cores, computed in the box grown by the window, so exactly as on the whole
-    image. Other regions reaching into the box can only make the answer yes, never no."""
-    x, y, w, h = box
-    rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
-    cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
-    core = _core_of(mask[rows, cols] > 0, depth[rows, cols], valid[rows, cols], k, split_m,
-                    depth_scale)
-    return int(cv2.connectedComponents(core.view(np.uint8), connectivity=8)[0]) > 2
+    """Whether the mask inside any of ``boxes`` (``x, y, w, h``, the regions' bounding boxes)
+    falls into two or more cores, each computed in its box grown by the window, so exactly as
+    on the whole image for the box's own region (other regions reaching into a box can only
+    make the answer yes, never no).
+
+    All boxes at once: the grown boxes are laid side by side in a mosaic, ``k`` px apart, with
+    nothing valid and no mask between and below them, so a window reaching past its box sees
+    only pixels the window's minimum and maximum ignore (as beyond an image edge), and the
+    cores are computed and labelled once; a component never spans two boxes (the gaps hold no
+    core), so some box holds two exactly when there are more components than boxes with a
+    core. Boxes are grouped by height (a group's boxes at least a quarter as tall as its
+    tallest), so a mosaic wastes at most three quarters of its area."""
+    tiles = []
+    for x, y, w, h in boxes:
+        rows = slice(max(y - k, 0), min(y + h + k, mask.shape[0]))
+        cols = slice(max(x - k, 0), min(x + w + k, mask.shape[1]))
+        tiles.append((rows, cols))
+    tiles.sort(key=lambda t: t[0].start - t[0].stop)  # tallest first
+    group: list[tuple[slice, slice]] = []
+    for tile in tiles:
+        if group and 4 * (tile[0].stop - tile[0].start) < group[0][0].stop - group[0][0].start:
+            if _mosaic_two_cores(group, mask, depth, valid, k, split_m, depth_scale):
+                return True
+            group = []
+        group.append(tile)
+    return bool(group) and _mosaic_two_cores(group, mask, depth, valid, k, split_m, depth_scale)
+
+
+def _mosaic_two_cores(
+    tiles: list[tuple[slice, slice]],
+    mask: NDArray[np.uint8],
+    depth: NDArray[Any],
+    valid: NDArray[np.bool_],
+    k: int,
+    split_m: float,
+    depth_scale: float,
+) -> bool:
+    """:func:`_any_two_cores` for the boxes ``tiles`` (row and column slices), in one mosaic."""
+    widths = [cols.stop - cols.start for _, cols in tiles]
+    starts = [0]
+    for w in widths[:-1]:
+        starts.append(starts[-1] + w + k)
+    shape = (max(rows.stop - rows.start for rows, _ in tiles), starts[-1] + widths[-1])
+    d = np.zeros(shape, dtype=depth.dtype)
+    v = np.zeros(shape, dtype=np.bool_)
+    m = np.zeros(shape, dtype=np.bool_)
+    for (rows, cols), x0, w in zip(tiles, starts, widths, strict=True):
+        h = rows.stop - rows.start
+        d[:h, x0 : x0 + w] = depth[rows, cols]
+        v[:h, x0 : x0 + w] = valid[rows, cols]
+        np.greater(mask[rows, cols], 0, out=m[:h, x0 : x0 + w])
+    core = _core_of(m, d, v, k, split_m, depth_scale)
+    n = int(cv2.connectedComponents(core.view(np.uint8), connectivity=8)[0]) - 1
+    if n <= 1:
+        return False
+    # every box holds at most one core exactly when there are no more cores than boxes with any
+    occupied = np.add.reduceat(core.any(axis=0), starts) > 0
+    return n > int(np.count_nonzero(occupied))
 
 
 def split_at_steps(
@@ -254,13 +304,8 @@ def split_at_steps(
     whole = mask
     mask, depth = mask[rows, cols], depth[rows, cols]
     valid, height_m = valid[rows, cols], height_m[rows, cols]
-    if not any(
-        _holds_two_cores(
-            mask, (bx - cols.start, by - rows.start, bw, bh), depth, valid, k,
-            settings.step_split_m, depth_scale,
-        )
-        for bx, by, bw, bh in boxes
-    ):
+    own = [(bx - cols.start, by - rows.start, bw, bh) for bx, by, bw, bh in boxes]
+    if not _any_two_cores(mask, own, depth, valid, k, settings.step_split_m, depth_scale):
         return whole  # the common case, decided region by region in its own small box
     n_regions, regions = cv2.connectedComponents(mask, connectivity=8)
     core = _core_of(mask > 0, depth, valid, k, settings.step_split_m, depth_scale)
