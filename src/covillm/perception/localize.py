@@ -191,7 +191,7 @@ def localize(
     outlines = outer_contours(regions)  # shared: the mask is mostly left as it is
     stage("mask")
     found_supports = find_supports(
-        regions, outlines, raw, valid, height, intr, surface, settings, scale
+        regions, outlines, raw, valid, height, intr, surface, settings, scale, in_place=True
     )
     regions, outlines = found_supports.mask, found_supports.outlines
     stage("supports")

@@ -31,9 +31,6 @@ from numpy.typing import NDArray
 from covillm.config import LocalizationSettings
 from covillm.perception.errors import PerceptionError
 
-_VALID_ROWS = 120
-"""Rows per band of the valid mask (each band is tested and made 0/1 while in the cache)."""
-
 
 def roi_box(shape: tuple[int, int], settings: LocalizationSettings) -> tuple[int, int, int, int]:
     """``(x0, y0, x1, y1)`` of the ROI (x1, y1 exclusive); the whole image when unset."""
@@ -90,11 +87,8 @@ def valid_mask_raw(
     if lo > hi:
         valid = np.zeros(depth.shape, dtype=np.uint8)
     elif (x0, y0, x1, y1) == (0, 0, depth.shape[1], depth.shape[0]):
-        valid = np.empty(depth.shape, dtype=np.uint8)
-        for r in range(0, depth.shape[0], _VALID_ROWS):  # 0 / 255, then 0 / 1 while in cache
-            band = valid[r : r + _VALID_ROWS]
-            cv2.inRange(depth[r : r + _VALID_ROWS], lo, hi, dst=band)
-            np.bitwise_and(band, 1, out=band)
+        valid = np.asarray(cv2.inRange(depth, lo, hi), dtype=np.uint8)  # 0 / 255, one pass
+        np.bitwise_and(valid, 1, out=valid)
     else:
         valid = np.zeros(depth.shape, dtype=np.uint8)
         valid[y0:y1, x0:x1] = cv2.inRange(depth[y0:y1, x0:x1], lo, hi)
@@ -136,7 +130,7 @@ def binary_mask(
     NaN wherever ``valid`` is false (as ``Surface.height_m(..., valid)`` makes it), so the
     comparison alone is ``M_b`` (NaN compares false). ``above_valid``: ``above`` was taken on
     such NaN-marked heights (``Surface.height_m(..., valid, above=...)``), so it is ``M_b``
-    itself (it is opened in place)."""
+    itself before the opening."""
     mask: NDArray[np.uint8]
     floating = height_m.dtype in (np.float32, np.float64)
     if above is not None and above_valid:

@@ -132,10 +132,12 @@ def find_supports(
     surface: Surface,
     settings: LocalizationSettings,
     depth_scale: float = 1.0,
+    in_place: bool = False,
 ) -> SupportResult:
     """The supports among the regions of ``mask`` (see module docs). ``height_m`` is changed in
     place inside each support's footprint; the returned mask and outlines are ``mask`` and
-    ``outlines`` themselves when there is no support."""
+    ``outlines`` themselves when there is no support. ``in_place``: the new mask is written
+    into ``mask`` itself (no copy; for a caller that keeps only the returned one)."""
     none = SupportResult([], mask, outlines, None)
     if not settings.supports:
         return none
@@ -161,7 +163,7 @@ def find_supports(
     xn_axis, yn_axis = ray_axes(intrinsics)
     table_n = _table_normal(surface)
     tol = settings.support_inlier_m
-    out = mask.copy()
+    out = mask if in_place else mask.copy()
     support_of = np.zeros((mask.shape[0], mask.shape[1]), dtype=np.uint8)
     supports: list[Support] = []
     feet: list[tuple[NDArray[np.uint8], int, int]] = []
