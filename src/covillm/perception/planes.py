@@ -177,10 +177,18 @@ def ray_axes(intrinsics: Intrinsics) -> tuple[NDArray[np.float32], NDArray[np.fl
     return xn, yn
 
 
+@lru_cache(maxsize=4)
+def _nan_image(shape: tuple[int, int], dtype: np.dtype[Any]) -> NDArray[np.floating]:
+    image = np.full(shape, np.nan, dtype=dtype)
+    image.flags.writeable = False
+    return image
+
+
 def mark_invalid(height_m: NDArray[np.floating], valid: NDArray[np.bool_]) -> None:
-    """Set ``height_m`` to NaN, in place, wherever ``valid`` is false (one masked store of the
-    scalar: no NaN image to read)."""
-    np.copyto(height_m, height_m.dtype.type(np.nan), where=~valid)
+    """Set ``height_m`` to NaN, in place, wherever ``valid`` is false (one masked copy)."""
+    invalid = cv2.compare(valid.view(np.uint8), 0, cv2.CMP_EQ)  # type: ignore[call-overload]
+    shape = (height_m.shape[0], height_m.shape[1])
+    cv2.copyTo(_nan_image(shape, height_m.dtype), invalid, height_m)
 
 
 @lru_cache(maxsize=8)
