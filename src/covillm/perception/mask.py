@@ -122,15 +122,20 @@ def binary_mask(
     focal_px: float,
     above: NDArray[np.uint8] | None = None,
     nan_marked: bool = False,
+    above_valid: bool = False,
 ) -> NDArray[np.uint8]:
     """``M_b`` as a 0/255 ``uint8`` image (what :func:`cv2.findContours` takes); ``above``, the
     0/255 image of ``height_m > h_m``, is computed unless given
     (:meth:`~covillm.perception.surface.Surface.raw_above`). ``nan_marked``: ``height_m`` is
     NaN wherever ``valid`` is false (as ``Surface.height_m(..., valid)`` makes it), so the
-    comparison alone is ``M_b`` (NaN compares false)."""
+    comparison alone is ``M_b`` (NaN compares false). ``above_valid``: ``above`` was taken on
+    such NaN-marked heights (``Surface.height_m(..., valid, above=...)``), so it is ``M_b``
+    itself before the opening."""
     mask: NDArray[np.uint8]
     floating = height_m.dtype in (np.float32, np.float64)
-    if above is None and nan_marked and floating:  # invalid pixels are NaN: compare false
+    if above is not None and above_valid:
+        mask = above
+    elif above is None and nan_marked and floating:  # invalid pixels are NaN: compare false
         mask = np.asarray(
             cv2.compare(height_m, settings.h_m, cv2.CMP_GT), dtype=np.uint8  # type: ignore[call-overload]
         )

@@ -5,6 +5,7 @@ squares on a grid of sample pixels, and each pixel's height above them (the meth
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -71,6 +72,7 @@ class Plane:
         y: NDArray[np.floating],
         scale: float,
         valid: NDArray[np.bool_] | None = None,
+        above: tuple[float, NDArray[np.uint8]] | None = None,
     ) -> NDArray[np.floating]:
         """:meth:`height_m` for ``x_n`` of the column only (W,) and ``y_n`` of the row only
         (H,). Both image-sized terms are sums of products of a row and a column function, so
@@ -80,16 +82,21 @@ class Plane:
             R = [1, y, −b2·y − b5·y²] @ [offset − b0 − b1·x − b3·x², −b4·x, 1]ᵀ
 
         and the height is ``F·depth + R``, computed in bands of ``HEIGHT_ROWS`` rows that stay
-        in the cache (NaN where ``valid``, if given, is false)."""
+        in the cache (NaN where ``valid``, if given, is false; ``above``, ``(h, out)``: ``out``
+        gets ``height > h`` as 0/255 band by band)."""
         dtype = x.dtype
         a, b, c = (v * scale for v in self.normal)
         k = self.bowl or (0.0,) * 6
-        one_y, one_x = np.ones_like(y), np.ones_like(x)
-        factor_rows = np.column_stack((y, one_y))
-        factor_cols = np.vstack((b * one_x, a * x + c)).astype(dtype)
-        rest_rows = np.column_stack((one_y, y, -(k[2] + k[5] * y) * y)).astype(dtype)
-        rest_cols = np.vstack(((self.offset - k[0]) - (k[1] + k[3] * x) * x, -k[4] * x, one_x))
-        rest_cols = rest_cols.astype(dtype)
+        # the factors filled row by row (the same float32 values as stacking them, fewer copies)
+        factor_rows = np.empty((len(y), 2), dtype=dtype)
+        factor_rows[:, 0], factor_rows[:, 1] = y, 1
+        factor_cols = np.empty((2, len(x)), dtype=dtype)
+        factor_cols[0], factor_cols[1] = b, a * x + c
+        rest_rows = np.empty((len(y), 3), dtype=dtype)
+        rest_rows[:, 0], rest_rows[:, 1], rest_rows[:, 2] = 1, y, -(k[2] + k[5] * y) * y
+        rest_cols = np.empty((3, len(x)), dtype=dtype)
+        rest_cols[0], rest_cols[1] = (self.offset - k[0]) - (k[1] + k[3] * x) * x, -k[4] * x
+        rest_cols[2] = 1
         height = np.empty((len(y), len(x)), dtype=dtype)
         rest = np.empty((min(HEIGHT_ROWS, len(y)), len(x)), dtype=dtype)  # one band's R
         for r in range(0, len(y), HEIGHT_ROWS):
@@ -99,6 +106,10 @@ class Plane:
             band += np.matmul(rest_rows[r : r + HEIGHT_ROWS], rest_cols, out=rest[: len(band)])
             if valid is not None:
                 mark_invalid(band, valid[r : r + HEIGHT_ROWS])
+            if above is not None:  # height > h, while the band is in the cache
+                cv2.compare(  # type: ignore[call-overload]
+                    band, above[0], cv2.CMP_GT, dst=above[1][r : r + HEIGHT_ROWS]
+                )
         return height
 
     @property
@@ -111,11 +122,17 @@ class Plane:
         return float(np.arccos(min(1.0, abs(self.normal[2]))))
 
 
-def _fit_bowl(A: NDArray[np.float64], h: NDArray[np.float64], tol: float) -> tuple[float, ...]:
+def _fit_bowl(
+    A: NDArray[np.float64],
+    h: NDArray[np.float64],
+    tol: float,
+    keep: NDArray[np.bool_] | None = None,
+) -> tuple[float, ...]:
     """Least-squares quadratic through the table's residual heights ``h`` at sample points with
     basis columns ``A = [1, x, y, x², x·y, y²]`` (6, N) (:func:`_sample`), inliers re-selected
-    twice."""
-    keep = np.abs(h) < tol
+    twice; ``keep``, the first inliers ``|h| < tol``, is computed unless given."""
+    if keep is None:
+        keep = np.abs(h) < tol
     coef: NDArray[np.float64] = np.zeros(6)
     last: NDArray[np.bool_] | None = None
     for _ in range(3):
@@ -213,14 +230,15 @@ def _sample(
 def _wall(
     rest: Points,
     n_valid: int,
-    table: Points,
+    table: Callable[[], Points],
     normals: list[NDArray[np.float64]],
     settings: LocalizationSettings,
     u: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], float] | None:
     """The best further plane through the unexplained sample points ``rest``: holding at least
     ``plane_min_support`` of the ``n_valid`` sample points, tilted ``plane_min_angle`` from
-    every accepted plane, and with the table's inliers (``table``) in front of it. The
+    every accepted plane, and with the table's inliers (``table()``, gathered only when a
+    candidate gets that far) in front of it. The
     candidates are the ``_WALL_CANDIDATES`` best RANSAC planes (draws ``u``) among those already
     tilted ``plane_min_angle`` from every accepted plane, best first: a candidate as flat as an
     accepted plane (a platform's top, a box lying flat) is never a wall, so those are dropped
@@ -242,7 +260,7 @@ def _wall(
         cos = np.abs(np.array(normals) @ n)
         if np.any(cos > cos_min):
             continue
-        if np.mean(n @ table + c < -tol) > 0.01:
+        if np.mean(n @ table() + c < -tol) > 0.01:
             continue
         return n, c
     return None
@@ -259,7 +277,9 @@ def fit_planes(
 ) -> tuple[Plane, ...]:
     basis, idx = _sample(valid, intrinsics, n_valid)
     z = np.multiply(depth.ravel().take(idx), depth_scale, dtype=np.float64)
-    pts: Points = basis[[1, 2, 0]] * z  # (x_n·D, y_n·D, 1·D) as rows
+    pts: Points = np.empty((3, len(z)))  # (x_n·D, y_n·D, D) as rows
+    np.multiply(basis[1:3], z, out=pts[:2])
+    pts[2] = z
     n_pts = pts.shape[1]
     tol = settings.plane_inlier_m
     seeds = pts.compress(np.abs(z - d_s) < settings.plane_seed_band_m, axis=1)
@@ -274,7 +294,12 @@ def fit_planes(
     n0, c0 = refine(pts, n_cand[best], float(c_cand[best]), tol)
     normals, offsets = [n0], [c0]
     residuals = [n0 @ pts + c0]  # the sample's signed height above each accepted plane
-    table: Points | None = None  # the first plane's inliers, when walls are tried
+    table_pts: list[Points] = []  # the first plane's inliers, gathered when a wall needs them
+
+    def table() -> Points:
+        if not table_pts:
+            table_pts.append(pts.compress(np.abs(residuals[0]) < tol, axis=1))
+        return table_pts[0]
 
     while len(normals) < settings.plane_max_count:
         heights = residuals[0] if len(residuals) == 1 else np.minimum.reduce(residuals)
@@ -282,8 +307,6 @@ def fit_planes(
         if np.count_nonzero(unexplained) < settings.plane_min_support * n_pts:
             break
         rest = pts.compress(unexplained, axis=1)
-        if table is None:
-            table = pts.compress(np.abs(residuals[0]) < tol, axis=1)
         wall = _wall(rest, n_pts, table, normals, settings, u[len(normals)])
         if wall is None:
             break
@@ -294,8 +317,10 @@ def fit_planes(
     order = sorted(range(len(normals)), key=lambda k: -abs(normals[k][2]))  # the floor first
     planes: list[Plane] = []
     for k in order:
-        support = np.count_nonzero(np.abs(residuals[k]) < tol) / n_pts
+        inliers = np.abs(residuals[k]) < tol
+        support = np.count_nonzero(inliers) / n_pts
         normal = (float(normals[k][0]), float(normals[k][1]), float(normals[k][2]))
-        bowl = _fit_bowl(basis, residuals[k], tol) if settings.plane_bowl and not planes else ()
+        first = settings.plane_bowl and not planes
+        bowl = _fit_bowl(basis, residuals[k], tol, inliers) if first else ()
         planes.append(Plane(normal, float(offsets[k]), support, bowl))
     return tuple(planes)

@@ -132,22 +132,26 @@ def find_supports(
     surface: Surface,
     settings: LocalizationSettings,
     depth_scale: float = 1.0,
+    in_place: bool = False,
 ) -> SupportResult:
     """The supports among the regions of ``mask`` (see module docs). ``height_m`` is changed in
     place inside each support's footprint; the returned mask and outlines are ``mask`` and
-    ``outlines`` themselves when there is no support."""
+    ``outlines`` themselves when there is no support. ``in_place``: the new mask is written
+    into ``mask`` itself (no copy; for a caller that keeps only the returned one)."""
     none = SupportResult([], mask, outlines, None)
     if not settings.supports:
         return none
     fx, fy = intrinsics.fx, intrinsics.fy
+    width = mask.shape[1]
+    depth_flat, valid_flat = depth.reshape(-1), valid.reshape(-1)
     candidates = []
     for c in outlines:
         area_px = float(cv2.contourArea(c))
         if area_px * (settings.d_max / fx) * (settings.d_max / fy) < settings.support_min_area_m2:
             continue  # cannot be large enough even at the farthest depth
         ring = c.reshape(-1, 2)[::_RING_STEP]
-        d = depth[ring[:, 1], ring[:, 0]]
-        d = d[valid[ring[:, 1], ring[:, 0]]]
+        at = ring[:, 1] * width + ring[:, 0]  # flat indices: one gather each
+        d = depth_flat.take(at).compress(valid_flat.take(at))
         if d.size == 0:
             continue
         z = _median(d) * depth_scale
@@ -159,7 +163,7 @@ def find_supports(
     xn_axis, yn_axis = ray_axes(intrinsics)
     table_n = _table_normal(surface)
     tol = settings.support_inlier_m
-    out = mask.copy()
+    out = mask if in_place else mask.copy()
     support_of = np.zeros((mask.shape[0], mask.shape[1]), dtype=np.uint8)
     supports: list[Support] = []
     feet: list[tuple[NDArray[np.uint8], int, int]] = []
@@ -179,9 +183,11 @@ def find_supports(
         sub = inside[::step, ::step]
         on_grid = np.flatnonzero(sub)
         z_sel = metres(depth[grid].take(on_grid), depth_scale)
-        xg, yg = (np.broadcast_to(a, sub.shape).take(on_grid) for a in _axes(
-            xn_axis, yn_axis, grid))
-        pts = np.vstack((xg * z_sel, yg * z_sel, z_sel))  # (3, N), float64
+        xg, yg = _axes_at(_axes(xn_axis, yn_axis, grid), on_grid, sub.shape)
+        pts = np.empty((3, len(z_sel)))  # (3, N), float64
+        np.multiply(xg, z_sel, out=pts[0])
+        np.multiply(yg, z_sel, out=pts[1])
+        pts[2] = z_sel
         fit = fit_plane(pts, tol, _ITERATIONS)
         if fit is None:
             continue
@@ -279,6 +285,20 @@ def _axes(
     return xn[rows, cols], yn[rows, cols]
 
 
+def _axes_at(
+    axes: tuple[NDArray[np.float32], NDArray[np.float32]],
+    flat: NDArray[np.intp],
+    shape: tuple[int, int],
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """``x_n``, ``y_n`` (:func:`_axes` of a box of ``shape``) at the box's flat pixel indices
+    ``flat``: from the row and the column by the indices' column and row when separable."""
+    xg, yg = axes
+    if xg.shape[0] == 1 and yg.shape[1] == 1:
+        rows, cols = np.divmod(flat, shape[1])
+        return xg[0].take(cols), yg[:, 0].take(rows)
+    return xg.reshape(-1).take(flat), yg.reshape(-1).take(flat)
+
+
 def _outlines_after(
     out: NDArray[np.uint8],
     outlines: Sequence[NDArray[np.int32]],
@@ -338,14 +358,16 @@ def _clear_rims(
     if k_open > 1:
         new = np.asarray(cv2.morphologyEx(new, cv2.MORPH_OPEN, kernel), dtype=np.uint8)
     region = out[y : y + h, x : x + w]
-    edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
-    edge[1:-1, 1:-1] = foot
     # the band: footprint pixels with an 8-neighbour outside it (exactly d ≤ 1.5 of the 3x3 L2
-    # distance transform: 0.955 beside, 1.369 diagonal to an outside pixel)
-    band_u8 = cv2.compare(foot, cv2.erode(edge, _SQUARE)[1:-1, 1:-1], cv2.CMP_GT)
+    # distance transform: 0.955 beside, 1.369 diagonal to an outside pixel); beyond the box
+    # is outside (a zero border)
+    eroded = cv2.erode(foot, _SQUARE, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    band_u8 = cv2.compare(foot, eroded, cv2.CMP_GT)
     if not cv2.countNonZero(cv2.bitwise_and(new, band_u8)):  # nothing reaches the outline
         np.copyto(region, new, where=inside)
         return "platform"
+    edge = np.zeros((h + 2, w + 2), dtype=np.uint8)
+    edge[1:-1, 1:-1] = foot
     band = band_u8 > 0
     near = cv2.distanceTransform(edge, cv2.DIST_L2, 3)[1:-1, 1:-1] <= rim_px
     contact_px = rim_px * _RIM_CONTACT_M / _RIM_M
