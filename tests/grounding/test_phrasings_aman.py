@@ -175,3 +175,14 @@ def test_quantifiers_in_a_describing_sentence_say_nothing_of_the_order() -> None
                       "circular pin is at the right end of the row. The small circular pin is the "
                       "part between those two. Assemble the big circular pin, then the small "
                       "circular pin.") == [("big circular pin", 5), ("small circular pin", 4)]
+
+
+def test_its_in_two_joined_clauses_is_one_part() -> None:
+    front = scene((1, "small gear", 120, 130), (2, "big rectangular pin", 300, 140),
+                  (3, "medium gear", 480, 130), (4, "small rectangular pin", 130, 350),
+                  (5, "big gear", 310, 360), (6, "medium rectangular pin", 490, 350))
+    assert steps(front, "The big gear is in the middle of the front row. The small rectangular "
+                        "pin is to its left, and the medium rectangular pin is to its right. "
+                        "Please assemble the small rectangular pin, then the big gear, then the "
+                        "medium rectangular pin.") == [
+        ("small rectangular pin", 4), ("big gear", 5), ("medium rectangular pin", 6)]

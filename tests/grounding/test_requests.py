@@ -20,7 +20,7 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests.jsonl", 47), ("requests_b.jsonl", 24), ("requests_c.jsonl", 23),
     ("requests_d.jsonl", 20), ("requests_e.jsonl", 28), ("requests_f.jsonl", 30),
     ("requests_g.jsonl", 27), ("requests_h.jsonl", 31), ("requests_i.jsonl", 35),
-    ("requests_j.jsonl", 37), ("requests_k.jsonl", 37), ("requests_l.jsonl", 35),
+    ("requests_j.jsonl", 37), ("requests_k.jsonl", 38), ("requests_l.jsonl", 35),
     ("requests_m.jsonl", 37), ("requests_n.jsonl", 40), ("requests_o.jsonl", 37),
     ("requests_p.jsonl", 34), ("requests_q.jsonl", 31), ("requests_r.jsonl", 36),
     ("requests_s.jsonl", 33), ("requests_t.jsonl", 32), ("requests_u.jsonl", 31),
@@ -32,7 +32,7 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_ak.jsonl", 21), ("requests_al.jsonl", 28),
     ("requests_am.jsonl", 34), ("requests_an.jsonl", 22),
     ("requests_ao.jsonl", 13), ("requests_ap.jsonl", 26),
-    ("requests_aq.jsonl", 22), ("requests_ar.jsonl", 24)])
+    ("requests_aq.jsonl", 22), ("requests_ar.jsonl", 25)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -60,6 +60,8 @@ class Reading(Mentioning):
         carry: tuple[str, str | int] | None = None  # the row an "and" clause may go on in
         heading = ""  # "Bottom row: A on the left, B on the right": the row for the sentence
         seen: list[Mention] = []
+        it_was: Mention | None = None  # what "it" stood for in the clause before
+        it_rel: str | None = None  # and the relation it was said with
         listing_facts, listing_issues, listed = self._listing(clauses, points, k)
         facts.extend(listing_facts)
         issues.extend(listing_issues)
@@ -102,7 +104,11 @@ class Reading(Mentioning):
                     f"{', '.join(self.catalog.names())}.", blocking=not rel))
             refs_now: list[Mention | int] = []
             for r in c.locator.refs:
-                if isinstance(r, Mention) and r.is_anaphor:
+                if (isinstance(r, Mention) and r.noun == "it" and it_was is not None
+                        and opener in ("and", ",", ";") and c.locator.relation != it_rel):
+                    r = it_was  # "X is to its left, and Y is to its right": the same "it"
+                    # (the same relation again is a chain: "the part under that is ...")
+                elif isinstance(r, Mention) and r.is_anaphor:
                     back = 1 if r.noun == "it" else 2
                     if len(seen) >= back:
                         r = seen[-back]
@@ -111,6 +117,12 @@ class Reading(Mentioning):
                 elif isinstance(r, Mention) and r.demonstrative:
                     r = self._latest(r, seen)
                 refs_now.append(r)
+            said_it = [r for r, was in zip(refs_now, c.locator.refs, strict=True)
+                       if isinstance(was, Mention) and was.noun == "it" and r is not was
+                       and isinstance(r, Mention)]
+            if said_it or opener in SENTENCE:
+                it_was = said_it[0] if said_it else None
+                it_rel = c.locator.relation
             c.locator.refs = refs_now
             # "the two gears are on the right", "the rectangular pins are both in the front row":
             # a kind said of several parts (see :mod:`~covillm.grounding.ellipsis`) is a scope
