@@ -186,3 +186,19 @@ def test_its_in_two_joined_clauses_is_one_part() -> None:
                         "Please assemble the small rectangular pin, then the big gear, then the "
                         "medium rectangular pin.") == [
         ("small rectangular pin", 4), ("big gear", 5), ("medium rectangular pin", 6)]
+
+
+TRIO = scene((1, "big gear", 320, 120), (2, "medium circular pin", 200, 360),
+             (3, "small rectangular pin", 440, 350))
+
+
+def test_a_digit_after_a_name_is_its_label() -> None:
+    assert steps(TRIO, "small rectangular pin at 3 and then the medium round pin 2") == [
+        ("small rectangular pin", 3), ("medium circular pin", 2)]
+    assert steps(TRIO, "the gear at 3 o'clock first") is None  # an hour, no label
+
+
+def test_an_id_outside_the_parts_its_place_fits_is_asked() -> None:
+    # part 1 is at the back; "down at the front" fits parts 2 and 3 (level), never part 1
+    assert steps(TRIO, "big gear is 1 down at the front, take it first, then the medium round "
+                       "pin 2 and the small rectangular pin 3") is None

@@ -231,11 +231,11 @@ class Resolving:
         elif other is None and constrained:
             other = [p.id for p in cands]
         if by_id_ids is not None:
-            if other is not None and other != by_id_ids and len(other) == 1:
+            if other and by_id_ids[0] not in other:  # (a tie of other parts contradicts too)
                 return [], Issue(
                     IssueCode.CONTRADICTION,
                     f"You said the {f.component} is part {by_id_ids[0]}, but '{loc.text}' is "
-                    f"part {other[0]}. Which part is the {f.component}?")
+                    f"part {join_ids(other)}. Which part is the {f.component}?")
             return by_id_ids, None
         if other is None:
             return [], None

@@ -81,6 +81,9 @@ def _sentence(t: list[str], a: int, b: int) -> None:
         if (t[i].isdigit() and len(t[i]) == 1 and (i == a or t[i - 1] in _LABEL_BEFORE)
                 and t[i + 1] in NAME_WORDS):
             t[i] = f"id{t[i]}"  # "1 big gear, 2 small circular pin": a label and its part
+    for i in range(a + 1, b):
+        if _after_name(t, i, a, b):
+            t[i] = f"id{t[i]}"  # "the medium gear 4", "small round pin at 3": its label
     arrows = [i for i in range(a, b) if t[i] == "->"]
     for i in arrows:
         prev = t[i - 1] if i > a else ""
@@ -109,3 +112,18 @@ def _sentence(t: list[str], a: int, b: int) -> None:
                                                       | _POSITIONS) for i in numbers):
         for i in numbers:
             t[i] = f"id{NUMBER_WORDS.get(t[i], t[i])}"
+
+
+_UNITS = frozenset({"o'clock", "oclock", "clock", "mm", "cm", "millimetres", "millimeters",
+                    "parts", "part", "pins", "pin", "gears", "gear", "of", "x", "by"})
+
+
+def _after_name(t: list[str], i: int, a: int, b: int) -> bool:
+    """Whether the single digit ``t[i]`` is a label said right after a part's name ("the medium
+    gear 4", "the medium rectangular pin at 4", "big one is 3"), not a count, a size or an hour."""
+    if not (t[i].isdigit() and len(t[i]) == 1) or (i + 1 < b and t[i + 1] in _UNITS):
+        return False
+    before = t[i - 1]
+    if before in ("at", "is", "=") and i - 2 >= a:
+        before = t[i - 2]
+    return before in ("gear", "pin", "one")

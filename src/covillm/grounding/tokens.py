@@ -235,7 +235,7 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append("except")  # "leave out #2": what is left out
             i += 2
             continue
-        if t in ("excluding", "skip", "omit", "exclude", "without") or (
+        if t in ("excluding", "skip", "omit", "exclude", "without", "ignore", "disregard") or (
                 t == "but" and at(i - 1) in ("all", "everything", "them")) or (
                 t == "leave" and at(i + 1) in ("the", "both", "them", "those", "these", "all")):
             # "leave the other two": what is left out
