@@ -202,3 +202,13 @@ def test_an_id_outside_the_parts_its_place_fits_is_asked() -> None:
     # part 1 is at the back; "down at the front" fits parts 2 and 3 (level), never part 1
     assert steps(TRIO, "big gear is 1 down at the front, take it first, then the medium round "
                        "pin 2 and the small rectangular pin 3") is None
+
+
+def test_a_counted_kind_heads_names_that_carry_ids() -> None:
+    four = scene((1, "big circular pin", 180, 120), (2, "small gear", 190, 350),
+                 (3, "medium rectangular pin", 450, 130), (4, "big gear", 460, 340))
+    assert steps(four, "both gears, bigger first, big gear front right at 4 then small gear "
+                       "front left at 2") == [("big gear", 4), ("small gear", 2)]
+    # without ids the head would scope the places after it, which is not read: asked
+    assert steps(four, "the two gears, the right one is the big gear and the left one the small "
+                       "gear. big gear first, then the small gear.") is None

@@ -29,10 +29,10 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 23), ("requests_ad.jsonl", 32),
     ("requests_ae.jsonl", 23), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
     ("requests_ah.jsonl", 14), ("requests_ai.jsonl", 25), ("requests_aj.jsonl", 25),
-    ("requests_ak.jsonl", 21), ("requests_al.jsonl", 28),
+    ("requests_ak.jsonl", 22), ("requests_al.jsonl", 29),
     ("requests_am.jsonl", 34), ("requests_an.jsonl", 22),
     ("requests_ao.jsonl", 13), ("requests_ap.jsonl", 26),
-    ("requests_aq.jsonl", 23), ("requests_ar.jsonl", 25)])
+    ("requests_aq.jsonl", 24), ("requests_ar.jsonl", 25)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -9,8 +9,11 @@ column) on that side. A side said in a clause after a line's heading runs along 
 
 from __future__ import annotations
 
+from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.locator import Locator
+from covillm.grounding.mentions import NOUNS
 from covillm.grounding.parse import Clause
+from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import GROUP_COUNTS
 
 
@@ -82,3 +85,28 @@ def side_scope(c: Clause, nxt: tuple[Clause, str] | None) -> tuple[str, str] | N
             there.v is None and there.line is None):
         return ("row", loc.v)
     return None
+
+
+_GROUP_HEAD = QUANTIFIERS | NOUNS | {"the", "only", "of", "these", "those", "circular",
+                                    "rectangular", ":"}
+"""The words of a counted kind said as a heading ("both gears", "the three round pins only")."""
+
+
+def id_headed(clauses: list[tuple[Clause, str]]) -> set[int]:
+    """Clauses that are only a counted kind ("both gears", "the three round pins only") heading
+    names that each carry an overlay id ("both gears, big gear at 4 then small gear at 2"): read.
+    Without ids the head would scope the places after it, which is not read: asked instead."""
+    out: set[int] = set()
+    for i, (c, _) in enumerate(clauses):
+        if not (set(c.tokens) <= _GROUP_HEAD and set(c.tokens) & QUANTIFIERS):
+            continue
+        rest: list[Clause] = []
+        for d, o in clauses[i + 1:]:
+            if o in SENTENCE:
+                break
+            rest.append(d)
+        named = [d for d in rest if any(m.noun in NOUNS for m in d.mentions)
+                 and not (d.position is not None and d.locator.empty)]  # ("bigger first")
+        if named and all(d.locator.id is not None for d in named):
+            out.add(id(c))
+    return out

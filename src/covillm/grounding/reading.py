@@ -17,7 +17,14 @@ from covillm.grounding.clause_kinds import (
 from covillm.grounding.continued import continued
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import QUANTIFIERS
-from covillm.grounding.groups import along, group_count, group_line, group_scope, side_scope
+from covillm.grounding.groups import (
+    along,
+    group_count,
+    group_line,
+    group_scope,
+    id_headed,
+    side_scope,
+)
 from covillm.grounding.joins import join_clauses
 from covillm.grounding.language import Clustered, Mention, Remaining
 from covillm.grounding.locator import Locator
@@ -72,6 +79,7 @@ class Reading(Mentioning):
         prev_clause: Clause | None = None
         layout = False
         following = {id(a): (b, o) for (a, _), (b, o) in itertools.pairwise(clauses)}
+        heads = id_headed(clauses)
         for c, opener in clauses:
             if opener in SENTENCE:
                 sentence_no += 1
@@ -274,8 +282,9 @@ class Reading(Mentioning):
                 # part placed before by its kind only
                 earlier.mention.size = targets[0].size
                 earlier.mention.shape = targets[0].shape or earlier.mention.shape
-            elif targets and not located and not instr and not c.asides:
-                # a name with neither a place nor an instruction: never drop it silently
+            elif targets and not located and not instr and not c.asides and id(c) not in heads:
+                # a name with neither a place nor an instruction: never drop it silently (a
+                # counted kind said alone, "both gears, ...", heads the names after it)
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)
             if instr:

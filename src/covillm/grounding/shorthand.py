@@ -126,4 +126,6 @@ def _after_name(t: list[str], i: int, a: int, b: int) -> bool:
     before = t[i - 1]
     if before in ("at", "is", "=") and i - 2 >= a:
         before = t[i - 2]
+        if t[i - 1] == "at" and before in _PLACE:
+            return True  # "the big gear front right at 4"
     return before in ("gear", "pin", "one")
