@@ -163,10 +163,9 @@ _SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finall
 
 
 def instruction_text(clauses: list[tuple[Clause, str]]) -> str:
-    """The words of the sentences of a message that hold an instruction: what its order, sort
-    and quantifier words ("both", "the other two", "in that order") are read from. A sentence
-    that only describes ("the small pin is the part between those two") says nothing of the
-    order; a message whose instruction sentences name no part is read whole."""
+    """The sentences of a message that hold an instruction, whose order and quantifier words
+    ("both", "the other two") count: "the pin is the part between those two" only describes.
+    When those sentences name no part, the whole message."""
     sentences: list[list[Clause]] = []
     for c, opener in clauses:
         if opener in SENTENCE or not sentences:

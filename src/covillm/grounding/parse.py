@@ -375,8 +375,7 @@ class ClauseParser(MentionReader):
             loc.words.append(f"{t} {nxt}")
             self.i = j + 1
             return
-        if (nxt in ("left", "right", "top", "bottom") and nxt2 not in ("row", "column")
-                and nxt2 not in ("to", "towards")):  # "bottom row first left to right": a sort
+        if nxt in DIRS - {"middle"} and nxt2 not in ("row", "column", "to", "towards"):
             loc.ordinal = (k, nxt) if k > 0 else (1, Side(nxt).opposite.value)
             loc.words.append(f"{t} from the {nxt}")
             self.i = j + 1

@@ -245,9 +245,8 @@ class Reading(Mentioning):
                          and along(c.locator, c.locator) else None)
             for m, loc in c.asides:
                 facts.append(Fact(m, loc, k))
-            group_item = (only_line and len(targets) == 1 and targets[0].size is None
-                          and any(t in QUANTIFIERS for t in c.tokens))  # (or "there's a
-            # column of three pins on the right": a kind said of a line's parts, no one part)
+            group_item = (only_line and len(targets) == 1 and targets[0].size is None  # ("a
+                          and any(t in QUANTIFIERS for t in c.tokens))  # column of three pins")
             # "assemble the pin on the right first and the other pin then": an item, no fact
             other_kind = (instr and c.locator.selectors == (Remaining(),) and len(targets) == 1
                           and targets[0].size is None)
