@@ -72,3 +72,57 @@ def test_the_wall_search_scores_only_tilted_candidates(monkeypatch: pytest.Monke
     table = _plane_points(table_n, 0.40, 400, rng)
     assert planes._wall(top, 3000, table, [table_n], settings, u) is None
     assert sum(scored) < len(candidates(top, u)[0]) // 10
+
+
+def test_draws_needed_is_the_stopping_rule() -> None:
+    """(1 − w³)^k ≤ 1 − p at k = draws_needed(w, p), and not one draw earlier."""
+    for w in (0.2, 0.46, 0.63, 0.84):
+        k = ransac.draws_needed(w, 0.9999)
+        assert (1 - w**3) ** k == pytest.approx(1e-4, rel=1e-9)
+        assert (1 - w**3) ** np.floor(k) > 1e-4 or k == np.floor(k)
+    assert ransac.draws_needed(0.0) == float("inf")
+    assert ransac.draws_needed(1.0) == 0.0
+    assert ransac.draws_needed(0.84) < ransac.FIRST_BATCH
+
+
+def test_best_hypothesis_stops_early_only_when_the_rule_allows(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    rng = np.random.default_rng(3)
+    n = np.array([0.02, 0.01, -1.0])
+    n /= np.linalg.norm(n)
+    u = draws(1, 200)[0]
+    scored: list[int] = []
+    real_score = ransac.score
+
+    def counting(pts: np.ndarray, nn: np.ndarray, c: np.ndarray, tol: float) -> np.ndarray:
+        scored.append(len(nn))
+        return real_score(pts, nn, c, tol)
+
+    monkeypatch.setattr(ransac, "score", counting)
+    flat = _plane_points(n, 0.4, 3000, rng)
+    flat[2, :300] -= rng.uniform(0.01, 0.05, 300)  # 90 % on the plane: the first batch suffices
+    best = ransac.best_hypothesis(flat, flat, u, 0.004)
+    assert best is not None and abs(float(best[0] @ n)) > 1 - 1e-4
+    assert sum(scored) <= ransac.FIRST_BATCH
+    scored.clear()
+    mixed = _plane_points(n, 0.4, 3000, rng)
+    mixed[2, :2400] -= rng.uniform(0.01, 0.2, 2400)  # 20 % on it: every draw is scored
+    ransac.best_hypothesis(mixed, mixed, u, 0.004)
+    assert sum(scored) > ransac.FIRST_BATCH
+    # scoring every draw of the first batch agrees with the batch-wise search
+    n_all, c_all = candidates(flat, u[: ransac.FIRST_BATCH])
+    k = int(np.argmax(real_score(flat, n_all, c_all, 0.004)))
+    assert best is not None and np.array_equal(best[0], n_all[k])
+
+
+def test_refine_residual_is_the_refined_planes_heights() -> None:
+    rng = np.random.default_rng(4)
+    n = np.array([0.0, 0.05, -1.0])
+    n /= np.linalg.norm(n)
+    pts = _plane_points(n, 0.42, 900, rng)
+    pts[2] += rng.normal(0, 0.0007, 900)
+    n_fit, c_fit, r = ransac.refine_residual(pts, n, 0.42, 0.004)
+    assert np.array_equal(r, n_fit @ pts + c_fit)
+    n2, c2 = refine(pts, n, 0.42, 0.004)
+    assert np.array_equal(n2, n_fit) and c2 == c_fit

@@ -17,7 +17,16 @@ from numpy.typing import NDArray
 from covillm.config import LocalizationSettings
 from covillm.geometry.intrinsics import Intrinsics
 from covillm.perception.errors import PerceptionError
-from covillm.perception.ransac import Points, candidates, draws, refine, score
+from covillm.perception.ransac import (
+    Points,
+    best_hypothesis,
+    candidates,
+    draws,
+    draws_needed,
+    refine,
+    refine_residual,
+    score,
+)
 
 _SAMPLE_MAX = 3_000
 """About this many valid pixels, on a regular grid, are used to fit planes."""
@@ -244,7 +253,13 @@ def _wall(
     accepted plane (a platform's top, a box lying flat) is never a wall, so those are dropped
     before any is scored (a platform's top fills most of the draws) or refined."""
     tol = settings.plane_inlier_m
-    n_cand, c_cand = candidates(rest, u)
+    # a wall holds at least s = plane_min_support · n_valid of the rest's points: k draws miss
+    # every triple of such a wall with probability at most (1 − s³)^k, so no more are drawn
+    # than ransac.draws_needed(s) (CONFIDENCE); a small rest (a platform's top and its parts)
+    # needs fewer than the plane_iterations a large one (a tray's walls and floor) gets
+    s_min = settings.plane_min_support * n_valid / max(rest.shape[1], 1)
+    k = int(min(len(u), np.ceil(draws_needed(s_min))))
+    n_cand, c_cand = candidates(rest, u[:k])
     cos_min = np.cos(settings.plane_min_angle)
     tilted = np.flatnonzero(np.all(np.abs(n_cand @ np.array(normals).T) <= cos_min, axis=1))
     if len(tilted) == 0:
@@ -287,13 +302,12 @@ def fit_planes(
         raise PerceptionError("too few valid depth pixels near the surface to fit a plane")
     u = draws(settings.plane_max_count, settings.plane_iterations)
 
-    n_cand, c_cand = candidates(seeds, u[0])
-    if len(n_cand) == 0:
+    best = best_hypothesis(seeds, pts, u[0], tol)  # the first of the best, stopping early
+    if best is None:
         raise PerceptionError("the valid depth pixels are collinear; no plane can be fitted")
-    best = int(np.argmax(score(pts, n_cand, c_cand, tol)))  # the first of the best
-    n0, c0 = refine(pts, n_cand[best], float(c_cand[best]), tol)
+    n0, c0, r0 = refine_residual(pts, best[0], best[1], tol)
     normals, offsets = [n0], [c0]
-    residuals = [n0 @ pts + c0]  # the sample's signed height above each accepted plane
+    residuals = [r0]  # the sample's signed height above each accepted plane
     table_pts: list[Points] = []  # the first plane's inliers, gathered when a wall needs them
 
     def table() -> Points:

@@ -8,7 +8,16 @@ at the origin), so ``n·P + c`` is the signed height of ``P`` above it.
   ``e2 = p2 − p0``, ``c = −n·p0``; the triples are the fixed draws ``⌊u·N⌋`` of
   :func:`draws` (the same frame always gives the same planes).
 * Score: the inliers ``|n·P + c| < tol`` on a regular subset of at most ``SCORE_MAX`` points,
-  all hypotheses at once (one (K, 3) @ (3, M) product).
+  all hypotheses of a batch at once (one (K, 3) @ (3, M) product).
+* Stopping (:func:`best_hypothesis`): the draws are scored in two batches, the first
+  ``FIRST_BATCH`` and then the rest. A triple is all inliers with probability ``w³`` when a
+  share ``w`` of the pool lies on the plane, so after ``k`` draws none was with probability
+  ``(1 − w³)^k``; with ``w`` estimated by the best hypothesis' inlier share ``ŵ`` (a lower bound
+  of the plane's true share, up to the subset's sampling), the second batch is skipped when
+  ``(1 − ŵ³)^k ≤ 1 − CONFIDENCE``, i.e. ``k ≥ ln(1 − CONFIDENCE) / ln(1 − ŵ³)``
+  (:func:`draws_needed`). The table fit uses it (a table holding 84 % of the sample needs 11 draws);
+  a support's top (:func:`fit_plane`) scores all its draws. The wall search
+  (:mod:`covillm.perception.planes`) bounds its draws by the least share a wall must hold.
 * Refinement: the normal is the eigenvector of the inliers' 3x3 scatter matrix with the
   smallest eigenvalue (the SVD of the centred inliers, without the N x 3 decomposition), up to
   three rounds of re-selecting the inliers.
@@ -28,6 +37,10 @@ from numpy.typing import NDArray
 
 SCORE_MAX = 300
 """RANSAC hypotheses are ranked on at most this many points (every k-th)."""
+FIRST_BATCH = 40
+"""Draws scored before the stopping rule is first asked."""
+CONFIDENCE = 0.9999
+"""Probability that some scored draw was a triple of inliers, when the second batch is skipped."""
 _RANSAC_SEED = 0
 """Fixed RNG seed: the same frame always gives the same planes."""
 
@@ -94,6 +107,41 @@ def score(
     return np.asarray(counts, dtype=np.intp).ravel()
 
 
+def draws_needed(share: float, confidence: float = CONFIDENCE) -> float:
+    """Draws ``k`` after which no triple of inliers of a plane holding ``share`` of the pool was
+    drawn with probability at most ``1 − confidence``: ``ln(1 − confidence) / ln(1 − share³)``
+    (infinite for ``share = 0``, 0 for ``share = 1``)."""
+    w3 = min(max(share, 0.0), 1.0) ** 3
+    if w3 <= 0.0:
+        return float("inf")
+    if w3 >= 1.0:
+        return 0.0
+    return float(np.log1p(-confidence) / np.log1p(-w3))
+
+
+def best_hypothesis(
+    pool: Points, pts: Points, u: NDArray[np.float64], tol: float
+) -> tuple[NDArray[np.float64], float] | None:
+    """The hypothesis through triples of ``pool`` (draws ``u``) with the most inliers among
+    ``pts`` (:func:`score`; the first of the best), scoring the first ``FIRST_BATCH`` draws and
+    the rest only when the stopping rule (module docs) asks for more; None when every triple
+    is degenerate."""
+    m = pts[:, :: max(1, pts.shape[1] // SCORE_MAX)].shape[1]  # the scoring subset's size
+    best: tuple[NDArray[np.float64], float] | None = None
+    best_count = -1
+    for lo, hi in ((0, min(FIRST_BATCH, len(u))), (min(FIRST_BATCH, len(u)), len(u))):
+        if hi > lo:
+            n, c = candidates(pool, u[lo:hi])
+            if len(n):
+                counts = score(pts, n, c, tol)
+                k = int(np.argmax(counts))
+                if counts[k] > best_count:  # a later batch wins only when strictly better
+                    best, best_count = (n[k], float(c[k])), int(counts[k])
+        if best is not None and draws_needed(best_count / m) <= hi:
+            break
+    return best
+
+
 def smallest_eigenvector(S: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit eigenvector of the symmetric 3x3 ``S`` with the smallest eigenvalue."""
     ok, _, vectors = cv2.eigen(S)  # eigenvalues descending, eigenvectors as rows
@@ -107,32 +155,47 @@ def refine(
 ) -> tuple[NDArray[np.float64], float]:
     """Least-squares plane of the inliers of ``(n, c)`` among ``pts``, three rounds of
     re-selecting them (a round whose inliers repeat the last ones ends it)."""
+    n, c, _ = refine_residual(pts, n, c, tol)
+    return n, c
+
+
+def refine_residual(
+    pts: Points, n: NDArray[np.float64], c: float, tol: float
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """:func:`refine`, and the signed heights ``n·P + c`` of ``pts`` above the refined plane
+    (the last round's, when it ended the refinement; computed once more otherwise)."""
     last: NDArray[np.bool_] | None = None
+    r: NDArray[np.float64] | None = None
     for _ in range(3):
-        sel = np.abs(n @ pts + c) < tol
+        r = n @ pts + c
+        sel = np.abs(r) < tol
         if last is not None and np.array_equal(sel, last):
-            break  # the same inliers give the same plane: the remaining rounds change nothing
+            return n, c, r  # the same inliers give the same plane: the rest changes nothing
         last = sel
         inl = pts.compress(sel, axis=1)
         if inl.shape[1] < 3:
-            break
+            return n, c, r
         centre = np.add.reduce(inl, axis=1) / inl.shape[1]
         d = inl - centre[:, None]
         n = smallest_eigenvector(d @ d.T)
         c = -float(n @ centre)
         if c < 0:
             n, c = -n, -c
-    return n, c
+    return n, c, n @ pts + c
 
 
 def fit_plane(
     pts: Points, tol: float, iterations: int
 ) -> tuple[NDArray[np.float64], float] | None:
     """One plane ``n·P + c = 0`` (``c ≥ 0``) through ``pts`` (3, N): the best of ``iterations``
-    RANSAC triples, refined by least squares on its inliers; None when every triple is
-    degenerate. The table's own fit, for any other flat region (a support's top)."""
+    RANSAC triples, refined by least squares on its
+    inliers; None when every triple is degenerate. The table's own fit, for any other flat
+    region (a support's top)."""
     if pts.shape[1] < 3:
         return None
+    # every draw is scored: stopping early (a top holding 63 % of its footprint needs 32 of
+    # the 60) moved one part's top-face centre by 0.01 px on one of 801 dev frames, for a
+    # gain of 0.01 ms
     n, c = candidates(pts, draws(1, iterations)[0])
     if len(n) == 0:
         return None
