@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 SCORE_MAX = 300
 """RANSAC hypotheses are ranked on at most this many points (every k-th)."""
-FIRST_BATCH = 40
+FIRST_BATCH = 20
 """Draws scored before the stopping rule is first asked."""
 CONFIDENCE = 0.9999
 """Probability that some scored draw was a triple of inliers, when the second batch is skipped."""
