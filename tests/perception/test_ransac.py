@@ -126,3 +126,29 @@ def test_refine_residual_is_the_refined_planes_heights() -> None:
     assert np.array_equal(r, n_fit @ pts + c_fit)
     n2, c2 = refine(pts, n, 0.42, 0.004)
     assert np.array_equal(n2, n_fit) and c2 == c_fit
+
+
+def test_the_wall_search_draws_no_more_than_a_wall_of_the_least_share_needs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A wall holds ≥ plane_min_support · n of the rest: a small rest needs fewer draws."""
+    rng = np.random.default_rng(5)
+    table_n = np.array([0.0, 0.0, -1.0])
+    settings = LocalizationSettings()
+    u = draws(settings.plane_max_count, settings.plane_iterations)[1]
+    drawn: list[int] = []
+    real = ransac.candidates
+
+    def recording(pool: np.ndarray, uu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        drawn.append(len(uu))
+        return real(pool, uu)
+
+    monkeypatch.setattr(planes, "candidates", recording)
+    table = _plane_points(table_n, 0.40, 400, rng)
+    small = _plane_points(table_n, 0.36, 375, rng)  # a platform's top: 12.5 % of n = 3000
+    planes._wall(small, 3000, lambda: table, [table_n], settings, u)
+    s = settings.plane_min_support * 3000 / 375
+    assert drawn[-1] == int(np.ceil(ransac.draws_needed(s))) < len(u)
+    large = _plane_points(table_n, 0.36, 1500, rng)  # half the sample: every draw
+    planes._wall(large, 3000, lambda: table, [table_n], settings, u)
+    assert drawn[-1] == len(u)
