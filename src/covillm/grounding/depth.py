@@ -16,6 +16,7 @@ from covillm.grounding.language import (
     FAR_WORDS,
     NEAR_WORDS,
     OPERATOR_WORDS,
+    PICTURE_MIDDLE,
     Side,
 )
 from covillm.grounding.vocabulary import DIR_WORDS
@@ -83,7 +84,7 @@ def _says_near_side(w: list[str]) -> bool:
     return any(a in NEAR_WORDS and b in ("left", "right") for a, b in itertools.pairwise(w))
 
 
-def at_the_centre(t: list[str], picture_middle: str) -> list[str]:
+def at_the_centre(t: list[str]) -> list[str]:
     """ "the part closest to the centre (of the picture)" is the part in the centre: the centre is
     a place, no part to be near (a row or column after "middle" stays a line)."""
     out: list[str] = []
@@ -91,7 +92,7 @@ def at_the_centre(t: list[str], picture_middle: str) -> list[str]:
     while i < len(t):
         j = i + 1 + (t[i + 1:i + 2] == ["to"])
         if (t[i] == "near" and t[j:j + 1] == ["the"] and t[j + 1:j + 2] and t[j + 1] in (
-                picture_middle, "middle", "centre", "center")
+                PICTURE_MIDDLE, "middle", "centre", "center")
                 and t[j + 2:j + 3] not in (["row"], ["column"], ["of"])):
             out += ["in", "the", t[j + 1]]
             i = j + 2

@@ -199,7 +199,7 @@ def it_in_order(tokens: list[str]) -> list[str]:
     it (the last ``size [shape] noun`` of the message); with none, the words stay as they are."""
     out = list(tokens)
     for i in range(len(out) - 2, 0, -1):
-        if out[i] == "it" and out[i - 1] in VERBS and relative_step(out, i + 1):
+        if placed_it(out, i):
             name = _last_name(out, i)
             if name is not None:
                 out[i:i + 1] = ["the", *name]
@@ -209,9 +209,12 @@ def it_in_order(tokens: list[str]) -> list[str]:
 _PARTICLES = frozenset({"in", "on", "right", "just", "directly", "straight", "immediately"})
 
 
-def relative_step(tokens: list[str], j: int) -> bool:
-    """Whether ``tokens[j:]`` opens with "after"/"before", maybe after particles ("put it in
-    right after ..."): the object before it is placed against another part."""
+def placed_it(tokens: list[str], i: int) -> bool:
+    """Whether ``tokens[i]`` is an "it" that a verb places before or after another part ("do it
+    after the medium gear", "put it in right after ..."; particles may stand between)."""
+    if tokens[i] != "it" or i == 0 or tokens[i - 1] not in VERBS:
+        return False
+    j = i + 1
     while j < len(tokens) and tokens[j] in _PARTICLES:
         j += 1
     return j < len(tokens) and tokens[j] in ("after", "before")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.locator import Locator
-from covillm.grounding.mentions import NOUNS
+from covillm.grounding.mentions import NOUNS, SHAPES
 from covillm.grounding.parse import Clause
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import GROUP_COUNTS
@@ -87,8 +87,7 @@ def side_scope(c: Clause, nxt: tuple[Clause, str] | None) -> tuple[str, str] | N
     return None
 
 
-_GROUP_HEAD = QUANTIFIERS | NOUNS | {"the", "only", "of", "these", "those", "circular",
-                                    "rectangular", ":"}
+_GROUP_HEAD = QUANTIFIERS | NOUNS | SHAPES | {"the", "only", "of", "these", "those", ":"}
 """The words of a counted kind said as a heading ("both gears", "the three round pins only")."""
 
 

@@ -88,6 +88,8 @@ near side", "the near one", "near left"); otherwise "near X" is the relation *ne
 back left."""
 
 OPERATOR_WORDS = frozenset({"me", "us", "myself", "operator", "you"})
+PICTURE_MIDDLE = "picturemiddle"
+"""The token of "the centre of the picture" (:class:`Region` with ``picture``)."""
 """Who "near"/"far" are measured from when they name a side."""
 
 DEPTH_RELATIONS: dict[str, str] = {"in front of": "below", "behind": "above"}

@@ -157,7 +157,7 @@ def around(points: list[spatial.Point], turn: str, where: str
             any(b - a < 0.15 for a, b in itertools.pairwise(vals)))
 
 
-_SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
+SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
                              "second", "third", "fourth", "lastly"})
 """Words that give an order of their own, beside a sort phrase."""
 
@@ -294,7 +294,7 @@ class Ordering:
         after = " ".join(" ".join(c.tokens) for c, _ in clauses)
         sort_after = find_sort(after)
         if (not sort_after or len(instructed) < 2 or not all(n in assign for n in instructed)
-                or _SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())
+                or SEQUENCE_WORDS & set(after.replace(sort_after[1], " ").split())
                 or REVERSED.search(after)):  # "... in that order but backwards": reversed
             return instructed
         scratch: list[Issue] = []

@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 
 from covillm.grounding.cues import Grounding, Issue, IssueCode
 from covillm.grounding.language import Mention
+from covillm.grounding.parse import Clause
 
 _SENTENCES = re.compile(r"(?<=[.!?])\s+")
 _RECAP = re.compile(r"^(?:so|to\s+sum\s+up|in\s+short|summing\s+up)\b[\s,:]*", re.IGNORECASE)
@@ -63,16 +64,16 @@ def confirms(ids: Sequence[int], mentions: Sequence[Mention], steps: Sequence[tu
     return True if said else None
 
 
-def said_in(clauses: Sequence[object]) -> tuple[list[int], list[Mention]]:
+def said_in(clauses: Sequence[Clause]) -> tuple[list[int], list[Mention]]:
     """The ids (overlay numbers) and the part mentions of a recap's clauses, in turn."""
     ids: list[int] = []
     mentions: list[Mention] = []
     for c in clauses:
-        for t in c.tokens:  # type: ignore[attr-defined]
+        for t in c.tokens:
             got = _ID.fullmatch(t)
             if got:
                 ids.append(int(got.group(1)))
-        mentions.extend(c.mentions)  # type: ignore[attr-defined]
+        mentions.extend(c.mentions)
     return ids, mentions
 
 
@@ -80,14 +81,13 @@ _RECAP_MAY_ANSWER = frozenset({IssueCode.NO_INSTRUCTION, IssueCode.AMBIGUOUS_ORD
 _ID = re.compile(r"(?:id)?(\d{1,2})")
 
 
-def places_in(clauses: Sequence[object]) -> bool:
+def places_in(clauses: Sequence[Clause]) -> bool:
     """Whether clauses say where a part lies by more than its id."""
-    return any(not c.locator.empty and c.locator.id is None  # type: ignore[attr-defined]
-               for c in clauses)
+    return any(not c.locator.empty and c.locator.id is None for c in clauses)
 
 
 def grounded_with_recaps(ground: Callable[[Sequence[str]], Grounding],
-                         clauses: Callable[[str], Sequence[object]],
+                         clauses: Callable[[str], Sequence[Clause]],
                          fits: Callable[[Mention, str], bool],
                          messages: Sequence[str]) -> Grounding:
     """Ground ``messages`` reading their recaps as checks (module docstring).
@@ -97,7 +97,14 @@ def grounded_with_recaps(ground: Callable[[Sequence[str]], Grounding],
     confirm its plan, that plan stands; otherwise (nothing to check, or no plan without them)
     the messages are read whole, the recaps as words like any other (only when the plan without
     them lacks an order: a recap says nothing else the words before it did not)."""
-    split = [without_recaps(m, lambda text: places_in(clauses(text))) for m in messages]
+    read: dict[str, Sequence[Clause]] = {}  # each recap parsed once
+
+    def parsed(text: str) -> Sequence[Clause]:
+        if text not in read:
+            read[text] = clauses(text)
+        return read[text]
+
+    split = [without_recaps(m, lambda text: places_in(parsed(text))) for m in messages]
     if not any(r for _, r in split):
         return ground(messages)
     bodies = [b for b, _ in split]
@@ -111,7 +118,7 @@ def grounded_with_recaps(ground: Callable[[Sequence[str]], Grounding],
                 return got  # the recap only repeats: it answers no question but an order's
             last = None
             continue
-        verdicts = [confirms(*said_in(clauses(r)), got.steps, fits) for r in recaps]
+        verdicts = [confirms(*said_in(parsed(r)), got.steps, fits) for r in recaps]
         if False in verdicts:
             said = "; ".join(recaps)
             plan = ", then ".join(f"the {n} (part {d})" for n, d in got.steps)

@@ -21,6 +21,7 @@ from covillm.grounding.language import (
     FAR_WORDS,
     NEAR_WORDS,
     OPERATOR_WORDS,
+    PICTURE_MIDDLE,
     Side,
 )
 from covillm.grounding.shorthand import expand, orders
@@ -82,15 +83,13 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         many = isinstance(w, PluralNoun)
         w = plural(vocab.repair(w))
         words.append(PluralNoun(w) if many and not isinstance(w, PluralNoun) else w)
-    out = at_the_centre(orders(_phrases(words, vocab)), PICTURE_MIDDLE)
+    out = at_the_centre(orders(_phrases(words, vocab)))
     shapes = set(SHAPE_WORDS.values())  # "the flat bar-shaped pin": one shape said twice
     return [t for i, t in enumerate(out) if not (i and t == out[i - 1] and t in shapes)]
 
 
 _BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape", "area"})
 
-PICTURE_MIDDLE = "picturemiddle"
-"""The token of "the centre of the picture" (:class:`~covillm.grounding.language.Region`)."""
 PICTURE_WORDS = frozenset({"picture", "pic", "image", "photo", "frame", "screen", "overlay",
                            "view", "camera"})
 

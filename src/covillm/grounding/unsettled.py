@@ -20,11 +20,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from covillm.grounding.cues import Issue, IssueCode
-from covillm.grounding.ellipsis import plural_kinds, relative_step
+from covillm.grounding.ellipsis import placed_it, plural_kinds
 from covillm.grounding.language import Mention
+from covillm.grounding.order import SEQUENCE_WORDS
 from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact
-from covillm.grounding.vocabulary import GROUP_COUNTS, VERBS, PluralNoun
+from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
 
 
 @dataclass(frozen=True)
@@ -213,9 +214,9 @@ def unchecked_rule(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
 _MATTERS = frozenset({"matters", "matter", "important", "careful", "counts", "critical"})
 """Words that, said of the order, ask for one: "the order matters, so be careful"."""
 
-_ORDER_CUES = frozenset({"then", "first", "last", "before", "after", "next", "finally", "second",
-                         "third", "fourth", "fifth", "lastly", "followed", "same", "that",
-                         "this", "named", "listed", "reverse", "reversed"})
+_ORDER_CUES = SEQUENCE_WORDS | {"fifth", "followed", "same", "that", "this", "named", "listed",
+                                "reverse", "reversed"}
+"""Words that give an order ("in the same order", "reversed"), beyond the step words."""
 
 
 def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
@@ -250,8 +251,7 @@ def it_unsaid(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
     the big gear, but which part it is was never said; ask rather than plan the anchor alone."""
     for c, _ in order_clauses:
         toks = c.tokens
-        if any(t == "it" and i and toks[i - 1] in VERBS and relative_step(toks, i + 1)
-               for i, t in enumerate(toks)):
+        if any(placed_it(toks, i) for i in range(len(toks))):
             return [Issue(IssueCode.AMBIGUOUS_REFERENCE, f"Which part do you mean by 'it' in "
                           f"'{' '.join(toks)}'?")]
     return []
