@@ -32,7 +32,8 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_ak.jsonl", 22), ("requests_al.jsonl", 29),
     ("requests_am.jsonl", 34), ("requests_an.jsonl", 22),
     ("requests_ao.jsonl", 13), ("requests_ap.jsonl", 26),
-    ("requests_aq.jsonl", 24), ("requests_ar.jsonl", 25)])
+    ("requests_aq.jsonl", 24), ("requests_ar.jsonl", 25),
+    ("requests_as.jsonl", 23), ("requests_at.jsonl", 17)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -88,11 +88,19 @@ _ANCHORING = frozenset({"near", "leftof", "rightof", "above", "below", "opposite
 """Words after which "it" is a relation's anchor ("near it on the right"), not an object."""
 
 
+STEP_WORDS = frozenset({"first", "next", "last", *ORDINALS})
+"""The words that say a step by themselves ("first", "second", "last")."""
+
+
 def bare_step(tokens: list[str], nxt: tuple[Clause, str] | None) -> bool:
     """ "Install first.", "Second.", "put in last": a step word (after a verb, or a sentence of its
     own) and no object: the step of the part just named."""
+    if (len(tokens) in (4, 5) and tokens[0] in ("that", "this", "it") and tokens[1:3] == [
+            "is", "the"] and tokens[3] in STEP_WORDS and tokens[4:] in ([], ["piece"], ["part"],
+                                                                        ["one"], ["step"])):
+        return True  # "..., that is the second piece": the step of the part just named
     words = [t for t in tokens if t not in ("please", "in", "it")]
-    step = bool(words) and (words[-1] in ("first", "next", "last") or words[-1] in ORDINALS)
+    step = bool(words) and (words[-1] in STEP_WORDS)
     if len(words) == 1:
         return step and (nxt is None or nxt[1] in SENTENCE)
     return step and len(words) == 2 and words[0] in VERBS
@@ -132,3 +140,10 @@ def go_ahead(c: Clause) -> bool:
     place of its own, for the one part the words named."""
     return c.instr and not c.mentions and c.locator.empty and not c.numbers and bool(
         c.tokens) and set(c.tokens) <= _GO
+
+
+REASONS = frozenset({"because", "since", "cause", "as", "so"})
+"""Words that open a reason, not a step: "it goes on first, because everything else is built
+around it"."""
+NEGATIONS = frozenset({"not", "don't", "dont", "doesn't", "won't", "wont", "never", "no"})
+"""Words that deny what the clause says: "the rest you don't need"."""

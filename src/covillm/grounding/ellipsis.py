@@ -74,6 +74,11 @@ def complete_kinds(tokens: list[str]) -> list[str]:
             out.append(t)
             out.extend(topic)
             continue
+        if (topic is None and t in SHAPES and prev in SIZES and nxt not in NOUNS
+                and nxt not in ("one", "ones", "part", "piece")):
+            out.extend((t, "pin"))  # "lg circ far R": only pins have a shape, so a size and a
+            continue  # shape name a pin (a kind said before them, "pins: big circular on the
+            # left", is their topic instead)
         if topic is not None and t in ("one", "ones") and prev in SIZES and out[-1] in NOUNS:
             continue  # "the big one": the topic's noun took its place
         out.append(t)

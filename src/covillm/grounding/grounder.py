@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
 from covillm.grounding.clause_kinds import CORRECTING, go_ahead, lead_item
+from covillm.grounding.corrected import replaced, unclear
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.disfluency import fluent
 from covillm.grounding.ellipsis import (
@@ -60,7 +61,13 @@ from covillm.grounding.recap import grounded_with_recaps
 from covillm.grounding.resolve import Fact, only_part
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.unsettled import Unsettled, dropped, order_checks, unsettled
+from covillm.grounding.unsettled import (
+    Unsettled,
+    dropped,
+    order_checks,
+    rest_unnamed,
+    unsettled,
+)
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -265,7 +272,8 @@ class Grounder(Instructing):
                                                 by_place)
         if not instructed and len(assign) == 1 and any(go_ahead(c) for c, _ in parsed[-1]):
             instructed = list(assign)  # "the part you see is X // go ahead, assemble it"
-        if REVERSED.search(order_text) and len(instructed) >= 2:
+        stepped = any(c.position is not None for c, _ in seq)  # ("the other way round: the
+        if REVERSED.search(order_text) and len(instructed) >= 2 and not stepped:  # gear first")
             instructed = instructed[::-1]  # "..., in reverse order"
             ordered = True
         if repeated:
@@ -283,6 +291,8 @@ class Grounder(Instructing):
             # "assemble both, gear first": the items only order some of the named parts
             named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
             rest = [n for n in named if n not in instructed]
+            if not rest:  # "A then B, then the rest": parts nobody named
+                issues.extend(rest_unnamed(parsed[k], assign, detections))
             rest_sort = find_sort(" ".join(" ".join(c.tokens) for c, _ in order_clauses
                                            if c.sort and ORDER_REST.search(" ".join(c.tokens))))
             if rest and rest_sort is not None:
@@ -338,6 +348,10 @@ class Grounder(Instructing):
         since = [x for msg in parsed[instr_msgs[-1][0]:] for x in msg] if instr_msgs else []
         left_out = self._left_out(since, points, by_id, assign, resolve)
         instructed = [n for n in instructed if assign.get(n) not in left_out]
+        if instr_msgs:  # "... // oops not that one, the pin at the top"
+            instructed = replaced(parsed, self.correcting, instr_msgs[-1][0], facts, instructed,
+                                  lambda m: resolve(m)[0])
+        issues.extend(unclear(parsed, self.correcting, facts))
         if all_parts:
             if sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)

@@ -47,6 +47,9 @@ from covillm.grounding.vocabulary import (
     plural,
 )
 
+_OTHER_WAY = re.compile(r"\b(?:the )?other way (?:a)?round\b")
+"""An order reversed, said as an idiom: "no, the other way round"."""
+
 
 def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     """Canonical tokens of one message (see module docstring)."""
@@ -57,6 +60,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         names = dict(vocab.phrase_synonyms)
         s = phrase_re(vocab.phrase_synonyms).sub(lambda m: f" {names[m.group(0)]} ", s)
     s = clock.rewrite(s)  # "at three o'clock" → "at clock3"
+    s = _OTHER_WAY.sub(" in reverse order ", s)  # before "round" becomes the shape word
     for pat, rep in HYPHEN_WORDS:
         s = re.sub(pat, rep, s)
     s = ARRANGEMENT.sub(" ", s)

@@ -16,16 +16,20 @@ Each rule asks about one gap, never guesses it:
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from covillm.grounding.clause_kinds import NEGATIONS, REASONS
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import placed_it, plural_kinds
 from covillm.grounding.language import Mention
-from covillm.grounding.order import SEQUENCE_WORDS
+from covillm.grounding.order import ORDER_REST, SEQUENCE_WORDS
 from covillm.grounding.parse import Clause
+from covillm.grounding.questions import ids_phrase
 from covillm.grounding.resolve import Fact
 from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
+from covillm.perception.detections import DetectionsFile
 
 
 @dataclass(frozen=True)
@@ -214,9 +218,13 @@ def unchecked_rule(order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
 _MATTERS = frozenset({"matters", "matter", "important", "careful", "counts", "critical"})
 """Words that, said of the order, ask for one: "the order matters, so be careful"."""
 
-_ORDER_CUES = SEQUENCE_WORDS | {"fifth", "followed", "same", "that", "this", "named", "listed",
-                                "reverse", "reversed"}
-"""Words that give an order ("in the same order", "reversed"), beyond the step words."""
+_ORDER_CUES = SEQUENCE_WORDS | {"fifth", "followed", "same", "named", "listed", "reverse",
+                                "reversed"}
+"""Words that give an order ("in the same order", "reversed"), beyond the step words ("that" and
+"this" only before "order": "in that order", not "for this assembly")."""
+
+
+_THAT_ORDER = re.compile(r"\b(?:that|this) order\b")
 
 
 def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list[Issue]:
@@ -226,10 +234,27 @@ def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list
             "order" in c.tokens and set(c.tokens) & _MATTERS for c, _ in since):
         return []
     if any(opener == "then" or c.position is not None or c.sort is not None or c.ranks
-           or c.list_marker is not None or set(c.tokens) & _ORDER_CUES for c, opener in since):
+           or c.list_marker is not None or set(c.tokens) & _ORDER_CUES
+           or _THAT_ORDER.search(" ".join(c.tokens)) for c, opener in since):
         return []
     return [Issue(IssueCode.AMBIGUOUS_ORDER, f"You said the order matters, but not which it is. "
                   f"In which order should I assemble the {' and the '.join(instructed)}?")]
+
+
+def rest_unnamed(clauses: list[tuple[Clause, str]], assign: dict[str, int],
+                 detections: DetectionsFile) -> list[Issue]:
+    """ "A then B, then the rest" with every named part already ordered: the rest are parts no
+    words named, so ask what they are. Not when "the rest" is a reason ("because everything else
+    goes around it") or denied ("the rest you won't need")."""
+    unnamed = [d.id for d in detections.detections if d.id not in assign.values()]
+    if not unnamed or not any(
+            c.instr and not c.mentions and c.locator.empty and not c.negated
+            and c.tokens[0] not in REASONS and not set(c.tokens) & NEGATIONS
+            and ORDER_REST.search(" ".join(c.tokens)) for c, _ in clauses):
+        return []
+    return [Issue(IssueCode.UNNAMED_PART, f"You asked for the rest, but I do not know what "
+                  f"{ids_phrase(unnamed)} {'are' if len(unnamed) > 1 else 'is'}. "
+                  "Please name them.")]
 
 
 def dropped(earlier: list[str | None], instructed: list[str], assign: dict[str, int],

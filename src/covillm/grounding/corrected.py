@@ -1,0 +1,74 @@
+"""A later message that says an earlier part was wrong.
+
+"sm gear far L then med circ pin bottom" … "oops not that one, the circ pin at the top, its sm":
+the correction rejects the part named last (*that one*) and names its replacement, so the step of
+the rejected part goes to the part the correction places. A correction that names no part and no
+place ("I was wrong about one of those two, it is a different size") leaves the request unclear:
+the grounder asks instead of planning the words it took back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from covillm.grounding.clause_kinds import CORRECTIONS
+from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.language import Mention
+from covillm.grounding.order import REVERSED
+from covillm.grounding.parse import Clause
+from covillm.grounding.resolve import Fact
+
+_THAT_ONE = (("not", "that"), ("not", "this"), ("wrong", "one"), ("not", "it"))
+"""Word pairs that reject the part just named: "not that one", "wrong one"."""
+_CHANGES = frozenset({"except", "skip", "without", "swap", "switch", "instead", "reverse",
+                      "other", "backwards"})
+"""Words by which a correction says what it changes without naming a part ("skip #2", "the other
+way round"): read elsewhere, never a reason to ask here."""
+
+
+def rejects_last(tokens: Sequence[str]) -> bool:
+    """Whether the words reject the part named just before ("oops not that one")."""
+    return any(tuple(tokens[i:i + 2]) in _THAT_ONE for i in range(len(tokens) - 1))
+
+
+def replaced(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int], since: int,
+             facts: list[Fact], instructed: list[str],
+             name_of: Callable[[Mention], str | None]) -> list[str]:
+    """``instructed`` with the part a later correcting message rejects ("not that one") replaced
+    by the one part that message places, when it gives no order of its own (else unchanged)."""
+    out = list(instructed)
+    for k in range(since + 1, len(parsed)):
+        clauses = parsed[k]
+        if k not in correcting or any(c.instr for c, _ in clauses) or not any(
+                rejects_last(c.tokens) for c, _ in clauses):
+            continue
+        new = list(dict.fromkeys(f.component for f in facts if f.msg == k and f.component
+                                 and f.component not in out))
+        said_before = [name_of(m) for c, _ in parsed[k - 1] for m in c.mentions]
+        last = next((n for n in reversed(said_before) if n in out), None)
+        if len(new) == 1 and last is not None:
+            out[out.index(last)] = new[0]
+    return out
+
+
+def unclear(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int],
+            facts: list[Fact]) -> list[Issue]:
+    """A later message that says something was wrong but names no part, no place, no id and no
+    new order: what it takes back is unknown, so ask."""
+    out: list[Issue] = []
+    for k in range(1, len(parsed)):
+        clauses = parsed[k]
+        if k not in correcting or any(f.msg == k for f in facts):
+            continue
+        words = {t for c, _ in clauses for t in c.tokens}
+        if words & CORRECTIONS and not words & {"wrong", "mistake"}:
+            continue  # "sorry, I meant ...": a place or a name follows, read by the parser
+        if words & _CHANGES or REVERSED.search(" ".join(" ".join(c.tokens) for c, _ in clauses)):
+            continue
+        if any(c.mentions or not c.locator.empty or c.numbers or c.sort or c.ranks
+               or c.position is not None for c, _ in clauses):
+            continue
+        out.append(Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                         "You said something was wrong, but not what to change. Which part is "
+                         "it, and where does it lie?"))
+    return out

@@ -1,0 +1,50 @@
+"""Readings added after sets AS and AT: a size and a shape name a pin, "that is the second
+piece", "for this assembly" gives no order, "the rest" with parts nobody named."""
+
+from __future__ import annotations
+
+from covillm.grounding.clause_kinds import bare_step
+from covillm.grounding.ellipsis import complete_kinds
+from tests.grounding.grounding_helpers import run, scene, steps
+
+SC = scene((1, "small gear", 90, 240), (2, "big gear", 300, 240),
+           (3, "small circular pin", 520, 90), (4, "big circular pin", 520, 390),
+           (5, "medium rectangular pin", 300, 420))
+
+
+def test_a_size_and_a_shape_name_a_pin() -> None:
+    assert complete_kinds(["big", "circular", "right"]) == ["big", "circular", "pin", "right"]
+    assert complete_kinds(["the", "small", "rectangular", "one"]) == (
+        ["the", "small", "rectangular", "one"])
+    # a kind said first is the topic of the sizes after it
+    topic = ["the", "pin", ":", "big", "circular", "on", "the", "left"]
+    assert complete_kinds(topic).count("pin") == 1
+    assert steps(SC, "sm circ top R, lg circ bottom R, in that order") == [
+        ("small circular pin", 3), ("big circular pin", 4)]
+
+
+def test_that_is_the_nth_piece_is_the_step_of_the_part_just_named() -> None:
+    assert bare_step(["that", "is", "the", "second", "piece"], None)
+    assert not bare_step(["that", "is", "the", "small", "gear"], None)
+    assert steps(SC, "The big gear in the middle goes in first. Left of it is the small gear; "
+                     "that is the third piece. Second, the big circular pin at the bottom right."
+                 ) == [("big gear", 2), ("big circular pin", 4), ("small gear", 1)]
+
+
+def test_this_or_that_gives_an_order_only_before_order() -> None:
+    g = run(SC, "For this job take the small gear on the left and the big gear in the middle. "
+                "The order is important.")
+    assert not g.ok and "order" in (g.question or "")
+    assert steps(SC, "Take the small gear on the left and the big gear in the middle, in that "
+                     "order.") == [("small gear", 1), ("big gear", 2)]
+
+
+def test_the_rest_with_parts_nobody_named_is_asked() -> None:
+    g = run(SC, "big gear in the middle, then the small gear on the left, then the rest")
+    assert not g.ok and "rest" in (g.question or "")
+    # said as a reason or denied, "the rest" asks for nothing
+    assert steps(SC, "The big gear in the middle goes first, since everything else is built "
+                     "around it. Then the small gear on the left.") == [
+        ("big gear", 2), ("small gear", 1)]
+    assert steps(SC, "The small gear is on the left. The rest you won't need. Assemble the small "
+                     "gear.") == [("small gear", 1)]
