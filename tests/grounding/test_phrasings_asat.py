@@ -48,3 +48,16 @@ def test_the_rest_with_parts_nobody_named_is_asked() -> None:
         ("big gear", 2), ("small gear", 1)]
     assert steps(SC, "The small gear is on the left. The rest you won't need. Assemble the small "
                      "gear.") == [("small gear", 1)]
+
+
+def test_a_bare_listing_is_the_order_when_nothing_else_instructs() -> None:
+    assert steps(SC, "#4 lg circ pin, #1 sm gear") == [("big circular pin", 4), ("small gear", 1)]
+    assert steps(SC, "lg gear middle, sm gear far L, sm circ pin top R - small to big") == [
+        ("small circular pin", 3), ("small gear", 1), ("big gear", 2)]
+    # one part needs "only" or "just"; a name alone, or a colon's label, is no request
+    assert steps(SC, "lg circ pin bottom R only") == [("big circular pin", 4)]
+    assert steps(SC, "Just one part: the big gear, number 2.") == [("big gear", 2)]
+    assert not run(SC, "sm gear far L").ok
+    assert not run(SC, "Part 2: big gear. The leftmost part: small gear.").ok
+    # with an instruction anywhere, a listing stays a description
+    assert steps(SC, "sm gear far L, lg gear middle. Assemble the big gear.") == [("big gear", 2)]

@@ -6,6 +6,8 @@ part an ordinal named).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from covillm.grounding.language import Mention
 from covillm.grounding.mentions import NOUNS
 from covillm.grounding.parse import Clause
@@ -147,3 +149,37 @@ REASONS = frozenset({"because", "since", "cause", "as", "so"})
 around it"."""
 NEGATIONS = frozenset({"not", "don't", "dont", "doesn't", "won't", "wont", "never", "no"})
 """Words that deny what the clause says: "the rest you don't need"."""
+
+
+_FILLERS = frozenset({"only", "just", "please", "thanks", "thx", "ok", "okay", "that's", "all",
+                      "done", "go", "that", "this", "one", "part", "piece", "time", "nothing",
+                      "else"})
+"""Words that may stand around a bare listing without making it a description."""
+
+
+def bare_listing(parsed: Sequence[Sequence[tuple[Clause, str]]]) -> list[Clause]:
+    """ "#7 sm gear, #4 med rect pin", "sm gear #3 only": a last message that only lists parts,
+    each named and placed with no "is" and no verb, when no message gives an instruction, is the
+    instruction, in the listing's order (or by a sort said after it, "... - big to small"). One
+    part needs "only" or "just" ("just the lg gear, #1"). Returns the clauses to read as
+    instructions (none when the words are not such a list).
+    """
+    def sort_only(c: Clause) -> bool:  # "lg gear top L, med gear center, ... - big to small"
+        return bool(c.sort) and not c.mentions and c.locator.empty
+    if not parsed or any((c.instr or c.position is not None or c.sort) and not (
+            k == len(parsed) - 1 and sort_only(c))
+            for k, clauses in enumerate(parsed) for c, _ in clauses):
+        return []
+    only = bool({t for c, _ in parsed[-1] for t in c.tokens} & {"only", "just"})
+    items: list[Clause] = []
+    for c, _ in parsed[-1]:
+        linked = c.linker and (not only or bool(set(c.tokens) & (LINKERS - {":"})))
+        # (a colon labels, "object 2: tiny gear", but "just one part: X" asks for X)
+        named = len(c.mentions) == 1 and not c.mentions[0].unknown and not linked and (
+            not c.negated)
+        if named and (only or not c.locator.empty):
+            items.append(c)  # ("just one part: the medium rectangular pin, number 4")
+        elif not sort_only(c) and not (items and not c.mentions and not c.locator.empty) and (
+                c.mentions or not set(c.tokens) <= _FILLERS | {"the"}):
+            return []
+    return items if len(items) >= 2 or (items and only) else []

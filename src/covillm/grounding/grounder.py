@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
-from covillm.grounding.clause_kinds import CORRECTING, go_ahead, lead_item
+from covillm.grounding.clause_kinds import CORRECTING, bare_listing, go_ahead, lead_item
 from covillm.grounding.corrected import replaced, unclear
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.disfluency import fluent
@@ -121,6 +121,8 @@ class Grounder(Instructing):
         self.correcting = frozenset(k for k, cl in enumerate(parsed) if any(
             set(c.tokens) & CORRECTING for c, _ in cl))  # (self is this call's copy)
         the_line_again(parsed)
+        for c in bare_listing(parsed):  # "#7 sm gear, #4 med rect pin": the order
+            c.instr = True
 
         # every fully named part, for the short mentions
         full: list[str] = []

@@ -122,6 +122,9 @@ _GROUP = frozenset({"two", "three", "four", "both", "pair"})
 _PLACED = _HEADING_SIDES | {"middle", "rightof", "leftof", "above", "below", "near", "between"}
 
 
+_ITEM_ENDS = frozenset({"only", "please", "pls", "thanks", "first", "last", "next"})
+"""Words that close a named and placed item rather than open a description after its place
+("med circ pin bottom R only")."""
 _ASSEMBLE = frozenset({"assemble", "install", "insert", "put", "mount", "do", "start", "begin"})
 _PLACES = frozenset({"left", "right", "top", "bottom", "middle"})
 
@@ -160,7 +163,7 @@ def _run_on(cur: list[str], tokens: list[str], i: int) -> bool:
             # front right medium gear back left"): the clause ends after the place
             if j < len(tokens) and tokens[j] in NAME_WORDS and not _place_first(cur):
                 return False
-            return j < len(tokens) and tokens[j] not in SEP
+            return j < len(tokens) and tokens[j] not in SEP | _ITEM_ENDS
         if at[0] in ORDINALS and at[0] != "first" and at[1] in ("from", "one", "part"):
             return True
     if at[0] in NAME_WORDS and cur[-1] in _PLACES | {"corner"} and not _place_first(cur):

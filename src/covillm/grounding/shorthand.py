@@ -129,3 +129,4 @@ def _after_name(t: list[str], i: int, a: int, b: int) -> bool:
         if t[i - 1] == "at" and before in _PLACE:
             return True  # "the big gear front right at 4"
     return before in ("gear", "pin", "one")
+

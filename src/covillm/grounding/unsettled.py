@@ -241,16 +241,24 @@ def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list
                   f"In which order should I assemble the {' and the '.join(instructed)}?")]
 
 
+_OF_A_PLACE = frozenset({"from", "of", "than", "around", "near", "by", "with", "to", "beside"})
+"""Words before "everything else" that make it part of a place ("far from everything else")."""
+
+
 def rest_unnamed(clauses: list[tuple[Clause, str]], assign: dict[str, int],
                  detections: DetectionsFile) -> list[Issue]:
     """ "A then B, then the rest" with every named part already ordered: the rest are parts no
     words named, so ask what they are. Not when "the rest" is a reason ("because everything else
     goes around it") or denied ("the rest you won't need")."""
+    def asks_rest(c: Clause) -> bool:
+        said = ORDER_REST.search(" ".join(c.tokens))
+        before = " ".join(c.tokens)[:said.start()].split()[-1:] if said else []
+        return (said is not None and c.instr and not c.mentions and c.locator.empty
+                and not c.negated and c.tokens[0] not in REASONS
+                and not set(c.tokens) & NEGATIONS and not set(before) & _OF_A_PLACE)
+
     unnamed = [d.id for d in detections.detections if d.id not in assign.values()]
-    if not unnamed or not any(
-            c.instr and not c.mentions and c.locator.empty and not c.negated
-            and c.tokens[0] not in REASONS and not set(c.tokens) & NEGATIONS
-            and ORDER_REST.search(" ".join(c.tokens)) for c, _ in clauses):
+    if not unnamed or not any(asks_rest(c) for c, _ in clauses):
         return []
     return [Issue(IssueCode.UNNAMED_PART, f"You asked for the rest, but I do not know what "
                   f"{ids_phrase(unnamed)} {'are' if len(unnamed) > 1 else 'is'}. "
