@@ -61,3 +61,17 @@ def test_a_bare_listing_is_the_order_when_nothing_else_instructs() -> None:
     assert not run(SC, "Part 2: big gear. The leftmost part: small gear.").ok
     # with an instruction anywhere, a listing stays a description
     assert steps(SC, "sm gear far L, lg gear middle. Assemble the big gear.") == [("big gear", 2)]
+
+
+ROW = scene((1, "small rectangular pin", 150, 400), (2, "medium rectangular pin", 320, 410),
+            (3, "big rectangular pin", 490, 400), (4, "big gear", 320, 150),
+            (5, "small circular pin", 560, 120))
+
+
+def test_a_listing_runs_over_the_counted_group_said_before_it() -> None:
+    assert steps(ROW, "There is a row of three rectangular pins along the front edge. From left "
+                      "to right they are small, medium and big. Assemble them in that order.") == [
+        ("small rectangular pin", 1), ("medium rectangular pin", 2), ("big rectangular pin", 3)]
+    # a count that is not the listing's leaves the listing over every part: asked
+    assert not run(ROW, "There are two rectangular pins along the front. From left to right they "
+                        "are small, medium and big. Assemble them in that order.").ok

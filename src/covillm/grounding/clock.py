@@ -11,10 +11,12 @@ thresholds are set from the clock face itself, not from any request set.
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections.abc import Sequence
 
+from covillm.grounding import spatial
 from covillm.grounding.spatial import Point
 
 SECTOR_DEG = 20.0
@@ -94,3 +96,27 @@ def as_sides(text: str) -> str:
     """``text`` with its hour tokens as the side or corner the hour points to."""
     return re.sub(rf"\b{TOKEN}([a-z]+)\b",
                   lambda m: SIDE_OF_HOUR.get(HOURS.get(m.group(1), 0), m.group(0)), text)
+
+
+def around(points: list[spatial.Point], turn: str, where: str
+           ) -> tuple[list[spatial.Point], bool]:
+    """ "Clockwise from the top left": ``points`` by the angle about their centroid, starting at
+    the one nearest the named direction, and whether two lie in nearly the same direction.
+    Image ``v`` grows downwards, so clockwise on the screen is increasing
+    ``atan2(v - v̄, u - ū)``."""
+    cu = sum(p.u for p in points) / len(points)
+    cv = sum(p.v for p in points) / len(points)
+    du = sum(spatial.DIRECTIONS[w][0] for w in where.split("-"))
+    dv = sum(spatial.DIRECTIONS[w][1] for w in where.split("-"))
+    a0 = math.atan2(dv, du)
+    sign = 1.0 if turn == "clockwise" else -1.0
+    angle = {p.id: math.atan2(p.v - cv, p.u - cu) for p in points}
+
+    def off(a: float, b: float) -> float:
+        return (sign * (a - b)) % (2 * math.pi)
+
+    first = min(points, key=lambda p: min(off(angle[p.id], a0), off(a0, angle[p.id])))
+    key = {p.id: off(angle[p.id], angle[first.id]) for p in points}
+    vals = sorted(key.values())
+    return (sorted(points, key=lambda p: key[p.id]),
+            any(b - a < 0.15 for a, b in itertools.pairwise(vals)))

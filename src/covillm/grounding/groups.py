@@ -9,6 +9,7 @@ column) on that side. A side said in a clause after a line's heading runs along 
 
 from __future__ import annotations
 
+from covillm.grounding import spatial
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NOUNS, SHAPES
@@ -109,3 +110,21 @@ def id_headed(clauses: list[tuple[Clause, str]]) -> set[int]:
         if named and all(d.locator.id is not None for d in named):
             out.add(id(c))
     return out
+
+
+def counted_group(c: Clause, points: list[spatial.Point], n: int, tol: float
+                  ) -> list[spatial.Point] | None:
+    """The ``n`` parts a clause introduces by a kind, a count and one side ("there is a row of
+    three rectangular pins along the front", "three gears at the back"): the ``n`` parts nearest
+    that side, set apart by a gap (:func:`~covillm.grounding.spatial.group`), when the count said
+    is ``n``; else ``None``. A listing after it ("from left to right they are small, medium and
+    big") runs over that group only."""
+    loc = c.locator
+    line = group_line(c) or (loc.line if loc.line is not None and len(loc.selectors) == 1
+                             else None)  # ("along the front": the front row, read before)
+    if (line is None or line[1] not in ("left", "right", "top", "bottom")
+            or group_count(c) != n or not c.mentions
+            or any(m.size is not None for m in c.mentions)):
+        return None
+    ids = spatial.group(points, str(line[1]), n, tol)
+    return [p for p in points if p.id in ids] or None

@@ -5,13 +5,13 @@ spatial or size sorts ("from left to right", "biggest to smallest") and bare lis
 from __future__ import annotations
 
 import itertools
-import math
 import re
 from collections.abc import Callable
 
 from covillm.catalog import Catalog
 from covillm.grounding import clock, spatial
 from covillm.grounding.cues import Issue, IssueCode
+from covillm.grounding.groups import counted_group
 from covillm.grounding.language import Mention, RowMember
 from covillm.grounding.locator import Locator
 from covillm.grounding.parse import Clause
@@ -133,30 +133,6 @@ def _reading_order(sent: list[Clause]) -> tuple[str, str] | None:
     return ("left", "from left to right") if head[0] == "row" else ("top", "from top to bottom")
 
 
-def around(points: list[spatial.Point], turn: str, where: str
-           ) -> tuple[list[spatial.Point], bool]:
-    """ "Clockwise from the top left": ``points`` by the angle about their centroid, starting at
-    the one nearest the named direction, and whether two lie in nearly the same direction.
-    Image ``v`` grows downwards, so clockwise on the screen is increasing
-    ``atan2(v - v̄, u - ū)``."""
-    cu = sum(p.u for p in points) / len(points)
-    cv = sum(p.v for p in points) / len(points)
-    du = sum(spatial.DIRECTIONS[w][0] for w in where.split("-"))
-    dv = sum(spatial.DIRECTIONS[w][1] for w in where.split("-"))
-    a0 = math.atan2(dv, du)
-    sign = 1.0 if turn == "clockwise" else -1.0
-    angle = {p.id: math.atan2(p.v - cv, p.u - cu) for p in points}
-
-    def off(a: float, b: float) -> float:
-        return (sign * (a - b)) % (2 * math.pi)
-
-    first = min(points, key=lambda p: min(off(angle[p.id], a0), off(a0, angle[p.id])))
-    key = {p.id: off(angle[p.id], angle[first.id]) for p in points}
-    vals = sorted(key.values())
-    return (sorted(points, key=lambda p: key[p.id]),
-            any(b - a < 0.15 for a, b in itertools.pairwise(vals)))
-
-
 SEQUENCE_WORDS = frozenset({"then", "first", "after", "before", "next", "finally", "last",
                              "second", "third", "fourth", "lastly"})
 """Words that give an order of their own, beside a sort phrase."""
@@ -213,7 +189,9 @@ class Ordering:
                 sentences.append([])  # "top row first, left to right: A and B, then the bottom
             sentences[-1].append(c)  # row, right to left: C and D": one listing per row
         heading: Locator | None = None  # "left column." said as a sentence of its own
+        prev: list[Clause] = []
         for sent in sentences:
+            prev, before = sent, prev
             if (len(sent) == 1 and not sent[0].mentions and sent[0].locator.line is not None
                     and len(sent[0].locator.selectors) == 1 and not sent[0].instr):
                 heading = sent[0].locator
@@ -251,6 +229,9 @@ class Ordering:
                 axis, sel = line.line  # type: ignore[misc]
                 group = line_of(points, RowMember("row" if axis == "row" else "column", sel))
                 pts = group or []
+            else:  # "there is a row of three pins along the front. From left to right, ..."
+                pts = next((g for c in [*sent, *before]
+                            if (g := counted_group(c, points, len(names), self.tol))), points)
             if len(names) != len(pts):
                 issues.append(Issue(
                     IssueCode.LISTING_COUNT,
@@ -280,7 +261,7 @@ class Ordering:
         from the bottom right"), and whether two are level so the order is not fixed."""
         if ":" in start:
             turn, where = start.split(":")
-            return around(list(pts), turn, where)
+            return clock.around(list(pts), turn, where)
         key = sort_key(start)
         order = sorted(pts, key=key)
         return order, any(abs(key(b) - key(a)) <= self.tol for a, b in itertools.pairwise(order))
@@ -346,7 +327,7 @@ class Ordering:
             issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
                                 f"Where should '{words}' start? Tell me the first part."))
             return names
-        ordered, level = around(pts, turn, where)
+        ordered, level = clock.around(pts, turn, where)
         if level:
             issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
                                 f"Two parts lie in the same direction, so '{words}' does not fix "
