@@ -58,12 +58,13 @@ from covillm.grounding.order import (
 from covillm.grounding.parse import Clause, ClauseParser
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
 from covillm.grounding.recap import grounded_with_recaps
-from covillm.grounding.resolve import Fact, only_part
+from covillm.grounding.resolve import Fact, only_part, sharing
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
 from covillm.grounding.unsettled import (
     Unsettled,
     dropped,
+    one_slot,
     order_checks,
     rest_unnamed,
     unsettled,
@@ -260,13 +261,9 @@ class Grounder(Instructing):
             else:
                 issues.append(iss)
 
-        for comp, det in sorted(assign.items(), key=lambda x: x[1]):
-            seen, part = detections.by_id(det), self.catalog.get(comp)
-            if not sizes.fits(seen, part, detections, self._faces):
-                issues.append(Issue(
-                    IssueCode.CONTRADICTION,
-                    f"You said part {det} is the {comp}, but its size next to the other parts "
-                    f"does not fit a {comp}. Which part is the {comp}?"))
+        shared = [(c, d) for c, ids in sharing(facts).items() for d in sorted(ids)]
+        issues.extend(sizes.misfits(sorted({*assign.items(), *shared}, key=lambda x: x[1]),
+                                    detections, self.catalog, self._faces))
         order_clauses = parsed[instr_msgs[-1][0]] if instr_msgs else []
         order_text = " ".join(" ".join(c.tokens) for c, _ in order_clauses)
         instructed, repeated = self._instructed(seq, order_clauses, points, by_id, assign, full,
@@ -374,6 +371,7 @@ class Grounder(Instructing):
             issues.extend(dropped([resolve(m)[0] for m in earlier], instructed, assign, left_out))
         unparsed = [u for u in unparsed if not only_names(u.split(), assign, self.vocab,
                                                           self.catalog)]
+        issues.extend(one_slot(sharing(facts), instructed, assign, order_clauses))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

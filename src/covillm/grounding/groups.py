@@ -11,11 +11,12 @@ from __future__ import annotations
 
 from covillm.grounding import spatial
 from covillm.grounding.ellipsis import QUANTIFIERS
+from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NOUNS, SHAPES
 from covillm.grounding.parse import Clause
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import GROUP_COUNTS
+from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
 
 
 def along(loc: Locator, line: Locator | tuple[str, str | int] | None) -> bool:
@@ -128,3 +129,19 @@ def counted_group(c: Clause, points: list[spatial.Point], n: int, tol: float
         return None
     ids = spatial.group(points, str(line[1]), n, tol)
     return [p for p in points if p.id in ids] or None
+
+
+def shared_count(c: Clause, m: Mention, name: str | None) -> int | None:
+    """How many parts a clause gives one full name ("the two on the left are small gears",
+    "there are two small gears at the back"): the count said, when the name has its size and
+    every noun of its kind in the clause is in the plural; else ``None``."""
+    if name is None or m.size is None or m.noun not in NOUNS or {"is", ":"} & set(c.tokens):
+        return None  # ("all three gears: the small one is top left": a kind heads its parts)
+    said = [t for t in c.tokens if t == m.noun]
+    name_words = [w for w in (m.size, m.shape, m.noun) if w]
+    n = len(name_words)
+    plural_name = any(c.tokens[i:i + n] == name_words and isinstance(c.tokens[i + n - 1],
+                                                                     PluralNoun)
+                      for i in range(len(c.tokens) - n + 1))  # the name itself, "small gears"
+    k = group_count(c)
+    return k if plural_name and all(isinstance(t, PluralNoun) for t in said) and k else None

@@ -23,6 +23,7 @@ from covillm.grounding.groups import (
     group_line,
     group_scope,
     id_headed,
+    shared_count,
     side_scope,
 )
 from covillm.grounding.joins import join_clauses
@@ -254,7 +255,10 @@ class Reading(Mentioning):
                 if not instr:  # "the gear that is not on the left is ...": no place to read
                     unparsed.append(" ".join(c.tokens))
             elif located and len(targets) == 1 and not group_item and not other_kind:
-                facts.append(Fact(targets[0], c.locator, k))  # not "then the two pins in the row"
+                n = shared_count(c, targets[0], self._canonical(targets[0]))
+                where = group_scope(c, group) if n and group is not None else c.locator
+                facts.append(Fact(targets[0], where, k, several=n or 0))  # ("the two on the
+                # left are small gears"); not "then the two pins in the row"
             elif located and len(targets) > 1:
                 unparsed.append(" ".join(c.tokens))
                 unparsed_names.update(n for n in map(self._canonical, c.mentions) if n)

@@ -46,6 +46,17 @@ class Fact:
     component: str | None = None
     ids: list[int] | None = None
     pending: str | None = None
+    several: int = 0
+    """How many parts the words give this one name ("the two on the left are small gears": 2);
+    0 for one part. Such a fact assigns no part: it tells which parts share the name
+    (:func:`sharing`), and a place said later for that name picks among them."""
+
+
+def sharing(facts: list[Fact]) -> dict[str, set[int]]:
+    """name → the parts the words give that name together, from facts about several parts whose
+    place holds as many parts as were said."""
+    return {f.component: set(f.ids) for f in facts
+            if f.several and f.component and f.ids and len(f.ids) == f.several}
 
 
 
@@ -58,14 +69,19 @@ class Resolving:
     tol: float
     margin: float
     centre: tuple[float, float] | None = None  # the image's centre, for "centre of the picture"
+    shared: dict[str, set[int]]  # name → the parts said to share it (set per call, on its copy)
     correcting: frozenset[int] = frozenset()  # messages that say they correct ("oops", "actually")
 
     def _locate_all(self, facts: list[Fact], points: list[spatial.Point],
                     by_id: dict[int, spatial.Point], resolve: Resolver) -> None:
         fact_issue: dict[int, Issue] = {}
+        for f in facts:  # the parts that share a name first: places said for it pick among them
+            if f.several and f.component is not None and f.ids is None:
+                f.ids, _problem = self._locate(f, points, by_id, {}, resolve)
         for _ in range(len(facts) + 1):
             changed = False
             assign = self._merge(facts, issues_out=None)
+            self.shared = sharing(facts)  # (self is this call's copy)
             for idx, f in enumerate(facts):
                 if f.component is None or (f.ids is not None and len(f.ids) == 1):
                     continue
@@ -85,10 +101,10 @@ class Resolving:
                 break
         for f in facts:  # two places said for one part: where both fit ("the part closest to
             # the gear is the pin; it's the one just above the gear")
-            if f.component is None or not f.ids or len(f.ids) < 2:
+            if f.component is None or not f.ids or len(f.ids) < 2 or f.several:
                 continue
             sure = {g.ids[0] for g in facts if g is not f and g.component == f.component
-                    and g.msg == f.msg and g.ids and len(g.ids) == 1}
+                    and g.msg == f.msg and g.ids and len(g.ids) == 1 and not g.several}
             if len(sure) == 1 and sure <= set(f.ids):
                 f.ids = sorted(sure)
         for idx, f in enumerate(facts):
@@ -99,7 +115,12 @@ class Resolving:
                 if iss:
                     f.pending = iss.message
                 continue
-            if not f.ids:
+            if f.several and len(f.ids) != f.several:
+                f.pending = (f"You said {f.several} parts are {f.component}s, but "
+                             f"'{f.locator.text}' holds {len(f.ids)}. Which parts are they?")
+            elif f.several:
+                continue
+            elif not f.ids:
                 f.pending = (f"'{f.locator.text}' points at no part. "
                              f"Which part is the {f.component}?")
             elif len(f.ids) > 1:
@@ -135,7 +156,8 @@ class Resolving:
         bad_parts: set[str] = set()
         bad_dets: set[int] = set()
         for i, f in enumerate(facts):
-            if i in gone or f.component is None or f.ids is None or len(f.ids) != 1:
+            if (i in gone or f.component is None or f.ids is None or len(f.ids) != 1
+                    or f.several):
                 continue
             d = f.ids[0]
             if f.component in assign and assign[f.component] != d:
@@ -174,8 +196,10 @@ class Resolving:
         spatial_pick = pick is not None and not isinstance(pick, Superlative)
         other: list[int] | None = None
         by_id_ids: list[int] | None = None
-        cands = list(points)
-        constrained = False
+        members = getattr(self, "shared", {}).get(f.component) if not f.several else None
+        cands = [p for p in points if members is None or p.id in members]
+        constrained = members is not None  # "the two on the left are small gears ... the upper
+        # small gear": a place said for a shared name picks among the parts that share it
         for sel in sels:
             if isinstance(sel, ExplicitId):
                 if sel.id not in by_id:

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import math
 
-from covillm.catalog import Part
+from covillm.catalog import Catalog, Part
+from covillm.grounding.cues import Issue, IssueCode
 from covillm.perception.detections import Detection, DetectionsFile
 
 SIZE_FACTOR = 3.0
@@ -64,3 +65,14 @@ def fits(det: Detection, part: Part, detections: DetectionsFile, catalog_faces: 
         if not lo <= r <= hi:
             return False
     return True
+
+
+def misfits(said: list[tuple[str, int]], detections: DetectionsFile, catalog: Catalog,
+            catalog_faces: list[float]) -> list[Issue]:
+    """A question for each ``(name, detection id)`` the words said whose seen size does not fit
+    that catalog part (:func:`fits`)."""
+    return [Issue(IssueCode.CONTRADICTION,
+                  f"You said part {det} is the {name}, but its size next to the other parts "
+                  f"does not fit a {name}. Which part is the {name}?")
+            for name, det in said
+            if not fits(detections.by_id(det), catalog.get(name), detections, catalog_faces)]

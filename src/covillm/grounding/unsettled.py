@@ -26,7 +26,7 @@ from covillm.grounding.ellipsis import placed_it, plural_kinds
 from covillm.grounding.language import Mention
 from covillm.grounding.order import ORDER_REST, SEQUENCE_WORDS
 from covillm.grounding.parse import Clause
-from covillm.grounding.questions import ids_phrase
+from covillm.grounding.questions import ids_phrase, join_ids
 from covillm.grounding.resolve import Fact
 from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
 from covillm.perception.detections import DetectionsFile
@@ -243,6 +243,23 @@ def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list
 
 _OF_A_PLACE = frozenset({"from", "of", "than", "around", "near", "by", "with", "to", "beside"})
 """Words before "everything else" that make it part of a place ("far from everything else")."""
+
+
+def one_slot(shared: dict[str, set[int]], instructed: list[str], assign: dict[str, int],
+             order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
+    """A name the words give several parts ("the two on the left are small gears"), asked for
+    with no place that picks one, or asked for in the plural ("assemble both small gears"): the
+    board holds one part of each name, so ask which."""
+    out: list[Issue] = []
+    for name, ids in shared.items():
+        plural = any(c.instr and any(isinstance(t, PluralNoun) and t == name.split()[-1]
+                                     for t in c.tokens) and name.split()[0] in c.tokens
+                     for c, _ in order_clauses)
+        if name in instructed and (name not in assign or plural):
+            out.append(Issue(IssueCode.AMBIGUOUS_REFERENCE,
+                             f"Parts {join_ids(sorted(ids))} are all {name}s, and the board "
+                             f"holds one {name}. Which one should I assemble?"))
+    return out
 
 
 def rest_unnamed(clauses: list[tuple[Clause, str]], assign: dict[str, int],
