@@ -75,3 +75,15 @@ def test_a_listing_runs_over_the_counted_group_said_before_it() -> None:
     # a count that is not the listing's leaves the listing over every part: asked
     assert not run(ROW, "There are two rectangular pins along the front. From left to right they "
                         "are small, medium and big. Assemble them in that order.").ok
+
+
+def test_a_side_said_after_a_relation_the_same_way_says_it_again() -> None:
+    sc = scene((1, "medium circular pin", 90, 90), (2, "big circular pin", 550, 90),
+               (3, "small gear", 90, 390), (4, "medium gear", 550, 390),
+               (5, "small rectangular pin", 320, 240), (6, "big gear", 320, 400))
+    assert steps(sc, "The small rectangular pin is in the middle, with the big gear just in "
+                     "front of it, closer to you. Start with the pin, then the gear.") == [
+        ("small rectangular pin", 5), ("big gear", 6)]
+    # a side the other way still narrows: "below it, on the left" is no part here
+    assert not run(sc, "The small rectangular pin is in the middle, with the big gear below it, "
+                       "at the left. Start with the pin, then the gear.").ok

@@ -45,3 +45,11 @@ def test_the_board_holds_one_part_of_a_name_so_asked_which() -> None:
 def test_a_shared_name_must_fit_every_part_said_to_share_it() -> None:
     g = run(SC, "the two on the left are big gears. assemble the upper big gear")
     assert not g.ok and "does not fit" in (g.question or "")
+
+
+def test_the_one_closer_to_a_part_is_the_nearer_of_those_sharing_a_name() -> None:
+    sc = scene((1, "small gear", 250, 200), (2, "small gear", 390, 200),
+               (3, "medium rectangular pin", 320, 330), (4, "big circular pin", 560, 60))
+    assert steps(sc, "two small gears next to each other in the middle. the part alone in the "
+                     "top right corner is a big circular pin; assemble it, then the small gear "
+                     "closer to it") == [("big circular pin", 4), ("small gear", 2)]

@@ -33,6 +33,12 @@ from covillm.grounding.language import (
     describe_all,
 )
 
+_SIDE_OF: dict[str, tuple[str | None, str | None]] = {
+    "below": (None, "bottom"), "above": (None, "top"), "leftof": ("left", None),
+    "rightof": ("right", None)}
+"""The side (``h``, ``v``) each directional relation points to: a side said after the relation,
+the same way, says it again."""
+
 
 @dataclass
 class Locator:
@@ -158,6 +164,10 @@ class Locator:
         one); the words are both."""
         out = dataclasses.replace(self, words=[*self.words, *nearer.words],
                                   refs=list(self.refs))
+        side = _SIDE_OF.get(self.relation or "")
+        if side is not None and nearer.relation is None and (nearer.h, nearer.v) == side and (
+                dataclasses.replace(nearer, words=[], h=None, v=None).empty):
+            return out  # "just in front of it, closer to you": the relation said again
         for f in dataclasses.fields(self):
             if f.name in ("words", "refs"):
                 continue

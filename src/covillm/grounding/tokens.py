@@ -267,7 +267,8 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append("below")
             i += 1
             continue
-        if t in ("next", "close", "closest", "nearest", "near", "adjacent") and at(i + 1) == "to":
+        if t in ("next", "close", "closest", "nearest", "near", "adjacent", "closer",
+                 "nearer") and at(i + 1) == "to":  # ("the gear closer to it": the nearer one)
             out.append("near")
             i += 2
             continue
