@@ -27,13 +27,14 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_v.jsonl", 25), ("requests_w.jsonl", 30), ("requests_x.jsonl", 31),
     ("requests_y.jsonl", 25), ("requests_z.jsonl", 24), ("requests_aa.jsonl", 36),
     ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 23), ("requests_ad.jsonl", 32),
-    ("requests_ae.jsonl", 23), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
+    ("requests_ae.jsonl", 24), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
     ("requests_ah.jsonl", 14), ("requests_ai.jsonl", 26), ("requests_aj.jsonl", 25),
     ("requests_ak.jsonl", 22), ("requests_al.jsonl", 29),
     ("requests_am.jsonl", 34), ("requests_an.jsonl", 22),
-    ("requests_ao.jsonl", 13), ("requests_ap.jsonl", 26),
+    ("requests_ao.jsonl", 14), ("requests_ap.jsonl", 27),
     ("requests_aq.jsonl", 24), ("requests_ar.jsonl", 25),
-    ("requests_as.jsonl", 31), ("requests_at.jsonl", 19)])
+    ("requests_as.jsonl", 31), ("requests_at.jsonl", 20),
+    ("requests_au.jsonl", 14), ("requests_av.jsonl", 17)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -101,3 +101,12 @@ def test_group_is_the_k_parts_nearest_a_side_set_apart_by_a_gap() -> None:
     assert sorted(spatial.group(pts, "right", 2)) == [4, 5]
     assert spatial.group(pts, "left", 1) == []  # 100 and 110: no gap sets one apart
     assert spatial.group(pts, "left", 6) == []
+
+
+def test_the_middle_of_a_side_is_the_middle_of_its_line_of_three() -> None:
+    from covillm.grounding.spatial import Point, anchored
+    back = [Point(1, 100, 120, 1.0), Point(2, 260, 120, 1.0), Point(3, 420, 120, 1.0),
+            Point(4, 560, 260, 1.0), Point(5, 180, 380, 1.0)]
+    assert anchored(back, None, "top") == [2]  # not 3, though 3 is as near the box's middle
+    # a line of two has no middle part: the anchor on the box decides (the nearer to its middle)
+    assert anchored([back[1], back[2], back[3], back[4]], None, "top") == [3]

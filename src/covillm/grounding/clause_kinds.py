@@ -157,29 +157,43 @@ _FILLERS = frozenset({"only", "just", "please", "thanks", "thx", "ok", "okay", "
 """Words that may stand around a bare listing without making it a description."""
 
 
-def bare_listing(parsed: Sequence[Sequence[tuple[Clause, str]]]) -> list[Clause]:
-    """ "#7 sm gear, #4 med rect pin", "sm gear #3 only": a last message that only lists parts,
-    each named and placed with no "is" and no verb, when no message gives an instruction, is the
-    instruction, in the listing's order (or by a sort said after it, "... - big to small"). One
-    part needs "only" or "just" ("just the lg gear, #1"). Returns the clauses to read as
-    instructions (none when the words are not such a list).
-    """
+def bare_listing(parsed: Sequence[Sequence[tuple[Clause, str]]],
+                 added_to: Sequence[bool] = ()) -> list[Clause]:
+    """ "#7 sm gear, #4 med rect pin", "sm gear #3 only": a message that only lists parts, each
+    named and placed with no "is" and no verb, when no message before it gives an instruction, is
+    the instruction, in the listing's order (or by a sort said after it, "... - big to small");
+    a later message may add to it ("// also the small gear at the end"). One part needs "only"
+    or "just" ("just the lg gear, #1"), or a later message that adds to it (``added_to[k + 1]``:
+    "med circ pin on the right // also the big rect pin 5 before it"). Returns the clauses to
+    read as instructions (none when no message is such a list)."""
+    for k, clauses in enumerate(parsed):
+        items = _listed(clauses, any(added_to[k + 1:k + 2]))
+        if items:
+            return items
+        if any(c.instr or c.position is not None or c.sort for c, _ in clauses):
+            return []  # an instruction said first: a listing after it is no order of its own
+    return []
+
+
+def _listed(clauses: Sequence[tuple[Clause, str]], one_ok: bool) -> list[Clause]:
+    """The items of a message that is only a bare listing (:func:`bare_listing`), else none."""
     def sort_only(c: Clause) -> bool:  # "lg gear top L, med gear center, ... - big to small"
         return bool(c.sort) and not c.mentions and c.locator.empty
-    if not parsed or any((c.instr or c.position is not None or c.sort) and not (
-            k == len(parsed) - 1 and sort_only(c))
-            for k, clauses in enumerate(parsed) for c, _ in clauses):
+    if any((c.instr or c.position is not None or c.sort) and not sort_only(c)
+           for c, _ in clauses):
         return []
-    only = bool({t for c, _ in parsed[-1] for t in c.tokens} & {"only", "just"})
+    only = bool({t for c, _ in clauses for t in c.tokens} & {"only", "just"})
     items: list[Clause] = []
-    for c, _ in parsed[-1]:
+    for c, _ in clauses:
         linked = c.linker and (not only or bool(set(c.tokens) & (LINKERS - {":"})))
         # (a colon labels, "object 2: tiny gear", but "just one part: X" asks for X)
         named = len(c.mentions) == 1 and not c.mentions[0].unknown and not linked and (
             not c.negated)
+        if named and c.locator.line is not None:
+            return []  # ("front row uh left one medium gear ...": a row's parts, read by it)
         if named and (only or not c.locator.empty):
             items.append(c)  # ("just one part: the medium rectangular pin, number 4")
-        elif not sort_only(c) and not (items and not c.mentions and not c.locator.empty) and (
+        elif not sort_only(c) and not (items and not c.mentions) and (
                 c.mentions or not set(c.tokens) <= _FILLERS | {"the"}):
             return []
-    return items if len(items) >= 2 or (items and only) else []
+    return items if len(items) >= 2 or (items and (only or one_ok)) else []

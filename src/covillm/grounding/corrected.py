@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from covillm.grounding.clause_kinds import CORRECTIONS
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.language import Mention
+from covillm.grounding.locator import Locator
 from covillm.grounding.order import REVERSED
 from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact
@@ -72,3 +73,73 @@ def unclear(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int],
                          "You said something was wrong, but not what to change. Which part is "
                          "it, and where does it lie?"))
     return out
+
+
+_SWAP = frozenset({"swap", "switch", "exchange", "flip"})
+"""Words that exchange two steps of the order: "swap those", "switch the gear and the pin"."""
+
+
+def swaps(words: str) -> bool:
+    """Whether words the parser left unread ask to exchange steps ("switch the big gear"):
+    :func:`swapped` reads them."""
+    return bool(set(words.split()) & _SWAP)
+
+
+def swapped(parsed: list[list[tuple[Clause, str]]], since: int, instructed: list[str],
+            name_of: Callable[[Mention], str | None]) -> tuple[list[str], list[Issue]]:
+    """``instructed`` after "swap those" (two steps: exchanged) or "swap the gear and the pin"
+    (those two exchanged), said in a later message than the order; a swap that does not say
+    which two steps is asked."""
+    out = list(instructed)
+    for k in range(since + 1, len(parsed)):
+        words = {t for c, _ in parsed[k] for t in c.tokens}
+        if not words & _SWAP:
+            continue
+        names = list(dict.fromkeys(n for c, _ in parsed[k] for m in c.mentions
+                                   if (n := name_of(m)) in out))
+        if len(names) == 2:
+            i, j = out.index(names[0]), out.index(names[1])
+            out[i], out[j] = out[j], out[i]
+        elif not names and len(out) == 2:
+            out.reverse()  # "swap those", "switch them round"
+        else:
+            return instructed, [Issue(IssueCode.AMBIGUOUS_ORDER,
+                                      "Which two steps should I swap?")]
+    return out, []
+
+
+def only_moved(instr_msgs: list[tuple[int, list[tuple[Clause, Mention | Locator]]]],
+               parsed: list[list[tuple[Clause, str]]], facts: list[Fact],
+               name_of: Callable[[Mention], str | None]) -> list[Issue]:
+    """ "medium gear at the back left, then the big round pin // actually use the medium gear on
+    the back right instead": a last order that says "instead" and whose steps all name parts the
+    order before it holds only moves them (a new place), so it is dropped from ``instr_msgs``
+    and the order before it stands. A place said relative to a part (``"in front of it"``)
+    before the move may have meant the old place: each is asked."""
+    if len(instr_msgs) < 2:
+        return []
+    k, items = instr_msgs[-1]
+    words = {t for c, _ in parsed[k] for t in c.tokens}
+    names = [name_of(m) for _, m in items if isinstance(m, Mention)]
+    before = [n for _, m in instr_msgs[-2][1] if isinstance(m, Mention) and (n := name_of(m))]
+    if not ("instead" in words and names and all(n in before for n in names)
+            and len(set(names)) < len(set(before))):
+        return []
+    instr_msgs.pop()
+    return [Issue(IssueCode.AMBIGUOUS_LOCATION, f"You moved a part that '{f.locator.text}' was "
+                  f"said from. Where is the {f.component}?")
+            for f in facts if f.msg < k and f.locator.relation is not None]
+
+
+def revised(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int], since: int | None,
+            facts: list[Fact], instructed: list[str], name_of: Callable[[Mention], str | None],
+            issues: list[Issue]) -> list[str]:
+    """The order after the later messages that revise it (:func:`replaced`, :func:`swapped`),
+    given the message of the order (``since``; ``None`` when there is none); what cannot be read
+    goes to ``issues`` (:func:`unclear` too)."""
+    if since is not None:  # "... // oops not that one, the pin at the top", "// swap those"
+        instructed = replaced(parsed, correcting, since, facts, instructed, name_of)
+        instructed, swap_issues = swapped(parsed, since, instructed, name_of)
+        issues.extend(swap_issues)
+    issues.extend(unclear(parsed, correcting, facts))
+    return instructed

@@ -25,7 +25,7 @@ from collections.abc import Sequence
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
 from covillm.grounding.clause_kinds import CORRECTING, bare_listing, go_ahead, lead_item
-from covillm.grounding.corrected import replaced, unclear
+from covillm.grounding.corrected import only_moved, revised, swaps
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
 from covillm.grounding.disfluency import fluent
 from covillm.grounding.ellipsis import (
@@ -37,7 +37,7 @@ from covillm.grounding.ellipsis import (
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
-from covillm.grounding.joins import continues, the_line_again
+from covillm.grounding.joins import adds_to, continues, the_line_again
 from covillm.grounding.language import Mention
 from covillm.grounding.leftover import left_as_remaining
 from covillm.grounding.locator import Locator
@@ -122,7 +122,7 @@ class Grounder(Instructing):
         self.correcting = frozenset(k for k, cl in enumerate(parsed) if any(
             set(c.tokens) & CORRECTING for c, _ in cl))  # (self is this call's copy)
         the_line_again(parsed)
-        for c in bare_listing(parsed):  # "#7 sm gear, #4 med rect pin": the order
+        for c in bare_listing(parsed, [adds_to(m) for m in parsed]):  # "#7 sm gear, #4 med pin"
             c.instr = True
 
         # every fully named part, for the short mentions
@@ -200,11 +200,15 @@ class Grounder(Instructing):
         sort: tuple[str, str] | None = None
         quantified = False
         earlier: list[Mention] = []  # parts an earlier order named, that a later one replaced
+        joined: list[tuple[Clause, str]] = []
+        issues.extend(only_moved(instr_msgs, parsed, facts, lambda m: resolve(m)[0]))
         if instr_msgs:
             k, items = instr_msgs[-1]
             j = len(instr_msgs) - 1
+            # (joined: the clauses of earlier messages this order goes on from)
             while j > 0 and continues(parsed[instr_msgs[j][0]], instr_msgs[j][1]):
                 j -= 1  # "A first. over. // then B. over. // then C. out.": one order
+                joined = [*parsed[instr_msgs[j][0]], *joined]
                 items = [*instr_msgs[j][1], *items]  # "... // and then the pin too"
             earlier = [m for _, its in instr_msgs[:j] for _, m in its if isinstance(m, Mention)]
             text = instruction_text(parsed[k])  # (not "between those two" said of a place)
@@ -347,10 +351,8 @@ class Grounder(Instructing):
         since = [x for msg in parsed[instr_msgs[-1][0]:] for x in msg] if instr_msgs else []
         left_out = self._left_out(since, points, by_id, assign, resolve)
         instructed = [n for n in instructed if assign.get(n) not in left_out]
-        if instr_msgs:  # "... // oops not that one, the pin at the top"
-            instructed = replaced(parsed, self.correcting, instr_msgs[-1][0], facts, instructed,
-                                  lambda m: resolve(m)[0])
-        issues.extend(unclear(parsed, self.correcting, facts))
+        instructed = revised(parsed, self.correcting, instr_msgs[-1][0] if instr_msgs else None,
+                             facts, instructed, lambda m: resolve(m)[0], issues)
         if all_parts:
             if sort:
                 instructed = self._sorted(instructed, assign, by_id, sort, issues)
@@ -365,12 +367,13 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
-        issues.extend(order_checks(order_clauses, since, instructed, lambda m: resolve(m)[0],
+        issues.extend(order_checks([*joined, *order_clauses], since, instructed,
+                                   lambda m: resolve(m)[0],
                                   self._fits))
         if instr_msgs and instr_msgs[-1][0] not in self.correcting:  # "A then B // X after A"
             issues.extend(dropped([resolve(m)[0] for m in earlier], instructed, assign, left_out))
         unparsed = [u for u in unparsed if not only_names(u.split(), assign, self.vocab,
-                                                          self.catalog)]
+                                                          self.catalog) and not swaps(u)]
         issues.extend(one_slot(sharing(facts), instructed, assign, order_clauses))
         issues.extend(unsettled(
             Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,

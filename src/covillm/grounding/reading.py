@@ -39,7 +39,7 @@ from covillm.grounding.order import (
     REVERSED,
 )
 from covillm.grounding.parse import DIRS, GENERIC, REL_TEXT, RELS, Clause
-from covillm.grounding.resolve import Fact, Resolver
+from covillm.grounding.resolve import Fact, Resolver, completed
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import Comparative, PluralNoun
 
@@ -280,7 +280,7 @@ class Reading(Mentioning):
             elif located and not c.mentions and not instr and not layout:
                 bare.append((k, c.locator))
             elif (len(targets) == 1 and c.linker and not located and not instr
-                  and (earlier := _completed(targets[0], facts, k)) is not None):
+                  and (earlier := completed(targets[0], facts, k)) is not None):
                 # "gear on the left, pin on the right. the gear is small, ...": more words for a
                 # part placed before by its kind only
                 earlier.mention.size = targets[0].size
@@ -364,6 +364,10 @@ class Reading(Mentioning):
                     if last.position is None:
                         last.position = pending_first.position
                     pending_first = None
+            if (not instr and c.numbers and not c.mentions and c.locator.empty
+                    and prev_clause is not None and prev_clause.locator.id is not None
+                    and any(isinstance(t, PluralNoun) for t in prev_clause.tokens)):
+                unparsed.append(" ".join(c.tokens))  # "small gears 1 and 3": a bare 3
             prev_locator = c.locator
             prev_clause = c
             if c.last is not None:
@@ -392,13 +396,3 @@ class Reading(Mentioning):
 def instr_words(c: Clause) -> bool:
     """Whether the clause says to do something (a verb or an ordering word)."""
     return c.instr or c.position is not None
-
-
-def _completed(m: Mention, facts: list[Fact], k: int) -> Fact | None:
-    """The one fact of message ``k`` that placed a part by its kind alone (no size) which the
-    fuller name ``m`` fits ("the gear" → "the small gear")."""
-    if m.size is None or m.noun not in NOUNS:
-        return None
-    fits = [f for f in facts if f.msg == k and f.mention.size is None and f.mention.noun == m.noun
-            and f.mention.shape in (None, m.shape) and not f.mention.unknown]
-    return fits[0] if len(fits) == 1 else None

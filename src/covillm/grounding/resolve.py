@@ -33,6 +33,7 @@ from covillm.grounding.language import (
     Superlative,
 )
 from covillm.grounding.locator import Locator
+from covillm.grounding.mentions import NOUNS
 from covillm.grounding.questions import join_ids
 
 
@@ -58,6 +59,16 @@ def sharing(facts: list[Fact]) -> dict[str, set[int]]:
     return {f.component: set(f.ids) for f in facts
             if f.several and f.component and f.ids and len(f.ids) == f.several}
 
+
+
+def completed(m: Mention, facts: list[Fact], k: int) -> Fact | None:
+    """The one fact of message ``k`` that placed a part by its kind alone (no size) which the
+    fuller name ``m`` fits ("the gear" → "the small gear")."""
+    if m.size is None or m.noun not in NOUNS:
+        return None
+    fits = [f for f in facts if f.msg == k and f.mention.size is None and f.mention.noun == m.noun
+            and f.mention.shape in (None, m.shape) and not f.mention.unknown]
+    return fits[0] if len(fits) == 1 else None
 
 
 Resolver = Callable[[Mention], tuple[str | None, Issue | None]]

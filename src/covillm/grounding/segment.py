@@ -122,7 +122,8 @@ _GROUP = frozenset({"two", "three", "four", "both", "pair"})
 _PLACED = _HEADING_SIDES | {"middle", "rightof", "leftof", "above", "below", "near", "between"}
 
 
-_ITEM_ENDS = frozenset({"only", "please", "pls", "thanks", "first", "last", "next"})
+_ITEM_ENDS = frozenset({"only", "please", "pls", "thanks", "first", "last", "next", "after",
+                        "before"})
 """Words that close a named and placed item rather than open a description after its place
 ("med circ pin bottom R only")."""
 _ASSEMBLE = frozenset({"assemble", "install", "insert", "put", "mount", "do", "start", "begin"})

@@ -165,9 +165,16 @@ def anchor(points: Sequence[Point], horizontal: str | None, vertical: str | None
 
 def anchored(points: Sequence[Point], horizontal: str | None, vertical: str | None,
              margin: float = MARGIN_PX) -> list[int]:
-    """Nearest to an anchor on the parts' bounding box (see module docstring)."""
+    """Nearest to an anchor on the parts' bounding box (see module docstring). The middle of a
+    side ("the back middle") is the middle part of the line on that side when that line holds an
+    odd number of parts, three or more."""
     if not points:  # (a corner: only parts outside the middle third of both axes)
         return []
+    if (horizontal is None) != (vertical is None):  # the middle of a side: of its line,
+        axis: Literal["row", "column"] = "row" if vertical else "column"  # when it has one
+        side = lines(points, axis)[0 if (vertical or horizontal) in ("top", "left") else -1]
+        if len(side) >= 3 and len(side) % 2 == 1:  # part in the middle ("back middle" of three)
+            return [sorted(side, key=lambda p: p.u if vertical else p.v)[len(side) // 2].id]
     au, av = anchor(points, horizontal, vertical)
     u0, v0 = min(p.u for p in points), min(p.v for p in points)
     cu, cv = (u0 + max(p.u for p in points)) / 2, (v0 + max(p.v for p in points)) / 2
