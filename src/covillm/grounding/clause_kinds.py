@@ -13,7 +13,7 @@ from covillm.grounding.mentions import NOUNS
 from covillm.grounding.parse import Clause
 from covillm.grounding.resolve import Fact
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS
+from covillm.grounding.vocabulary import LINKERS, ORDINALS, VERBS, PluralNoun
 
 
 def told_by_ordinal(k: int, facts: list[Fact]) -> Mention | None:
@@ -187,6 +187,8 @@ def _listed(clauses: Sequence[tuple[Clause, str]], one_ok: bool) -> list[Clause]
     for c, _ in clauses:
         linked = c.linker and (not only or bool(set(c.tokens) & (LINKERS - {":"})))
         # (a colon labels, "object 2: tiny gear", but "just one part: X" asks for X)
+        if any(isinstance(t, PluralNoun) for t in c.tokens) and not c.linker:
+            continue  # "two small gears at the bottom": a group said, neither step nor blocker
         named = len(c.mentions) == 1 and not c.mentions[0].unknown and not linked and (
             not c.negated)
         if named and c.locator.line is not None:

@@ -24,6 +24,8 @@ from collections.abc import Sequence
 
 from covillm.catalog import Catalog
 from covillm.grounding import sizes, spatial
+from covillm.grounding import unsettled as asks
+from covillm.grounding.among import split_picks
 from covillm.grounding.clause_kinds import CORRECTING, bare_listing, go_ahead, lead_item
 from covillm.grounding.corrected import only_moved, revised, swaps
 from covillm.grounding.cues import Cues, Grounding, GroundingError, Issue, IssueCode
@@ -61,14 +63,6 @@ from covillm.grounding.recap import grounded_with_recaps
 from covillm.grounding.resolve import Fact, only_part, sharing
 from covillm.grounding.segment import counting_scope, list_markers, split
 from covillm.grounding.tokens import tokenize
-from covillm.grounding.unsettled import (
-    Unsettled,
-    dropped,
-    one_slot,
-    order_checks,
-    rest_unnamed,
-    unsettled,
-)
 from covillm.grounding.vocabulary import Comparative, vocabulary_for
 from covillm.perception.detections import DetectionsFile
 
@@ -92,8 +86,10 @@ class Grounder(Instructing):
 
     # ---------------------------------------------------------------- parsing
     def clauses(self, message: str) -> list[tuple[Clause, str]]:
-        tokens = list_markers(counting_scope(complete_kinds(distribute_pairs(
-            postnominal(it_in_order(left_as_remaining(fluent(tokenize(message, self.vocab)))))))))
+        tokens = fluent(tokenize(message, self.vocab))
+        for step in (split_picks, left_as_remaining, it_in_order, postnominal, distribute_pairs,
+                     complete_kinds, counting_scope, list_markers):  # each a token pass, in turn
+            tokens = step(tokens)
         return [(ClauseParser(c).parse(), opener) for c, opener in split(tokens)]
 
     # ---------------------------------------------------------------- main
@@ -200,12 +196,11 @@ class Grounder(Instructing):
         sort: tuple[str, str] | None = None
         quantified = False
         earlier: list[Mention] = []  # parts an earlier order named, that a later one replaced
-        joined: list[tuple[Clause, str]] = []
+        joined: list[tuple[Clause, str]] = []  # earlier messages this order goes on from
         issues.extend(only_moved(instr_msgs, parsed, facts, lambda m: resolve(m)[0]))
         if instr_msgs:
             k, items = instr_msgs[-1]
             j = len(instr_msgs) - 1
-            # (joined: the clauses of earlier messages this order goes on from)
             while j > 0 and continues(parsed[instr_msgs[j][0]], instr_msgs[j][1]):
                 j -= 1  # "A first. over. // then B. over. // then C. out.": one order
                 joined = [*parsed[instr_msgs[j][0]], *joined]
@@ -295,7 +290,7 @@ class Grounder(Instructing):
             named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
             rest = [n for n in named if n not in instructed]
             if not rest:  # "A then B, then the rest": parts nobody named
-                issues.extend(rest_unnamed(parsed[k], assign, detections))
+                issues.extend(asks.rest_unnamed(parsed[k], assign, detections))
             rest_sort = find_sort(" ".join(" ".join(c.tokens) for c, _ in order_clauses
                                            if c.sort and ORDER_REST.search(" ".join(c.tokens))))
             if rest and rest_sort is not None:
@@ -367,16 +362,17 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
-        issues.extend(order_checks([*joined, *order_clauses], since, instructed,
+        issues.extend(asks.order_checks([*joined, *order_clauses], since, instructed,
                                    lambda m: resolve(m)[0],
                                   self._fits))
         if instr_msgs and instr_msgs[-1][0] not in self.correcting:  # "A then B // X after A"
-            issues.extend(dropped([resolve(m)[0] for m in earlier], instructed, assign, left_out))
+            issues.extend(asks.dropped([resolve(m)[0] for m in earlier], instructed, assign,
+                                       left_out))
         unparsed = [u for u in unparsed if not only_names(u.split(), assign, self.vocab,
                                                           self.catalog) and not swaps(u)]
-        issues.extend(one_slot(sharing(facts), instructed, assign, order_clauses))
-        issues.extend(unsettled(
-            Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
+        issues.extend(asks.one_slot(sharing(facts), instructed, assign, order_clauses))
+        issues.extend(asks.unsettled(
+            asks.Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),
             order_clauses, self._fits, issues))
         issues = dedupe(issues)

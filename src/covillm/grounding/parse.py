@@ -314,6 +314,8 @@ class ClauseParser(MentionReader):
             j += 1
         inner = ClauseParser(self.t[self.i + 1:j]).parse()
         self.i = j + 1
+        if set(inner.unknown_words) & set(REL_TEXT.values()):  # "(the one left of centre, 5)"
+            return self.unknown.extend(inner.unknown_words)  # a relation not read: no place
         target = self.mentions[-1] if self.mentions else None
         if (self.last is not None and self.last is not target and not self.last.is_anaphor
                 and self.last.noun is not None and not self.last.unknown):

@@ -177,7 +177,7 @@ class Resolving:
                     issues_out.append(Issue(
                         IssueCode.CONTRADICTION,
                         f"You placed the {f.component} on both part {assign[f.component]} and "
-                        f"part {d}. Which one is it?"))
+                        f"part {d}, and the board holds one {f.component}. Which one is it?"))
                 continue
             if d in owner and owner[d] != f.component:
                 bad_dets.add(d)
