@@ -87,3 +87,11 @@ def test_a_side_said_after_a_relation_the_same_way_says_it_again() -> None:
     # a side the other way still narrows: "below it, on the left" is no part here
     assert not run(sc, "The small rectangular pin is in the middle, with the big gear below it, "
                        "at the left. Start with the pin, then the gear.").ok
+
+
+def test_one_placed_part_then_more_messages_is_the_request() -> None:
+    # "the gear at the back right // it's a small one": the part, described over two messages
+    sc = scene((1, "big gear", 120, 120), (2, "medium gear", 320, 120), (3, "small gear", 520, 120),
+               (4, "small circular pin", 440, 360))
+    assert steps(sc, "the gear at the back right", "it's a small one") == [("small gear", 3)]
+    assert not run(sc, "the gear at the back right").ok  # one message, no verb: a description

@@ -157,17 +157,16 @@ _FILLERS = frozenset({"only", "just", "please", "thanks", "thx", "ok", "okay", "
 """Words that may stand around a bare listing without making it a description."""
 
 
-def bare_listing(parsed: Sequence[Sequence[tuple[Clause, str]]],
-                 added_to: Sequence[bool] = ()) -> list[Clause]:
+def bare_listing(parsed: Sequence[Sequence[tuple[Clause, str]]]) -> list[Clause]:
     """ "#7 sm gear, #4 med rect pin", "sm gear #3 only": a message that only lists parts, each
     named and placed with no "is" and no verb, when no message before it gives an instruction, is
     the instruction, in the listing's order (or by a sort said after it, "... - big to small");
     a later message may add to it ("// also the small gear at the end"). One part needs "only"
-    or "just" ("just the lg gear, #1"), or a later message that adds to it (``added_to[k + 1]``:
-    "med circ pin on the right // also the big rect pin 5 before it"). Returns the clauses to
-    read as instructions (none when no message is such a list)."""
+    or "just" ("just the lg gear, #1"), or a later message ("the gear at the back right // it's
+    a small one", "med circ pin on the right // also the big rect pin 5 before it"). Returns the
+    clauses to read as instructions (none when no message is such a list)."""
     for k, clauses in enumerate(parsed):
-        items = _listed(clauses, any(added_to[k + 1:k + 2]))
+        items = _listed(clauses, k + 1 < len(parsed))
         if items:
             return items
         if any(c.instr or c.position is not None or c.sort for c, _ in clauses):

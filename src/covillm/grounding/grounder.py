@@ -39,7 +39,7 @@ from covillm.grounding.ellipsis import (
     scoped_kind,
 )
 from covillm.grounding.instructed import Instructing
-from covillm.grounding.joins import adds_to, continues, the_line_again
+from covillm.grounding.joins import continues, the_line_again
 from covillm.grounding.language import Mention
 from covillm.grounding.leftover import left_as_remaining
 from covillm.grounding.locator import Locator
@@ -118,7 +118,7 @@ class Grounder(Instructing):
         self.correcting = frozenset(k for k, cl in enumerate(parsed) if any(
             set(c.tokens) & CORRECTING for c, _ in cl))  # (self is this call's copy)
         the_line_again(parsed)
-        for c in bare_listing(parsed, [adds_to(m) for m in parsed]):  # "#7 sm gear, #4 med pin"
+        for c in bare_listing(parsed):  # "#7 sm gear, #4 med rect pin": the order
             c.instr = True
 
         # every fully named part, for the short mentions
