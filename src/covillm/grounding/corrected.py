@@ -27,6 +27,10 @@ _CHANGES = frozenset({"except", "skip", "without", "swap", "switch", "instead", 
 way round"): read elsewhere, never a reason to ask here."""
 
 
+_OTHER = frozenset({"different", "another"})
+"""Words that ask for some other part of a kind without saying which."""
+
+
 def rejects_last(tokens: Sequence[str]) -> bool:
     """Whether the words reject the part named just before ("oops not that one")."""
     return any(tuple(tokens[i:i + 2]) in _THAT_ONE for i in range(len(tokens) - 1))
@@ -38,6 +42,13 @@ def replaced(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int],
     """``instructed`` with the part a later correcting message rejects ("not that one") replaced
     by the one part that message places, when it gives no order of its own (else unchanged)."""
     out = list(instructed)
+    for k in range(1, len(parsed)):  # "sorry, not small gear, it is medium round pin at right"
+        rejected = [n for c, _ in parsed[k] if c.negated for m in c.mentions
+                    if (n := name_of(m)) in out]
+        new = list(dict.fromkeys(f.component for f in facts if f.msg == k and f.component
+                                 and f.component not in out))
+        if k in correcting and len(rejected) == 1 and len(new) == 1:
+            out[out.index(rejected[0])] = new[0]
     for k in range(since + 1, len(parsed)):
         clauses = parsed[k]
         if k not in correcting or any(c.instr for c, _ in clauses) or not any(
@@ -59,6 +70,12 @@ def unclear(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int],
     out: list[Issue] = []
     for k in range(1, len(parsed)):
         clauses = parsed[k]
+        other = [m for c, _ in clauses if set(c.tokens) & _OTHER and c.locator.empty
+                 for m in c.mentions if m.size is None]
+        if other:  # "scratch step 2, use a different pin instead": which one is unsaid
+            out.append(Issue(IssueCode.AMBIGUOUS_REFERENCE, f"Which {other[0].text} do you mean "
+                             "instead, and where does it lie?"))
+            continue
         if k not in correcting or any(f.msg == k for f in facts):
             continue
         words = {t for c, _ in clauses for t in c.tokens}
@@ -139,7 +156,33 @@ def revised(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int], 
     goes to ``issues`` (:func:`unclear` too)."""
     if since is not None:  # "... // oops not that one, the pin at the top", "// swap those"
         instructed = replaced(parsed, correcting, since, facts, instructed, name_of)
+        for k in range(since + 1, len(parsed)):  # "// reorder: step 3 first, then 1, then 2"
+            if steps := step_numbers(parsed[k]):
+                instructed, step_issues = renumbered(instructed, steps)
+                issues.extend(step_issues)
         instructed, swap_issues = swapped(parsed, since, instructed, name_of)
         issues.extend(swap_issues)
     issues.extend(unclear(parsed, correcting, facts))
     return instructed
+
+
+def step_numbers(clauses: list[tuple[Clause, str]]) -> list[int]:
+    """The steps a message refers to by number, in the order said ("reorder: do step 3 first,
+    then step 1, then step 2" → 3, 1, 2), when it names no part; else none."""
+    if any(c.mentions or c.locator.id is not None for c, _ in clauses):
+        return []
+    return [c.list_marker for c, _ in clauses if c.list_marker is not None]
+
+
+def renumbered(instructed: list[str], steps: list[int]) -> tuple[list[str], list[Issue]]:
+    """``instructed`` in the order of its step numbers said later: all of them, or one first
+    ("do step 3 first") with the rest as they were; other numbers are asked."""
+    n = len(instructed)
+    if sorted(steps) == list(range(1, n + 1)):
+        return [instructed[i - 1] for i in steps], []
+    if len(steps) == 1 and 1 <= steps[0] <= n:
+        first = instructed[steps[0] - 1]
+        return [first, *(x for x in instructed if x != first)], []
+    return instructed, [Issue(IssueCode.AMBIGUOUS_ORDER, "Which steps do you mean, and in which "
+                              "order? The steps are " + ", ".join(
+                                  f"{i} ({x})" for i, x in enumerate(instructed, 1)) + ".")]

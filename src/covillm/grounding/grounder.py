@@ -337,11 +337,13 @@ class Grounder(Instructing):
             if opener == "then" and lead_name in assign:
                 if lead_name not in instructed:
                     instructed.insert(0, lead_name)  # "A top right then B": A first
-            elif opener in ("then", "finally"):  # "A, the leftmost; then B": what comes first?
-                issues.append(Issue(
-                    IssueCode.AMBIGUOUS_ORDER,
-                    f"You said what comes {(opener == 'then' and 'next') or 'last'}, but not what "
-                    "comes first. In which order should I assemble the parts?"))
+            elif opener in ("then", "finally") or (  # "A, the leftmost; then B": what first?
+                    seq[0][0].tokens[0] in ("after", "before") and lead_name in assign
+                    and lead_name not in instructed):  # "A at top right, after B": A then B?
+                said = {"then": "what comes next", "finally": "what comes last"}.get(
+                    opener or "", f"'{seq[0][0].tokens[0]}'")
+                issues.append(Issue(IssueCode.AMBIGUOUS_ORDER, f"You said {said}, but not "
+                                    "what comes first. In which order should I assemble them?"))
         # "... // actually skip #2": what is left out, said with the instruction or after it
         since = [x for msg in parsed[instr_msgs[-1][0]:] for x in msg] if instr_msgs else []
         left_out = self._left_out(since, points, by_id, assign, resolve)

@@ -18,8 +18,9 @@ from covillm.grounding.apposition import join_apposed
 from covillm.grounding.language import Mention, Remaining
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NAME_WORDS
-from covillm.grounding.parse import Clause, all_others_at
+from covillm.grounding.parse import Clause
 from covillm.grounding.segment import SENTENCE
+from covillm.grounding.sorts import all_others_at
 from covillm.grounding.vocabulary import VERBS
 
 _SAYS_WHERE = frozenset({"is", "are", "sits", "lies", "sit", "lie", "goes"})

@@ -23,7 +23,7 @@ from covillm.grounding.language import (
 )
 from covillm.grounding.locator import Locator
 from covillm.grounding.mentions import NOUNS, SHAPES, SIZES, MentionReader
-from covillm.grounding.sorts import SIZE_ENDS, sort_phrase_at, start_side_at
+from covillm.grounding.sorts import OTHERS, SIZE_ENDS, all_others_at, sort_phrase_at, start_side_at
 from covillm.grounding.tokens import ALONE, PICTURE_MIDDLE
 from covillm.grounding.vocabulary import (
     LINKERS,
@@ -40,6 +40,10 @@ _SIZE, _SHAPE, _NOUN = SIZES, SHAPES, NOUNS
 GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
 
+
+_RELATIVE = frozenset({"what"})
+"""A pronoun that opens a relative clause after a part's name ("the big pin what is behind it",
+said for "which"; "which is big" stays a linker that names the part's size)."""
 
 @dataclass
 class Clause:
@@ -64,8 +68,6 @@ class Clause:
     # named just before the clause
 
 
-_ALL = frozenset({"all", "both", "everything", "rest", "others", "everyone"})
-_OTHERS = _ALL | {"of", "them", "the", "those", "these", "other", "parts", "ones", "else"}
 
 
 _PLACE_NOUNS = frozenset({"edge", "side", "corner", "end", "half", "quadrant", "area", "region",
@@ -186,7 +188,7 @@ class ClauseParser(MentionReader):
                 # "X goes after all of them", "before both": X is the last (first) step
                 self.position = "last" if t == "after" else "first"
                 self.instr = True
-                while self.i + 1 < len(self.t) and self.t[self.i + 1] in _OTHERS:
+                while self.i + 1 < len(self.t) and self.t[self.i + 1] in OTHERS:
                     self.i += 1
                 self.i += 1
             elif t in ("before", "after"):
@@ -220,8 +222,8 @@ class ClauseParser(MentionReader):
                 self.instr = True
                 self._quantified = False
                 self.i += 1
-            elif t in LINKERS:
-                self.linker = True
+            elif t in LINKERS:  # (not "the big pin what is behind it": a relative clause)
+                self.linker = self.linker or not (self.mentions and self.at(-1) in _RELATIVE)
                 self.i += 1
             else:
                 if (self.at(1) in _PLACE_NOUNS and self.at(-1) in ("the", "a") and t.isalpha()
@@ -390,14 +392,3 @@ class ClauseParser(MentionReader):
 
     def _direction(self) -> None:
         self.i += self.loc.add_direction(self.at(), self.at(1))
-
-
-def all_others_at(tokens: list[str], i: int) -> bool:
-    """Whether "before"/"after" at ``tokens[i]`` is followed only by words for every other part
-    ("after all of them", "after them", "before both", "after the rest", "after everything")."""
-    if tokens[i] not in ("before", "after"):
-        return False
-    rest = tokens[i + 1:]
-    end = next((k for k, w in enumerate(rest) if w not in _OTHERS), len(rest))
-    return end > 0 and bool(set(rest[:end]) & (_ALL | {"them", "those", "these"})) and (
-        end == len(rest) or rest[end] in (".", ",", ";", "!", "?"))

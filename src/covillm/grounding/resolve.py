@@ -320,7 +320,11 @@ def pick_ids(sel: Selector, cands: list[spatial.Point], tol: float, margin: floa
     if isinstance(sel, Clock):
         return clock.at_hour(cands, sel.hour, centre or _middle(cands))
     if isinstance(sel, Region) and sel.picture and centre is not None:
-        return spatial.nearest(cands, spatial.Point(0, centre[0], centre[1], 0.0), margin)
+        # the picture's middle: the nearest part, when it lies in the middle third of the
+        # picture (an empty middle is no part's place)
+        near = [p for p in cands if abs(p.u - centre[0]) <= centre[0] / 3 + tol
+                and abs(p.v - centre[1]) <= centre[1] / 3 + tol]
+        return spatial.nearest(near, spatial.Point(0, centre[0], centre[1], 0.0), margin)
     if isinstance(sel, Ordinal):
         return spatial.ranked(cands, sel.side, sel.k, tol)
     if isinstance(sel, Region):

@@ -4,6 +4,9 @@
 a side or a size; "from top left to bottom right" and "from the bottom right up" start at a
 corner and run along the diagonal (the start is written ``"bottom-right"``). A size phrase is no
 sort when a part noun follows its end ("small to big gear" is not read as a sort).
+
+"Before"/"after" followed only by words for every other part ("after all of them", "before
+both") place a part before or after the rest (:func:`all_others_at`).
 """
 
 from __future__ import annotations
@@ -67,3 +70,19 @@ def start_side_at(t: Sequence[str], i: int) -> tuple[str, int] | None:
 
 
 _LINES = frozenset({"row", "column"})
+
+
+_ALL = frozenset({"all", "both", "everything", "rest", "others", "everyone"})
+OTHERS = _ALL | {"of", "them", "the", "those", "these", "other", "parts", "ones", "else"}
+"""The words of "all the others" ("after all of them", "before both", "after the rest")."""
+
+
+def all_others_at(tokens: list[str], i: int) -> bool:
+    """Whether "before"/"after" at ``tokens[i]`` is followed only by words for every other part
+    ("after all of them", "after them", "before both", "after the rest", "after everything")."""
+    if tokens[i] not in ("before", "after"):
+        return False
+    rest = tokens[i + 1:]
+    end = next((k for k, w in enumerate(rest) if w not in OTHERS), len(rest))
+    return end > 0 and bool(set(rest[:end]) & (_ALL | {"them", "those", "these"})) and (
+        end == len(rest) or rest[end] in (".", ",", ";", "!", "?"))

@@ -375,32 +375,3 @@ def singled_out(points: Sequence[Point], tol: float = TOL_PX,
         for b in points[i + 1:]:
             add(between(points, a, b, margin), (Relation(RelationKind.BETWEEN, (a.id, b.id)),))
     return out
-    for side, word in (("left", "leftmost"), ("right", "rightmost"), ("top", "top-most"),
-                       ("bottom", "bottom-most")):
-        add(extreme(points, side, tol), word)
-    for side in ("left", "right", "top", "bottom"):
-        for k in range(2, n):
-            add(ranked(points, side, k, tol), f"{ordinal(k)} from {side}")
-    if n >= 3:
-        for v in ("top", "bottom"):
-            for h in ("left", "right"):
-                add(anchored(points, h, v, margin), f"{v}-{h} corner")
-        add(anchored(points, None, None, margin), "middle")
-    rows = lines(points, "row")
-    if len(rows) >= 2:
-        names = ["top"] + ["middle"] * (len(rows) - 2) + ["bottom"]
-        for rname, row in zip(names, rows, strict=True):
-            if len(row) >= 2:
-                for h in ("left", "right"):
-                    add(extreme(row, h, tol), f"{h} in {rname} row")
-    add(by_size(points, True), "largest")
-    add(by_size(points, False), "smallest")
-    for ref in points:
-        for rel, word in (("right", "right of"), ("left", "left of"), ("above", "above"),
-                          ("below", "below")):
-            add(relation(points, ref, rel, tol, margin), f"{word} #{ref.id}")
-        add(nearest(points, ref, margin), f"next to #{ref.id}")
-    for i, a in enumerate(points):
-        for b in points[i + 1:]:
-            add(between(points, a, b, margin), f"between #{a.id} and #{b.id}")
-    return out

@@ -35,6 +35,7 @@ from covillm.grounding.vocabulary import (
     INTENSIFIERS,
     NOUN_WORDS,
     NUMBER_WORDS,
+    OTHER_WAY,
     SHAPE_WORDS,
     SIZE_WORDS,
     SUPERLATIVES,
@@ -47,9 +48,6 @@ from covillm.grounding.vocabulary import (
     plural,
 )
 
-_OTHER_WAY = re.compile(r"\b(?:the )?other way (?:a)?round\b")
-"""An order reversed, said as an idiom: "no, the other way round"."""
-
 
 def tokenize(text: str, vocab: Vocabulary) -> list[str]:
     """Canonical tokens of one message (see module docstring)."""
@@ -60,7 +58,7 @@ def tokenize(text: str, vocab: Vocabulary) -> list[str]:
         names = dict(vocab.phrase_synonyms)
         s = phrase_re(vocab.phrase_synonyms).sub(lambda m: f" {names[m.group(0)]} ", s)
     s = clock.rewrite(s)  # "at three o'clock" → "at clock3"
-    s = _OTHER_WAY.sub(" in reverse order ", s)  # before "round" becomes the shape word
+    s = OTHER_WAY.sub(" in reverse order ", s)  # before "round" becomes the shape word
     for pat, rep in HYPHEN_WORDS:
         s = re.sub(pat, rep, s)
     s = ARRANGEMENT.sub(" ", s)
@@ -97,6 +95,8 @@ _BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape"
 PICTURE_WORDS = frozenset({"picture", "pic", "image", "photo", "frame", "screen", "overlay",
                            "view", "camera"})
 
+_TABLE_WORDS = frozenset({"table", "workspace", "bench", "desk", "surface"})
+"""The camera looks down on the table: "the middle of the table" is the picture's middle."""
 ALONE = "alone"
 """The token of a part said to stand by itself (:class:`~covillm.grounding.language.Isolated`)."""
 
@@ -154,7 +154,7 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += 4
             continue
         if (DIR_WORDS.get(t) == "middle" and at(i + 1) == "of" and at(i + 2) == "the"
-                and at(i + 3) in PICTURE_WORDS):
+                and at(i + 3) in PICTURE_WORDS | _TABLE_WORDS):
             out.append(PICTURE_MIDDLE)  # "the centre of the picture": the image's middle
             i += 4
             continue
@@ -267,8 +267,8 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append("below")
             i += 1
             continue
-        if t in ("next", "close", "closest", "nearest", "near", "adjacent", "closer",
-                 "nearer") and at(i + 1) == "to":  # ("the gear closer to it": the nearer one)
+        if t in ("next", "close", "closest", "nearest", "near", "adjacent", "closer",  # "closer
+                 "nearer") and at(i + 1) == "to":  # to it": the nearer one
             out.append("near")
             i += 2
             continue
@@ -293,7 +293,9 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             out.append("then")  # ("X after those." is after all the others: read as said)
             i += 2
             continue
-        if t in ("afterwards", "afterward", "subsequently", "thereafter"):
+        if t in ("afterwards", "afterward", "subsequently", "thereafter") or (
+                t == "after" and (at(i + 1) in ("", ",", ".", ";", ":") or at(i + 1) in VERBS)):
+            # ("and after put the medium gear", "after, the big pin": afterwards)
             out.append("then")
             i += 1
             continue

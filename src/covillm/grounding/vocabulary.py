@@ -98,6 +98,9 @@ ORDINALS = {
 }
 NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7,
                 "eight": 8, "nine": 9, "ten": 10}
+OTHER_WAY = re.compile(r"\b(?:the )?other way (?:a)?round\b")
+"""An order reversed, said as an idiom ("no, the other way round"): rewritten to "in reverse
+order" before "round" becomes the shape word."""
 GROUP_COUNTS = {**{w: n for w, n in NUMBER_WORDS.items() if n >= 2}, "pair": 2, "both": 2}
 """How many parts a group is said to hold: "the two on the left", "the pair", "both"."""
 ID_PREFIXES = {"part", "number", "no", "nr", "num", "id", "detection", "object", "item", "label",
