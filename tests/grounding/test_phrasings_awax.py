@@ -51,3 +51,21 @@ def test_the_middle_of_the_table_is_the_pictures_middle() -> None:
                 (3, "big gear", 540, 120))
     assert steps(mid, "1. medium gear top left\n2. small rect pin in the middle of the "
                       "table") == [("medium gear", 1), ("small rectangular pin", 2)]
+
+
+def test_a_side_then_up_or_down_is_a_corner_and_halfway_is_the_middle() -> None:
+    four = scene((1, "big circular pin", 150, 200), (2, "medium gear", 490, 200),
+                 (3, "small circular pin", 150, 420), (4, "big rectangular pin", 490, 420))
+    assert steps(four, "first medium gear right up, second big rect pin right down") == [
+        ("medium gear", 2), ("big rectangular pin", 4)]
+    side = scene((1, "big circular pin", 90, 240), (2, "small gear", 250, 150),
+                 (3, "big gear", 560, 60), (4, "medium gear", 560, 420))
+    assert steps(side, "just the big circular pin, left edge halfway down") == [
+        ("big circular pin", 1)]
+    # "from the bottom right up" stays a sort
+    diag = scene((1, "medium rectangular pin", 100, 80), (2, "medium gear", 320, 240),
+                 (3, "small circular pin", 540, 410))
+    assert steps(diag, "Three parts on a diagonal from top left to bottom right: medium "
+                       "rectangular pin, medium gear, small circular pin. Assemble them from the "
+                       "bottom right up.") == [
+        ("small circular pin", 3), ("medium gear", 2), ("medium rectangular pin", 1)]

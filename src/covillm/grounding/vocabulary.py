@@ -263,6 +263,11 @@ HYPHEN_WORDS = (
     (r"\b(?:furthest|farthest|furthermost|highest|most) up\b", "topmost"),
     (r"\brow (?:along|at|across|on) the (top|bottom|back|front|near|far)\b", r"\1 row"),
     (r"\bcolumn (?:along|at|down|on|up) the (left|right)\b", r"\1 column"),
+    (r"(?<!bottom )(?<!top )\b(left|right) up\b", r"\1 top"),  # "right up": a corner, but
+    (r"(?<!bottom )(?<!top )\b(left|right) down\b", r"\1 bottom"),  # "from the bottom right up"
+    # is a sort
+    (r"\b(?:half ?way (?:down|up)|(?:middle|mid|half) height|mid[- ]?way (?:down|up))\b",
+     "middle"),  # "left edge, halfway down": the middle of the left side
 )
 
 
