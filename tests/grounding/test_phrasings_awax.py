@@ -69,3 +69,11 @@ def test_a_side_then_up_or_down_is_a_corner_and_halfway_is_the_middle() -> None:
                        "rectangular pin, medium gear, small circular pin. Assemble them from the "
                        "bottom right up.") == [
         ("small circular pin", 3), ("medium gear", 2), ("medium rectangular pin", 1)]
+
+
+def test_a_bare_listing_then_this_order_is_the_order() -> None:
+    col = scene((1, "small gear", 320, 60), (4, "medium circular pin", 330, 240),
+                (5, "big circular pin", 310, 420), (2, "big gear", 90, 240))
+    assert steps(col, "small gear at top, medium round pin in center, big round pin at bottom. "
+                      "this order, from top to bottom.") == [
+        ("small gear", 1), ("medium circular pin", 4), ("big circular pin", 5)]

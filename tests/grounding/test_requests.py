@@ -35,7 +35,7 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_aq.jsonl", 24), ("requests_ar.jsonl", 25),
     ("requests_as.jsonl", 31), ("requests_at.jsonl", 20),
     ("requests_au.jsonl", 15), ("requests_av.jsonl", 18),
-    ("requests_aw.jsonl", 25), ("requests_ax.jsonl", 28)])
+    ("requests_aw.jsonl", 25), ("requests_ax.jsonl", 29)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

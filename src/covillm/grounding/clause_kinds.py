@@ -176,8 +176,9 @@ def bare_listing(parsed: Sequence[Sequence[tuple[Clause, str]]]) -> list[Clause]
 
 def _listed(clauses: Sequence[tuple[Clause, str]], one_ok: bool) -> list[Clause]:
     """The items of a message that is only a bare listing (:func:`bare_listing`), else none."""
-    def sort_only(c: Clause) -> bool:  # "lg gear top L, med gear center, ... - big to small"
-        return bool(c.sort) and not c.mentions and c.locator.empty
+    def sort_only(c: Clause) -> bool:  # "lg gear top L, med gear center, ... - big to small",
+        return not c.mentions and c.locator.empty and (bool(c.sort) or set(c.tokens) <= {
+            "in", "this", "that", "the", "same", "order", "please"})  # "... this order"
     if any((c.instr or c.position is not None or c.sort) and not sort_only(c)
            for c, _ in clauses):
         return []
