@@ -25,7 +25,7 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_p.jsonl", 34), ("requests_q.jsonl", 31), ("requests_r.jsonl", 36),
     ("requests_s.jsonl", 33), ("requests_t.jsonl", 32), ("requests_u.jsonl", 31),
     ("requests_v.jsonl", 26), ("requests_w.jsonl", 30), ("requests_x.jsonl", 31),
-    ("requests_y.jsonl", 25), ("requests_z.jsonl", 24), ("requests_aa.jsonl", 36),
+    ("requests_y.jsonl", 26), ("requests_z.jsonl", 25), ("requests_aa.jsonl", 36),
     ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 23), ("requests_ad.jsonl", 32),
     ("requests_ae.jsonl", 24), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
     ("requests_ah.jsonl", 14), ("requests_ai.jsonl", 26), ("requests_aj.jsonl", 25),
@@ -33,9 +33,10 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_am.jsonl", 34), ("requests_an.jsonl", 22),
     ("requests_ao.jsonl", 14), ("requests_ap.jsonl", 27),
     ("requests_aq.jsonl", 24), ("requests_ar.jsonl", 25),
-    ("requests_as.jsonl", 31), ("requests_at.jsonl", 20),
+    ("requests_as.jsonl", 31), ("requests_at.jsonl", 21),
     ("requests_au.jsonl", 15), ("requests_av.jsonl", 18),
-    ("requests_aw.jsonl", 25), ("requests_ax.jsonl", 29)])
+    ("requests_aw.jsonl", 25), ("requests_ax.jsonl", 29),
+    ("requests_ay.jsonl", 27), ("requests_az.jsonl", 20)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

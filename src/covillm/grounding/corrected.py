@@ -117,8 +117,8 @@ def swapped(parsed: list[list[tuple[Clause, str]]], since: int, instructed: list
         if len(names) == 2:
             i, j = out.index(names[0]), out.index(names[1])
             out[i], out[j] = out[j], out[i]
-        elif not names and len(out) == 2:
-            out.reverse()  # "swap those", "switch them round"
+        elif not names and len(out) == 2 and not any(c.mentions for c, _ in parsed[k]):
+            out.reverse()  # "swap those", "switch them round" (not "swap one with the pin")
         else:
             return instructed, [Issue(IssueCode.AMBIGUOUS_ORDER,
                                       "Which two steps should I swap?")]

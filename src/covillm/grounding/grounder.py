@@ -38,6 +38,7 @@ from covillm.grounding.ellipsis import (
     postnominal,
     scoped_kind,
 )
+from covillm.grounding.ends import between_ends, positions_clash
 from covillm.grounding.instructed import Instructing
 from covillm.grounding.joins import continues, the_line_again
 from covillm.grounding.language import Mention
@@ -55,7 +56,6 @@ from covillm.grounding.order import (
     SIZE_STARTS,
     find_sort,
     instruction_text,
-    positions_clash,
 )
 from covillm.grounding.parse import Clause, ClauseParser
 from covillm.grounding.questions import dedupe, first_issues, ids_phrase, pending_code
@@ -304,23 +304,13 @@ class Grounder(Instructing):
                 instructed = head + rest + lasts
                 ordered = ordered and len(rest) <= 1
         elif len(seq) == 1 and seq[0][0].position == "first" and instructed:
-            # "pin first please": the other named part follows; with several, ask their order
-            named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
-            rest = [n for n in named if n not in instructed]
-            then_sort = find_sort(" ".join(" ".join(c.tokens) for c, _ in order_clauses
-                                           if c is not seq[0][0] and c.sort))
-            if len(rest) == 1:
-                instructed += rest
-                ordered = True
-            elif rest and then_sort is not None:
-                # "do the remaining one first, then top to bottom": the rest by that sort
-                instructed += self._sorted(rest, assign, by_id, then_sort, issues)
-                ordered = True
-            elif rest:
-                issues.append(Issue(
-                    IssueCode.AMBIGUOUS_ORDER,
-                    f"The {instructed[0]} goes first; in which order should the "
-                    f"{' and the '.join(rest)} follow?"))
+            instructed, ordered = self._after_first(seq, instructed, assign, facts, by_id,
+                                                    order_clauses, issues, ordered)
+        elif len(seq) >= 2 and {c.position for c, _ in seq} == {"first", "last"}:
+            instructed, ends = between_ends(seq, instructed, [  # "start with A; B goes last"
+                n for n in sorted(assign, key=lambda c: self._mention_rank(c, facts))
+                if n not in instructed])
+            issues.extend(ends)
         at = next((i for i, (c, _) in enumerate(order_clauses) if seq and c is seq[0][0]), None)
         if not all_parts and at is not None:
             instructed = self._sorted_after(order_clauses[at:], instructed, assign, by_id, issues)

@@ -270,7 +270,8 @@ def adds_to(clauses: list[tuple[Clause, str]]) -> bool:
     marks = [int(t[4:]) for t in tokens if t.startswith("list") and t[4:].isdigit()]
     if marks and marks[0] > 1:
         return True  # "Step 2: #1 after it": the numbered steps go on
-    return first[0] in _GOES_ON or bool(set(tokens) & {"too", "also"}) or (
+    added = any(c.tokens[:1] == ["add"] for c, _ in clauses)  # "Correction: … And add X"
+    return added or first[0] in _GOES_ON or bool(set(tokens) & {"too", "also"}) or (
         "as" in tokens and "well" in tokens) or ("in" in tokens and "addition" in tokens)
 
 

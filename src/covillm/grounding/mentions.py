@@ -68,10 +68,14 @@ class MentionReader:
         if (m.noun is None and m.unknown is None and not unknown and (m.size or m.shape)
                 and (j == len(self.t) or self.t[j] in ORDINALS or self.t[j] == "last")):
             m.noun = "*"  # "... then rectangular": the adjective closes the clause
-        if (m.noun is None and isinstance(m.size, Comparative) and self.t[j:j + 2] == ["of", "the"]
-                and j + 2 < len(self.t) and self.t[j + 2] in ("two", "both")):
-            m.noun = "*"  # "the bigger of the two"
+        if (m.noun is None and isinstance(m.size, Comparative) and j + 2 < len(self.t)
+                and self.t[j] == "of" and self.t[j + 1] in ("the", "those", "these")
+                and self.t[j + 2] in ("two", "both")):
+            m.noun = "*"  # "the bigger of the two", "the bigger of those two"
             j += 3
+            if j < len(self.t) and self.t[j] in _NOUN:  # "the larger of these two pins"
+                m.noun = str(self.t[j])
+                j += 1
         if m.noun is None and m.unknown is None:
             return None
         if unknown and m.unknown is None:

@@ -18,7 +18,7 @@ from covillm.grounding.parse import Clause
 from covillm.grounding.questions import join_ids
 from covillm.grounding.resolve import Fact, line_of
 from covillm.grounding.segment import SENTENCE
-from covillm.grounding.vocabulary import VERBS, PluralNoun
+from covillm.grounding.vocabulary import VERBS
 
 ORDER_ALL = re.compile(r"\b(all|everything|every|each)\b")
 ORDER_NAMED = re.compile(r"\b(them|those|these|both)\b")
@@ -335,6 +335,27 @@ class Ordering:
         owner = {assign[n]: n for n in names}
         return [owner[p.id] for p in ordered]
 
+    def _after_first(self, seq: list[tuple[Clause, Mention | Locator]], instructed: list[str],
+                     assign: dict[str, int], facts: list[Fact],
+                     by_id: dict[int, spatial.Point], order_clauses: list[tuple[Clause, str]],
+                     issues: list[Issue], ordered: bool) -> tuple[list[str], bool]:
+        """ "pin first please": the one other named part follows; the rest by a sort said after
+        it ("do the remaining one first, then top to bottom"); with several and no sort, their
+        order is asked. Returns the order and whether the words fix it."""
+        named = sorted(assign, key=lambda c: self._mention_rank(c, facts))
+        rest = [n for n in named if n not in instructed]
+        then_sort = find_sort(" ".join(" ".join(c.tokens) for c, _ in order_clauses
+                                       if c is not seq[0][0] and c.sort))
+        if len(rest) == 1:
+            return [*instructed, *rest], True
+        if rest and then_sort is not None:
+            return [*instructed, *self._sorted(rest, assign, by_id, then_sort, issues)], True
+        if rest:
+            issues.append(Issue(IssueCode.AMBIGUOUS_ORDER,
+                                f"The {instructed[0]} goes first; in which order should the "
+                                f"{' and the '.join(rest)} follow?"))
+        return instructed, ordered
+
     def _order(self, items: list[tuple[Clause, Mention | Locator]]
                ) -> list[tuple[Clause, Mention | Locator]]:
         """Text order, then "first"/"last"/ordinals/numbered lists, then before/after pairs."""
@@ -365,18 +386,3 @@ class Ordering:
             it = iter(rest)
             out = [s if s is not None else next(it) for s in slots]
         return out
-
-
-def positions_clash(items: list[tuple[Clause, Mention | Locator]]) -> bool:
-    """Whether two clauses claim one step: "pin last, gear 2nd" with two parts, "A first ...
-    B 1st", or one rank said twice."""
-    n = len(items)
-    claims: dict[int, set[int]] = {}
-    for c, _ in items:
-        if any(isinstance(t, PluralNoun) for t in c.tokens):
-            continue  # "gears first, the bigger gear first": the group's start, then within it
-        pos = c.position
-        slot = {"first": 1, "last": n}.get(pos) if isinstance(pos, str) else pos
-        if slot is not None:
-            claims.setdefault(slot, set()).add(id(c))
-    return any(len(cs) > 1 for cs in claims.values())

@@ -41,6 +41,8 @@ GENERIC = {"one", "other", "rest", "remaining", "another"}
 REL_TEXT = {k.value: k.words for k in RelationKind}
 
 
+_COUNTED = frozenset({"those", "these", "all"})
+"""Words after which a number counts parts ("just those 3") rather than naming one."""
 _RELATIVE = frozenset({"what"})
 """A pronoun that opens a relative clause after a part's name ("the big pin what is behind it",
 said for "which"; "which is big" stays a linker that names the part's size)."""
@@ -164,8 +166,8 @@ class ClauseParser(MentionReader):
                 loc.words.append(f"part {loc.id}")
                 self.i += 1
             elif t.isdigit():
-                if len(t) <= 2:  # "work order 4471" names no part
-                    self.numbers.append(int(t))
+                if len(t) <= 2 and self.at(-1) not in _COUNTED:  # "work order 4471", "just
+                    self.numbers.append(int(t))  # those 3" name no part
                 self.i += 1
             elif t in _SIZE | _SHAPE | _NOUN or t in UNKNOWN_PART_WORDS or (
                 t in UNKNOWN_SHAPE_WORDS | UNKNOWN_SIZE_WORDS

@@ -340,8 +340,10 @@ class Reading(Mentioning):
                 elif (not c.mentions and not located and not c.numbers
                       and (not items or step_only)
                       and last_mention is not None and not IN_ORDER.search(" ".join(c.tokens))
-                      and (any(t in ("it", "that", "this") for t in c.tokens) or step_only)):
-                    items.append((c, last_mention))  # "assemble just that one", "Install first."
+                      and (any(t in ("it", "that", "this") for t in c.tokens) or step_only)
+                      and (c.instr or step_only or c.position is not None)):  # (not "..., I
+                    items.append((c, last_mention))  # will send it later"): "assemble just that
+                    # one", "Install first."
                 elif c.numbers and not c.mentions:
                     for n in c.numbers:  # "assemble 3, 1, 4"
                         items.append((c, Locator(words=[f"part {n}"], id=n)))

@@ -312,8 +312,9 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
                 "left", "right", "top", "bottom"):
             i += 1  # "the one on the right end": a place, not the verb "end"
             continue
-        if t in ("start", "starting", "begin", "beginning") and at(i + 1) == "with":
-            out.extend(["start", "first"])  # "start with the one below": that one first (a verb
+        if t in ("start", "starting", "begin", "beginning", "finish", "finishing", "end",
+                 "ending") and at(i + 1) == "with":  # ("finish with the gear": it goes last)
+            out.extend(["start", "first"] if t[0] in "sb" else ["finish", "last"])  # (a verb
             i += 2  # stays, so a "counting from the left" scope does not read "first" as a rank)
             continue
         if t in ("firstly", "initially"):

@@ -24,6 +24,7 @@ from covillm.grounding.clause_kinds import NEGATIONS, REASONS
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import placed_it, plural_kinds
 from covillm.grounding.language import Mention
+from covillm.grounding.mentions import SHAPES, SIZES
 from covillm.grounding.order import ORDER_REST, SEQUENCE_WORDS
 from covillm.grounding.parse import Clause
 from covillm.grounding.questions import ids_phrase, join_ids
@@ -231,7 +232,8 @@ def order_unsaid(since: list[tuple[Clause, str]], instructed: list[str]) -> list
     """ "Assemble A and B. The order matters.": the words say an order is wanted and give none
     (no step word, no sort, no numbered list): the order named is no answer; ask."""
     if len(instructed) < 2 or not any(
-            "order" in c.tokens and set(c.tokens) & _MATTERS for c, _ in since):
+            set(c.tokens) & {"order", "sequence"} and set(c.tokens) & _MATTERS
+            for c, _ in since):
         return []
     if any(opener == "then" or c.position is not None or c.sort is not None or c.ranks
            or c.list_marker is not None or set(c.tokens) & _ORDER_CUES
@@ -245,12 +247,28 @@ _OF_A_PLACE = frozenset({"from", "of", "than", "around", "near", "by", "with", "
 """Words before "everything else" that make it part of a place ("far from everything else")."""
 
 
+def _both_named(tokens: list[str]) -> list[str]:
+    """The full names said after "both" in the plural ("both big rectangular pins")."""
+    out = []
+    for i, t in enumerate(tokens[:-2]):
+        words = tokens[i + 1:i + 4]
+        if t == "both" and words and words[0] in SIZES:
+            name = words[:3] if len(words) > 2 and words[1] in SHAPES else words[:2]
+            if isinstance(name[-1], PluralNoun):
+                out.append(" ".join(map(str, name)))
+    return out
+
+
 def one_slot(shared: dict[str, set[int]], instructed: list[str], assign: dict[str, int],
              order_clauses: list[tuple[Clause, str]]) -> list[Issue]:
     """A name the words give several parts ("the two on the left are small gears"), asked for
     with no place that picks one, or asked for in the plural ("assemble both small gears"): the
     board holds one part of each name, so ask which."""
     out: list[Issue] = []
+    for name in {n for c, _ in order_clauses for n in _both_named(c.tokens)} - set(shared):
+        if name in instructed:  # "Both big rectangular pins: the one at the top left first, ..."
+            out.append(Issue(IssueCode.AMBIGUOUS_REFERENCE, f"You asked for both {name}s, and "
+                             f"the board holds one {name}. Which one should I assemble?"))
     for name, ids in shared.items():
         plural = any(c.instr and any(isinstance(t, PluralNoun) and t == name.split()[-1]
                                      for t in c.tokens) and name.split()[0] in c.tokens

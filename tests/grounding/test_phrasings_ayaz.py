@@ -1,0 +1,59 @@
+"""Readings added after sets AY and AZ (orders said as constraints, overlay numbers)."""
+
+from __future__ import annotations
+
+from tests.grounding.grounding_helpers import run, scene, steps
+
+SC = scene((1, "big gear", 100, 100), (2, "medium circular pin", 540, 100),
+           (3, "small rectangular pin", 320, 240), (4, "medium gear", 100, 400),
+           (5, "big rectangular pin", 540, 400))
+
+
+def test_a_count_after_those_is_no_part_number() -> None:
+    assert steps(SC, "big gear top left, then the small rect pin in the centre. just those 2 "
+                     "pls") == [("big gear", 1), ("small rectangular pin", 3)]
+
+
+def test_the_two_ends_said_put_the_one_other_named_part_between() -> None:
+    said = ("Three parts: the big gear top left, the small rectangular pin in the centre and the "
+            "big rectangular pin bottom right. Start with the small rectangular pin; the big gear "
+            "goes last.")
+    assert steps(SC, said) == [("small rectangular pin", 3), ("big rectangular pin", 5),
+                               ("big gear", 1)]
+    assert steps(SC, "Finish with the big gear at the top left. Start with the small rect pin in "
+                     "the centre. The big rect pin bottom right goes in between.") == [
+        ("small rectangular pin", 3), ("big rectangular pin", 5), ("big gear", 1)]
+    # two more parts named: their order between the ends is asked
+    g = run(SC, "The medium gear is bottom left and the medium circular pin is top right. " + said)
+    assert not g.ok and "between" in (g.question or "")
+
+
+def test_additions_and_corrections_said_in_one_message() -> None:
+    assert steps(SC, "Start with the big gear top left, then the medium gear bottom left.",
+                 "Correction: the small rect pin in the centre, not the medium gear. And add the "
+                 "big rect pin bottom right at the end.") == [
+        ("big gear", 1), ("small rectangular pin", 3), ("big rectangular pin", 5)]
+
+
+def test_swap_one_with_a_part_not_in_the_order_is_asked() -> None:
+    assert not run(SC, "#1 big gear then #4 medium gear", "no wait, swap one of them with the "
+                   "big pin").ok
+
+
+def test_sequence_said_to_matter_and_both_of_one_name() -> None:
+    assert not run(SC, "Small rect pin in the centre and the big gear top left. Sequence is "
+                       "important, I will send it later.").ok
+    two = scene((1, "big rectangular pin", 120, 120), (2, "big rectangular pin", 520, 360),
+                (3, "medium gear", 520, 120))
+    g = run(two, "Both big rectangular pins: the one at the top left before the one at the "
+                 "bottom right. The medium gear, top right, goes between them.")
+    assert not g.ok and "holds one big rectangular pin" in (g.question or "")
+
+
+def test_the_larger_of_these_two_pins() -> None:
+    sc = scene((1, "big gear", 320, 240), (2, "small circular pin", 320, 100),
+               (3, "medium circular pin", 480, 240))
+    assert steps(sc, "The big gear is the part in the middle. The small circular pin is directly "
+                     "behind it, and the medium circular pin is directly to its right. Assemble "
+                     "the larger of these two pins first, and then the smaller one.") == [
+        ("medium circular pin", 3), ("small circular pin", 2)]
