@@ -5,6 +5,11 @@ the correction rejects the part named last (*that one*) and names its replacemen
 the rejected part goes to the part the correction places. A correction that names no part and no
 place ("I was wrong about one of those two, it is a different size") leaves the request unclear:
 the grounder asks instead of planning the words it took back.
+
+Also read here: "not A, it is B" (:func:`replaced`); "swap those", "switch A and B"
+(:func:`swapped`); "X ... instead" that only moves a part (:func:`only_moved`); "reorder: do
+step 3 first, then step 1" (:func:`step_numbers`, :func:`renumbered`). :func:`revised` applies
+them in turn to the order read.
 """
 
 from __future__ import annotations
