@@ -57,3 +57,24 @@ def test_the_larger_of_these_two_pins() -> None:
                      "behind it, and the medium circular pin is directly to its right. Assemble "
                      "the larger of these two pins first, and then the smaller one.") == [
         ("medium circular pin", 3), ("small circular pin", 2)]
+
+
+def test_a_number_in_brackets_after_a_name_is_its_id() -> None:
+    assert steps(SC, "big gear (1) first, then the medium gear (4)") == [
+        ("big gear", 1), ("medium gear", 4)]
+    assert steps(SC, "small rect pin (3) only") == [("small rectangular pin", 3)]
+
+
+def test_an_order_said_only_as_constraints_is_the_one_order_that_keeps_them() -> None:
+    from covillm.grounding.ends import keeps, solved
+    assert solved(["a", "b", "c"], [("c", "a", True)], {"b"}, set()) == [["b", "c", "a"]]
+    assert keeps(["a", "b"], [("a", "b", False)]) and not keeps(["b", "a"], [("a", "b", False)])
+    assert len(solved(["a", "b", "c"], [("a", "b", False)], set(), set())) == 2  # not fixed
+    # "right after" is next, not the right-hand side
+    assert steps(SC, "Put the small rect pin in the centre in first. The medium gear, bottom "
+                     "left, goes right after the small rect pin, and the big rect pin, bottom "
+                     "right, comes after the medium gear.") == [
+        ("small rectangular pin", 3), ("medium gear", 4), ("big rectangular pin", 5)]
+    assert steps(SC, "Use the medium gear at the bottom left and the big gear at the top left. "
+                     "The big gear has to go in before the medium gear.") == [
+        ("big gear", 1), ("medium gear", 4)]

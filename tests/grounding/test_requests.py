@@ -28,7 +28,7 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_y.jsonl", 26), ("requests_z.jsonl", 25), ("requests_aa.jsonl", 36),
     ("requests_ab.jsonl", 24), ("requests_ac.jsonl", 23), ("requests_ad.jsonl", 32),
     ("requests_ae.jsonl", 24), ("requests_af.jsonl", 28), ("requests_ag.jsonl", 23),
-    ("requests_ah.jsonl", 14), ("requests_ai.jsonl", 26), ("requests_aj.jsonl", 25),
+    ("requests_ah.jsonl", 15), ("requests_ai.jsonl", 26), ("requests_aj.jsonl", 25),
     ("requests_ak.jsonl", 22), ("requests_al.jsonl", 29),
     ("requests_am.jsonl", 34), ("requests_an.jsonl", 22),
     ("requests_ao.jsonl", 14), ("requests_ap.jsonl", 27),
@@ -36,7 +36,7 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_as.jsonl", 31), ("requests_at.jsonl", 21),
     ("requests_au.jsonl", 15), ("requests_av.jsonl", 18),
     ("requests_aw.jsonl", 25), ("requests_ax.jsonl", 29),
-    ("requests_ay.jsonl", 27), ("requests_az.jsonl", 20)])
+    ("requests_ay.jsonl", 29), ("requests_az.jsonl", 22)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20

@@ -38,7 +38,7 @@ from covillm.grounding.ellipsis import (
     postnominal,
     scoped_kind,
 )
-from covillm.grounding.ends import between_ends, positions_clash
+from covillm.grounding.ends import between_ends, by_constraints, positions_clash
 from covillm.grounding.instructed import Instructing
 from covillm.grounding.joins import continues, the_line_again
 from covillm.grounding.language import Mention
@@ -354,6 +354,11 @@ class Grounder(Instructing):
                     f"{'are' if len(unnamed) > 1 else 'is'}. Please name "
                     f"{'them' if len(unnamed) > 1 else 'it'}."))
 
+        instructed, solved, kept = by_constraints([*joined, *order_clauses], seq, instructed,
+                                                  assign, lambda m: resolve(m)[0])  # "B after A"
+        issues.extend(solved)
+        if repeated and set(repeated) <= kept:
+            issues = [i for i in issues if i.code is not IssueCode.REPEATED_IN_ORDER]
         issues.extend(asks.order_checks([*joined, *order_clauses], since, instructed,
                                    lambda m: resolve(m)[0],
                                   self._fits))

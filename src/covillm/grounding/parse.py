@@ -320,6 +320,10 @@ class ClauseParser(MentionReader):
         self.i = j + 1
         if set(inner.unknown_words) & set(REL_TEXT.values()):  # "(the one left of centre, 5)"
             return self.unknown.extend(inner.unknown_words)  # a relation not read: no place
+        if len(inner.tokens) == 1 and inner.tokens[0].isdigit() and self.mentions:
+            inner.locator.id = int(inner.tokens[0])  # "small gear (2) only": its overlay number
+            inner.locator.words.append(f"part {inner.locator.id}")
+            inner.numbers.clear()
         target = self.mentions[-1] if self.mentions else None
         if (self.last is not None and self.last is not target and not self.last.is_anaphor
                 and self.last.noun is not None and not self.last.unknown):

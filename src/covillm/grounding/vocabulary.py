@@ -268,6 +268,7 @@ HYPHEN_WORDS = (
     # is a sort
     (r"\b(?:half ?way (?:down|up)|(?:middle|mid|half) height|mid[- ]?way (?:down|up))\b",
      "middle"),  # "left edge, halfway down": the middle of the left side
+    (r"\b(?:right|just|directly|straight) (after|before)\b", r"immediately \1"),  # not a side
     (r"\b(goes|comes|go|come) (?:in )?between(?: them| those two| the two| these two)?"
      r"(?=\s*(?:[.,;!?]|$))", r"\1 in"),  # "the pin goes in between": a step, not a place
 )
