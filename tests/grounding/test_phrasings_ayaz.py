@@ -78,3 +78,11 @@ def test_an_order_said_only_as_constraints_is_the_one_order_that_keeps_them() ->
     assert steps(SC, "Use the medium gear at the bottom left and the big gear at the top left. "
                      "The big gear has to go in before the medium gear.") == [
         ("big gear", 1), ("medium gear", 4)]
+
+
+def test_an_inline_numbered_list_is_no_label_after_a_name() -> None:
+    # "1. small gear 2. big gear": the 2 numbers the next step, it does not label the gear
+    assert steps(SC, "Top left: big gear. Bottom left: medium gear.\nOrder: 1. medium gear "
+                     "2. big gear") == [("medium gear", 4), ("big gear", 1)]
+    assert steps(SC, "the medium gear 4 first, then the big gear 1") == [
+        ("medium gear", 4), ("big gear", 1)]

@@ -123,6 +123,8 @@ def _after_name(t: list[str], i: int, a: int, b: int) -> bool:
     gear 4", "the medium rectangular pin at 4", "big one is 3"), not a count, a size or an hour."""
     if not (t[i].isdigit() and len(t[i]) == 1) or (i + 1 < b and t[i + 1] in _UNITS):
         return False
+    if i + 2 < len(t) and t[i + 1] in (".", ")") and t[i + 2] in NAME_WORDS:
+        return False  # "1. small gear 2. small circular pin": the next item's number
     before = t[i - 1]
     if before in ("at", "is", "=") and i - 2 >= a:
         before = t[i - 2]
