@@ -36,7 +36,8 @@ def _load(name: str) -> list[dict[str, object]]:
     ("requests_as.jsonl", 31), ("requests_at.jsonl", 21),
     ("requests_au.jsonl", 15), ("requests_av.jsonl", 18),
     ("requests_aw.jsonl", 25), ("requests_ax.jsonl", 29),
-    ("requests_ay.jsonl", 29), ("requests_az.jsonl", 22)])
+    ("requests_ay.jsonl", 29), ("requests_az.jsonl", 22),
+    ("requests_ba.jsonl", 16), ("requests_bb.jsonl", 22)])
 def test_hand_written_requests(name: str, minimum: int) -> None:
     rows = _load(name)
     assert len(rows) >= 20
