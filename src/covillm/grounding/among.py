@@ -12,8 +12,8 @@ The pick stays where it was said ("just …", "and then …"): it is the part as
 
 from __future__ import annotations
 
-from covillm.grounding.mentions import NOUNS, SHAPES, SIZES
-from covillm.grounding.vocabulary import NUMBER_WORDS, PluralNoun
+from covillm.grounding.mentions import plural_name_at
+from covillm.grounding.vocabulary import NUMBER_WORDS
 
 _PICK_SIDES = frozenset({"left", "right", "top", "bottom", "middle"})
 """The side words that may stand before "one of the …" ("the left one", "the top one")."""
@@ -53,17 +53,10 @@ def _pick_at(t: list[str], j: int) -> tuple[int, int, list[str], str, list[str]]
     count = t[k + 3]
     if NUMBER_WORDS.get(count, 0) < 2 and count != "both":
         return None
-    n = k + 4
-    name: list[str] = []
-    if n < len(t) and t[n] in SIZES:
-        name.append(t[n])
-        n += 1
-    if n < len(t) and t[n] in SHAPES:
-        name.append(t[n])
-        n += 1
-    if not name or n >= len(t) or t[n] not in NOUNS or not isinstance(t[n], PluralNoun):
-        return None  # a size is needed: "the two gears" names no one part
-    name.append(t[n])
+    name = plural_name_at(t, k + 4)
+    if name is None:
+        return None  # a size or a shape is needed: "the two gears" names no one part
+    n = k + 3 + len(name)
     end = n + 1
     while end < len(t) and t[end] not in _ENDS:
         end += 1

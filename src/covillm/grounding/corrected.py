@@ -47,11 +47,15 @@ def replaced(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int],
     """``instructed`` with the part a later correcting message rejects ("not that one") replaced
     by the one part that message places, when it gives no order of its own (else unchanged)."""
     out = list(instructed)
+
+    def placed_anew(k: int) -> list[str]:  # the parts message k places that the order lacks
+        return list(dict.fromkeys(f.component for f in facts if f.msg == k and f.component
+                                  and f.component not in out))
+
     for k in range(1, len(parsed)):  # "sorry, not small gear, it is medium round pin at right"
         rejected = [n for c, _ in parsed[k] if c.negated for m in c.mentions
                     if (n := name_of(m)) in out]
-        new = list(dict.fromkeys(f.component for f in facts if f.msg == k and f.component
-                                 and f.component not in out))
+        new = placed_anew(k)
         if k in correcting and len(rejected) == 1 and len(new) == 1:
             out[out.index(rejected[0])] = new[0]
     for k in range(since + 1, len(parsed)):
@@ -59,8 +63,7 @@ def replaced(parsed: list[list[tuple[Clause, str]]], correcting: frozenset[int],
         if k not in correcting or any(c.instr for c, _ in clauses) or not any(
                 rejects_last(c.tokens) for c, _ in clauses):
             continue
-        new = list(dict.fromkeys(f.component for f in facts if f.msg == k and f.component
-                                 and f.component not in out))
+        new = placed_anew(k)
         said_before = [name_of(m) for c, _ in parsed[k - 1] for m in c.mentions]
         last = next((n for n in reversed(said_before) if n in out), None)
         if len(new) == 1 and last is not None:

@@ -260,8 +260,9 @@ class Grounder(Instructing):
             else:
                 issues.append(iss)
 
-        shared = [(c, d) for c, ids in sharing(facts).items() for d in sorted(ids)]
-        issues.extend(sizes.misfits(sorted({*assign.items(), *shared}, key=lambda x: x[1]),
+        shared = sharing(facts)  # names said of several parts, once their places are read
+        named_at = [*assign.items(), *((c, d) for c, ids in shared.items() for d in ids)]
+        issues.extend(sizes.misfits(sorted(set(named_at), key=lambda x: x[1]),
                                     detections, self.catalog, self._faces))
         order_clauses = parsed[instr_msgs[-1][0]] if instr_msgs else []
         order_text = " ".join(" ".join(c.tokens) for c, _ in order_clauses)
@@ -367,7 +368,7 @@ class Grounder(Instructing):
                                        left_out))
         unparsed = [u for u in unparsed if not only_names(u.split(), assign, self.vocab,
                                                           self.catalog) and not swaps(u)]
-        issues.extend(asks.one_slot(sharing(facts), instructed, assign, order_clauses))
+        issues.extend(asks.one_slot(shared, instructed, assign, order_clauses))
         issues.extend(asks.unsettled(
             asks.Unsettled(instructed, assign, facts, superseded, unparsed, unparsed_names,
                       bool(seq), all_parts, named_in_order, len(detections.detections)),

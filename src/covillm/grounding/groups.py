@@ -13,7 +13,7 @@ from covillm.grounding import spatial
 from covillm.grounding.ellipsis import QUANTIFIERS
 from covillm.grounding.language import Mention
 from covillm.grounding.locator import Locator
-from covillm.grounding.mentions import NOUNS, SHAPES
+from covillm.grounding.mentions import NOUNS, SHAPES, plural_name_at
 from covillm.grounding.parse import Clause
 from covillm.grounding.segment import SENTENCE
 from covillm.grounding.vocabulary import GROUP_COUNTS, PluralNoun
@@ -139,9 +139,7 @@ def shared_count(c: Clause, m: Mention, name: str | None) -> int | None:
         return None  # ("all three gears: the small one is top left": a kind heads its parts)
     said = [t for t in c.tokens if t == m.noun]
     name_words = [w for w in (m.size, m.shape, m.noun) if w]
-    n = len(name_words)
-    plural_name = any(c.tokens[i:i + n] == name_words and isinstance(c.tokens[i + n - 1],
-                                                                     PluralNoun)
-                      for i in range(len(c.tokens) - n + 1))  # the name itself, "small gears"
+    plural_name = any(plural_name_at(c.tokens, i) == name_words  # the name itself, "small
+                      for i in range(len(c.tokens)))  # gears"
     k = group_count(c)
     return k if plural_name and all(isinstance(t, PluralNoun) for t in said) and k else None

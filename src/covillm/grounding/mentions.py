@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from covillm.grounding.language import Mention
 from covillm.grounding.vocabulary import (
     LINKERS,
@@ -15,6 +17,7 @@ from covillm.grounding.vocabulary import (
     UNKNOWN_SHAPE_WORDS,
     UNKNOWN_SIZE_WORDS,
     Comparative,
+    PluralNoun,
 )
 
 SIZES = frozenset({"small", "medium", "big"})
@@ -111,3 +114,18 @@ class MentionReader:
         if m is not None and demonstrative and m.unknown is None:
             m.demonstrative = True
         return m
+
+
+def plural_name_at(tokens: Sequence[str], i: int) -> list[str] | None:
+    """The words of a name said in the plural from ``tokens[i]``: ``[size] [shape] noun`` with at
+    least a size or a shape ("small gears", "big rectangular pins", "circular pins"), else
+    ``None`` ("the two gears" names no one kind of part)."""
+    j = i
+    if j < len(tokens) and tokens[j] in _SIZE:
+        j += 1
+    if j < len(tokens) and tokens[j] in _SHAPE:
+        j += 1
+    if j == i or j >= len(tokens) or tokens[j] not in _NOUN or not isinstance(tokens[j],
+                                                                              PluralNoun):
+        return None
+    return list(tokens[i:j + 1])

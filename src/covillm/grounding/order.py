@@ -32,10 +32,11 @@ ORDER_REST = re.compile(r"\b(rest|others|everything else|all else"
 """The parts not yet ordered: "the gear first, then the rest"."""
 REVERSED = re.compile(r"\b(?:in (?:the )?)?(?:reverse|reversed|opposite|backwards?) order\b"
                       r"|\b(?:the )?(?:reverse|opposite) of (?:the|that|this|my) (?:order|listing"
-                      r"|list|sequence)\b|\bthe other way (?:round|around)\b"
+                      r"|list|sequence)\b"
                       r"|\bbut backwards?\b")  # (not "from the front backwards": a direction)
 """The order said, reversed: "A and B, in reverse order" is B then A; "in the reverse of that
-listing", "in reverse of the order I listed them"."""
+listing", "in reverse of the order I listed them"; "the other way round" is rewritten to "in
+reverse order" by the tokenizer (:data:`~covillm.grounding.vocabulary.OTHER_WAY`)."""
 ANY_ORDER = re.compile(r"\b(any|whatever|whichever|no particular) order\b")
 _SORT = re.compile(
     r"\b(?:from )?(the )?(left|right|top|bottom|biggest|smallest|big|small)( one| part)?"

@@ -8,8 +8,9 @@ one-to-one, else both sides of a clash stay unassigned (a contradiction).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 from covillm.grounding import clock, spatial
 from covillm.grounding.cues import Issue, IssueCode
@@ -80,7 +81,8 @@ class Resolving:
     tol: float
     margin: float
     centre: tuple[float, float] | None = None  # the image's centre, for "centre of the picture"
-    shared: dict[str, set[int]]  # name → the parts said to share it (set per call, on its copy)
+    shared: Mapping[str, set[int]] = MappingProxyType({})  # name → the parts said to share it
+    # (set per call, on the call's copy: :func:`sharing`)
     correcting: frozenset[int] = frozenset()  # messages that say they correct ("oops", "actually")
 
     def _locate_all(self, facts: list[Fact], points: list[spatial.Point],
@@ -207,9 +209,9 @@ class Resolving:
         spatial_pick = pick is not None and not isinstance(pick, Superlative)
         other: list[int] | None = None
         by_id_ids: list[int] | None = None
-        members = getattr(self, "shared", {}).get(f.component) if not f.several else None
-        cands = [p for p in points if members is None or p.id in members]
-        constrained = members is not None  # "the two on the left are small gears ... the upper
+        sharers = self.shared.get(f.component or "") if not f.several else None
+        cands = [p for p in points if sharers is None or p.id in sharers]
+        constrained = sharers is not None  # "the two on the left are small gears ... the upper
         # small gear": a place said for a shared name picks among the parts that share it
         for sel in sels:
             if isinstance(sel, ExplicitId):

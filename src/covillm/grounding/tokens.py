@@ -30,6 +30,7 @@ from covillm.grounding.vocabulary import (
     COMPARATIVES,
     DESTINATIONS,
     DIR_WORDS,
+    ENDS_WITH,
     HYPHEN_WORDS,
     ID_PREFIXES,
     INTENSIFIERS,
@@ -39,6 +40,7 @@ from covillm.grounding.vocabulary import (
     SHAPE_WORDS,
     SIZE_WORDS,
     SUPERLATIVES,
+    TABLE_WORDS,
     TOKEN,
     VERBS,
     Comparative,
@@ -95,8 +97,6 @@ _BY_WHAT = frozenset({"size", "height", "row", "column", "kind", "type", "shape"
 PICTURE_WORDS = frozenset({"picture", "pic", "image", "photo", "frame", "screen", "overlay",
                            "view", "camera"})
 
-_TABLE_WORDS = frozenset({"table", "workspace", "bench", "desk", "surface"})
-"""The camera looks down on the table: "the middle of the table" is the picture's middle."""
 ALONE = "alone"
 """The token of a part said to stand by itself (:class:`~covillm.grounding.language.Isolated`)."""
 
@@ -154,7 +154,7 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
             i += 4
             continue
         if (DIR_WORDS.get(t) == "middle" and at(i + 1) == "of" and at(i + 2) == "the"
-                and at(i + 3) in PICTURE_WORDS | _TABLE_WORDS):
+                and at(i + 3) in PICTURE_WORDS | TABLE_WORDS):
             out.append(PICTURE_MIDDLE)  # "the centre of the picture": the image's middle
             i += 4
             continue
@@ -312,10 +312,9 @@ def _phrases(w: list[str], vocab: Vocabulary) -> list[str]:
                 "left", "right", "top", "bottom"):
             i += 1  # "the one on the right end": a place, not the verb "end"
             continue
-        if t in ("start", "starting", "begin", "beginning", "finish", "finishing", "end",
-                 "ending") and at(i + 1) == "with":  # ("finish with the gear": it goes last)
-            out.extend(["start", "first"] if t[0] in "sb" else ["finish", "last"])  # (a verb
-            i += 2  # stays, so a "counting from the left" scope does not read "first" as a rank)
+        if t in ENDS_WITH and at(i + 1) == "with":  # "start with A", "finish with B": a verb
+            out.extend(["start", "first"] if t[0] in "sb" else ["finish", "last"])  # stays, so
+            i += 2  # a "counting from the left" scope does not read "first" as a rank
             continue
         if t in ("firstly", "initially"):
             out.append("first")

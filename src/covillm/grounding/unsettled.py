@@ -24,7 +24,7 @@ from covillm.grounding.clause_kinds import NEGATIONS, REASONS
 from covillm.grounding.cues import Issue, IssueCode
 from covillm.grounding.ellipsis import placed_it, plural_kinds
 from covillm.grounding.language import Mention
-from covillm.grounding.mentions import SHAPES, SIZES
+from covillm.grounding.mentions import SIZES, plural_name_at
 from covillm.grounding.order import ORDER_REST, SEQUENCE_WORDS
 from covillm.grounding.parse import Clause
 from covillm.grounding.questions import ids_phrase, join_ids
@@ -249,14 +249,8 @@ _OF_A_PLACE = frozenset({"from", "of", "than", "around", "near", "by", "with", "
 
 def _both_named(tokens: list[str]) -> list[str]:
     """The full names said after "both" in the plural ("both big rectangular pins")."""
-    out = []
-    for i, t in enumerate(tokens[:-2]):
-        words = tokens[i + 1:i + 4]
-        if t == "both" and words and words[0] in SIZES:
-            name = words[:3] if len(words) > 2 and words[1] in SHAPES else words[:2]
-            if isinstance(name[-1], PluralNoun):
-                out.append(" ".join(map(str, name)))
-    return out
+    return [" ".join(map(str, name)) for i, t in enumerate(tokens[:-2]) if t == "both"
+            and (name := plural_name_at(tokens, i + 1)) is not None and name[0] in SIZES]
 
 
 def one_slot(shared: dict[str, set[int]], instructed: list[str], assign: dict[str, int],

@@ -101,6 +101,11 @@ NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, 
 OTHER_WAY = re.compile(r"\b(?:the )?other way (?:a)?round\b")
 """An order reversed, said as an idiom ("no, the other way round"): rewritten to "in reverse
 order" before "round" becomes the shape word."""
+ENDS_WITH = frozenset({"start", "starting", "begin", "beginning", "finish", "finishing", "end",
+                       "ending"})
+"""Verbs that, before "with", put a part first or last ("start with A", "finish with B")."""
+TABLE_WORDS = frozenset({"table", "workspace", "bench", "desk", "surface"})
+"""The camera looks down on the table: "the middle of the table" is the picture's middle."""
 GROUP_COUNTS = {**{w: n for w, n in NUMBER_WORDS.items() if n >= 2}, "pair": 2, "both": 2}
 """How many parts a group is said to hold: "the two on the left", "the pair", "both"."""
 ID_PREFIXES = {"part", "number", "no", "nr", "num", "id", "detection", "object", "item", "label",
